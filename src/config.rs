@@ -1,0 +1,374 @@
+//! The one configuration of filament-qc, shared by the live node, the replay and the bench.
+//!
+//! Parameter names are the dotted paths of this struct (`raster.pixel_size`), exactly as they
+//! appear nested under `filament_qc: ros__parameters:` in `launch-config/filament_qc.yaml`. All
+//! lengths are metres and all gradients dimensionless slopes, so nothing depends on the pixel
+//! size silently.
+
+use crate::error::ConfigError;
+use serde::{Deserialize, Serialize};
+
+/// Which interlayer detector runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Mawas et al. 2023: Canny edges, 1x3 opening, MSAC lines in fixed windows of the layer height.
+    Paper,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    pub method: Method,
+    pub design: DesignConfig,
+    pub topics: TopicsConfig,
+    pub frames: FramesConfig,
+    pub c2m: C2mConfig,
+    pub raster: RasterConfig,
+    pub denoise: DenoiseConfig,
+    pub edges: EdgesConfig,
+    pub lines: LinesConfig,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DesignConfig {
+    /// Design mesh (STL, OBJ or PLY, metres, in the design frame). Empty: given on the command line.
+    pub path: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TopicsConfig {
+    pub scan: String,
+    pub path: String,
+    pub tf_static: String,
+    pub tf: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FramesConfig {
+    /// Frame of the design model and the printing path.
+    pub design: String,
+    /// Fallback scanner pose in the design frame when no tf arrives: x, y, z, qx, qy, qz, qw.
+    /// Empty: a transform is required.
+    pub static_scanner_pose: Vec<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct C2mConfig {
+    /// Points farther than this from the scanned face (either side) are not part of the wall.
+    pub max_distance: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RasterConfig {
+    /// Side of one deviation-map pixel on the face.
+    pub pixel_size: f64,
+    /// Holes in the map up to this distance from measured pixels are filled by nearest neighbour.
+    pub max_fill_distance: f64,
+    /// A row belongs to the printed material when at least this fraction of it was measured.
+    pub min_row_coverage: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DenoiseConfig {
+    /// Bilateral filter spatial sigma.
+    pub sigma_space: f64,
+    /// Bilateral filter range sigma (deviation difference).
+    pub sigma_range: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EdgesConfig {
+    /// Canny hysteresis thresholds on the deviation slope (metres of deviation per metre of face).
+    pub canny_low: f64,
+    pub canny_high: f64,
+    /// Length in pixels of the horizontal opening kernel (the paper's 1x3).
+    pub opening_length: u32,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LinesConfig {
+    /// MSAC inlier threshold: distance from the line.
+    pub msac_threshold: f64,
+    /// MSAC hypotheses per window.
+    pub msac_iterations: u32,
+    /// Seed of the MSAC sampler, so results are reproducible.
+    pub seed: u64,
+    /// A window's line is accepted when its inliers cover at least this fraction of the width.
+    pub min_inlier_fraction: f64,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            method: Method::Paper,
+            design: DesignConfig::default(),
+            topics: TopicsConfig::default(),
+            frames: FramesConfig::default(),
+            c2m: C2mConfig::default(),
+            raster: RasterConfig::default(),
+            denoise: DenoiseConfig::default(),
+            edges: EdgesConfig::default(),
+            lines: LinesConfig::default(),
+        }
+    }
+}
+
+impl Default for DesignConfig {
+    fn default() -> Self {
+        Self { path: String::new() }
+    }
+}
+
+impl Default for TopicsConfig {
+    fn default() -> Self {
+        Self { scan: "/scan".into(), path: "/printing_path".into(), tf_static: "/tf_static".into(), tf: "/tf".into() }
+    }
+}
+
+impl Default for FramesConfig {
+    fn default() -> Self {
+        Self { design: "wall".into(), static_scanner_pose: Vec::new() }
+    }
+}
+
+impl Default for C2mConfig {
+    fn default() -> Self {
+        Self { max_distance: 0.05 }
+    }
+}
+
+impl Default for RasterConfig {
+    fn default() -> Self {
+        Self { pixel_size: 0.001, max_fill_distance: 0.02, min_row_coverage: 0.3 }
+    }
+}
+
+impl Default for DenoiseConfig {
+    fn default() -> Self {
+        Self { sigma_space: 0.003, sigma_range: 0.002 }
+    }
+}
+
+impl Default for EdgesConfig {
+    fn default() -> Self {
+        Self { canny_low: 0.05, canny_high: 0.15, opening_length: 3 }
+    }
+}
+
+impl Default for LinesConfig {
+    fn default() -> Self {
+        Self { msac_threshold: 0.002, msac_iterations: 300, seed: 1, min_inlier_fraction: 0.2 }
+    }
+}
+
+/// Checks one parameter; keeps `validate` a flat list of rules.
+fn check(ok: bool, name: &'static str, value: impl ToString, reason: &'static str) -> Result<(), ConfigError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(ConfigError::Invalid { name, value: value.to_string(), reason })
+    }
+}
+
+impl Config {
+    /// Rejects values that would make a stage meaningless, naming the parameter.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let c = self;
+        check(c.c2m.max_distance > 0.0, "c2m.max_distance", c.c2m.max_distance, "must be > 0")?;
+        check(
+            c.raster.pixel_size > 1e-5 && c.raster.pixel_size <= 0.05,
+            "raster.pixel_size",
+            c.raster.pixel_size,
+            "must be in (0.01 mm, 50 mm]",
+        )?;
+        check(
+            c.raster.max_fill_distance >= 0.0,
+            "raster.max_fill_distance",
+            c.raster.max_fill_distance,
+            "must be >= 0",
+        )?;
+        check(
+            (0.0..=1.0).contains(&c.raster.min_row_coverage),
+            "raster.min_row_coverage",
+            c.raster.min_row_coverage,
+            "must be in [0, 1]",
+        )?;
+        check(c.denoise.sigma_space >= 0.0, "denoise.sigma_space", c.denoise.sigma_space, "must be >= 0")?;
+        check(c.denoise.sigma_range > 0.0, "denoise.sigma_range", c.denoise.sigma_range, "must be > 0")?;
+        check(c.edges.canny_low > 0.0, "edges.canny_low", c.edges.canny_low, "must be > 0")?;
+        check(
+            c.edges.canny_high >= c.edges.canny_low,
+            "edges.canny_high",
+            c.edges.canny_high,
+            "must be >= edges.canny_low",
+        )?;
+        check(c.edges.opening_length >= 1, "edges.opening_length", c.edges.opening_length, "must be >= 1")?;
+        check(c.lines.msac_threshold > 0.0, "lines.msac_threshold", c.lines.msac_threshold, "must be > 0")?;
+        check(c.lines.msac_iterations >= 1, "lines.msac_iterations", c.lines.msac_iterations, "must be >= 1")?;
+        check(
+            (0.0..=1.0).contains(&c.lines.min_inlier_fraction),
+            "lines.min_inlier_fraction",
+            c.lines.min_inlier_fraction,
+            "must be in [0, 1]",
+        )?;
+        let pose = &c.frames.static_scanner_pose;
+        check(
+            pose.is_empty() || pose.len() == 7,
+            "frames.static_scanner_pose",
+            format!("{pose:?}"),
+            "must be empty or [x, y, z, qx, qy, qz, qw]",
+        )?;
+        Ok(())
+    }
+
+    /// Reads a ROS 2 params file: the section of `node` (also `/node` or `/**`), its
+    /// `ros__parameters`, nested as this struct. Unknown keys are errors, so typos surface.
+    pub fn from_ros_params_yaml(text: &str, path: &str, node: &str) -> Result<Self, ConfigError> {
+        let parse_err = |e: serde_norway::Error| ConfigError::Parse { path: path.to_string(), reason: e.to_string() };
+        let doc: serde_norway::Value = serde_norway::from_str(text).map_err(parse_err)?;
+        let mut merged = serde_norway::Value::Mapping(Default::default());
+        let mut found = false;
+        // Wildcard sections first, so that a node's own section overrides them.
+        for key in ["/**".to_string(), node.to_string(), format!("/{node}")] {
+            if let Some(params) = doc.get(key.as_str()).and_then(|s| s.get("ros__parameters")) {
+                merge(&mut merged, params.clone());
+                found = true;
+            }
+        }
+        if !found {
+            return Err(ConfigError::NoNodeSection { path: path.to_string(), node: node.to_string() });
+        }
+        let config: Config = serde_norway::from_value(merged).map_err(parse_err)?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Applies `name:=value` overrides (`--ros-args -p`), value in YAML syntax.
+    pub fn with_overrides(&self, overrides: &[String]) -> Result<Self, ConfigError> {
+        let mut tree = serde_norway::to_value(self)
+            .map_err(|e| ConfigError::Parse { path: "<config>".into(), reason: e.to_string() })?;
+        for item in overrides {
+            let (name, value) = item.split_once(":=").ok_or_else(|| ConfigError::BadOverride(item.clone()))?;
+            let value: serde_norway::Value =
+                serde_norway::from_str(value).map_err(|_| ConfigError::BadOverride(item.clone()))?;
+            let mut node = &mut tree;
+            let parts: Vec<&str> = name.split('.').collect();
+            for (i, part) in parts.iter().enumerate() {
+                let map = node.as_mapping_mut().ok_or_else(|| ConfigError::BadOverride(item.clone()))?;
+                let key = serde_norway::Value::String((*part).to_string());
+                if !map.contains_key(&key) {
+                    return Err(ConfigError::Parse {
+                        path: "--ros-args -p".into(),
+                        reason: format!("unknown parameter {name}"),
+                    });
+                }
+                if i + 1 == parts.len() {
+                    map.insert(key, value.clone());
+                    break;
+                }
+                node = map.get_mut(&key).ok_or_else(|| ConfigError::BadOverride(item.clone()))?;
+            }
+        }
+        let config: Config = serde_norway::from_value(tree)
+            .map_err(|e| ConfigError::Parse { path: "--ros-args -p".into(), reason: e.to_string() })?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Every effective parameter as `(dotted name, value)`, sorted, for start-up logs and docs.
+    pub fn flatten(&self) -> Vec<(String, String)> {
+        let mut out = Vec::new();
+        if let Ok(tree) = serde_norway::to_value(self) {
+            flatten_into("", &tree, &mut out);
+        }
+        out.sort();
+        out
+    }
+}
+
+fn merge(into: &mut serde_norway::Value, from: serde_norway::Value) {
+    match (into, from) {
+        (serde_norway::Value::Mapping(a), serde_norway::Value::Mapping(b)) => {
+            for (k, v) in b {
+                match a.get_mut(&k) {
+                    Some(existing) => merge(existing, v),
+                    None => {
+                        a.insert(k, v);
+                    }
+                }
+            }
+        }
+        (slot, v) => *slot = v,
+    }
+}
+
+fn flatten_into(prefix: &str, value: &serde_norway::Value, out: &mut Vec<(String, String)>) {
+    if let serde_norway::Value::Mapping(map) = value {
+        for (k, v) in map {
+            let key = k.as_str().unwrap_or_default();
+            let name = if prefix.is_empty() { key.to_string() } else { format!("{prefix}.{key}") };
+            flatten_into(&name, v, out);
+        }
+    } else {
+        let text = serde_norway::to_string(value).unwrap_or_default();
+        out.push((prefix.to_string(), text.trim().to_string()));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid() {
+        Config::default().validate().expect("defaults valid");
+    }
+
+    #[test]
+    fn ros_params_section_and_wildcard_merge() {
+        let yaml = "/**:\n  ros__parameters:\n    raster:\n      pixel_size: 0.002\nfilament_qc:\n  ros__parameters:\n    c2m:\n      max_distance: 0.03\n";
+        let c = Config::from_ros_params_yaml(yaml, "p.yaml", "filament_qc").expect("parse");
+        assert_eq!(c.raster.pixel_size, 0.002);
+        assert_eq!(c.c2m.max_distance, 0.03);
+        assert_eq!(c.edges, EdgesConfig::default());
+    }
+
+    #[test]
+    fn unknown_key_is_an_error_naming_it() {
+        let yaml = "filament_qc:\n  ros__parameters:\n    raster:\n      pixle_size: 0.002\n";
+        let err = Config::from_ros_params_yaml(yaml, "p.yaml", "filament_qc").expect_err("typo");
+        assert!(err.to_string().contains("pixle_size"), "{err}");
+    }
+
+    #[test]
+    fn missing_section_is_an_error() {
+        let err = Config::from_ros_params_yaml("other:\n  ros__parameters: {}\n", "p.yaml", "filament_qc")
+            .expect_err("no section");
+        assert!(matches!(err, ConfigError::NoNodeSection { .. }));
+    }
+
+    #[test]
+    fn overrides_apply_dotted_names_and_validate() {
+        let c = Config::default().with_overrides(&["raster.pixel_size:=0.0015".into()]).expect("override");
+        assert_eq!(c.raster.pixel_size, 0.0015);
+        assert!(Config::default().with_overrides(&["raster.pixel_size:=-1".into()]).is_err());
+        assert!(Config::default().with_overrides(&["raster.nope:=1".into()]).is_err());
+        assert!(Config::default().with_overrides(&["raster.pixel_size=1".into()]).is_err());
+    }
+
+    #[test]
+    fn flatten_lists_every_leaf() {
+        let flat = Config::default().flatten();
+        assert!(flat.iter().any(|(k, v)| k == "raster.pixel_size" && v == "0.001"));
+        assert!(flat.iter().any(|(k, _)| k == "method"));
+    }
+}

@@ -1,0 +1,75 @@
+//! Rigid transforms and the face frame: the 2-D coordinates (u along the wall, v up) in which
+//! the deviation map, the interlayer lines and the filaments live.
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Scanner-to-design transform (standard tf semantics: `p_design = T * p_scanner`).
+pub type Pose = Isometry3<f64>;
+
+/// Builds a pose from a tf/geometry_msgs translation and (x, y, z, w) quaternion.
+pub fn pose_from_tf(translation: [f64; 3], rotation_xyzw: [f64; 4]) -> Pose {
+    let [x, y, z, w] = rotation_xyzw;
+    let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+    Isometry3::from_parts(Translation3::new(translation[0], translation[1], translation[2]), q)
+}
+
+/// The planar design face that the scanner looks at.
+///
+/// A face point (u, v) sits at `origin + u * u_axis + v * v_axis` in the design frame. `v_axis`
+/// is the design's up direction projected onto the face, `u_axis = v_axis x normal`, so
+/// (u, v, normal) is right-handed and u grows to the right as the scanner sees the face. The face
+/// spans `u in [0, width]`, `v in [0, height]`; v = 0 is the print bed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Face {
+    pub origin: [f64; 3],
+    pub u_axis: [f64; 3],
+    pub v_axis: [f64; 3],
+    /// Outward unit normal (from the material towards the scanner).
+    pub normal: [f64; 3],
+    pub width: f64,
+    pub height: f64,
+}
+
+impl Face {
+    /// Face coordinates (u, v, w) of a design-frame point; w is the height above the face plane
+    /// along the outward normal.
+    pub fn to_face(&self, p: &Point3<f64>) -> [f64; 3] {
+        let d = p - Point3::from(self.origin);
+        [d.dot(&Vector3::from(self.u_axis)), d.dot(&Vector3::from(self.v_axis)), d.dot(&Vector3::from(self.normal))]
+    }
+
+    /// Design-frame point of face coordinates (u, v) on the face plane.
+    pub fn to_design(&self, u: f64, v: f64) -> Point3<f64> {
+        Point3::from(self.origin) + Vector3::from(self.u_axis) * u + Vector3::from(self.v_axis) * v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn face_round_trip() {
+        let face = Face {
+            origin: [1.0, 2.0, 0.0],
+            u_axis: [1.0, 0.0, 0.0],
+            v_axis: [0.0, 0.0, 1.0],
+            normal: [0.0, -1.0, 0.0],
+            width: 0.43,
+            height: 1.685,
+        };
+        let p = face.to_design(0.2, 0.5) + Vector3::new(0.0, -0.01, 0.0);
+        let [u, v, w] = face.to_face(&p);
+        assert!((u - 0.2).abs() < 1e-12 && (v - 0.5).abs() < 1e-12 && (w - 0.01).abs() < 1e-12);
+    }
+
+    #[test]
+    fn tf_quaternion_order_is_xyzw() {
+        // 90 degrees about z: x axis goes to y.
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        let pose = pose_from_tf([0.0, 0.0, 1.0], [0.0, 0.0, s, s]);
+        let p = pose * Point3::new(1.0, 0.0, 0.0);
+        assert!((p - Point3::new(0.0, 1.0, 1.0)).norm() < 1e-12);
+    }
+}

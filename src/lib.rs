@@ -1,0 +1,26 @@
+//! filament-qc: filament extraction and print-quality inspection of shotcrete 3D-printed walls
+//! from terrestrial laser scans.
+//!
+//! The crate is a functional core with thin shells: [`pipeline`] is pure (no ROS, no files, no
+//! async) and turns a scan, a design model and a print plan into filaments and a quality
+//! report; [`replay`], [`sim`] and the binary are adapters that feed it and write its results.
+
+pub mod cloud;
+pub mod config;
+pub mod design;
+pub mod error;
+pub mod eval;
+pub mod geometry;
+pub mod msgs;
+pub mod pipeline;
+pub mod plan;
+pub mod replay;
+pub mod report;
+pub mod sim;
+
+pub use config::Config;
+pub use design::DesignModel;
+pub use error::{CloudError, ConfigError, DesignError, PipelineError, RecordingError};
+pub use geometry::Face;
+pub use pipeline::{process_scan, ScanInput, ScanResult};
+pub use plan::PrintPlan;

@@ -1,0 +1,102 @@
+//! The pure pipeline: scan -> face points (C2M) -> deviation map -> smoothed map -> edge map ->
+//! interlayer lines -> filaments. Every stage is a function of its inputs and the [`Config`];
+//! nothing here knows about ROS, MCAP, files or threads other than rayon's.
+
+pub mod c2m;
+pub mod denoise;
+pub mod edges;
+pub mod filaments;
+pub mod lines;
+pub mod raster;
+
+use crate::config::Config;
+use crate::design::DesignModel;
+use crate::error::PipelineError;
+use crate::geometry::{Face, Pose};
+use crate::plan::PrintPlan;
+use std::time::{Duration, Instant};
+
+pub use c2m::{C2mStats, FacePoints};
+pub use filaments::Filament;
+pub use lines::InterlayerLine;
+pub use raster::{DeviationImage, DeviationMap, Sampling};
+
+/// One scan as the pipeline needs it: points in the scanner frame and where the scanner stood.
+#[derive(Clone, Copy, Debug)]
+pub struct ScanInput<'a> {
+    pub points: &'a [[f32; 3]],
+    pub scanner_to_design: Pose,
+}
+
+/// Everything a scan produced, stage by stage, so shells can publish or draw any of it.
+#[derive(Clone, Debug)]
+pub struct ScanResult {
+    pub face: Face,
+    pub c2m: C2mStats,
+    pub map: DeviationMap,
+    pub smoothed: DeviationImage,
+    pub edges: image::GrayImage,
+    pub lines: Vec<InterlayerLine>,
+    pub filaments: Vec<Filament>,
+    /// Top of the printed material on the face (v, metres).
+    pub material_top: f64,
+    /// Wall-clock time per stage: diagnostics only, never part of results.
+    pub timings: Vec<(&'static str, Duration)>,
+    /// Conditions a person should know about (sparse sampling, lines not found...).
+    pub warnings: Vec<String>,
+}
+
+/// Runs the whole pipeline on one scan.
+pub fn process_scan(
+    scan: ScanInput<'_>,
+    design: &DesignModel,
+    plan: &PrintPlan,
+    config: &Config,
+) -> Result<ScanResult, PipelineError> {
+    let mut timings = Vec::new();
+    let mut warnings = Vec::new();
+    let mut clock = Instant::now();
+    let mut lap = |name: &'static str, timings: &mut Vec<(&'static str, Duration)>| {
+        let now = Instant::now();
+        timings.push((name, now - clock));
+        clock = now;
+    };
+
+    if plan.layer_count() == 0 {
+        return Err(PipelineError::EmptyPlan);
+    }
+    let scanner = scan.scanner_to_design.translation.vector;
+    let face = design.scanned_face([scanner.x, scanner.y, scanner.z]).map_err(|_| PipelineError::TooFewFacePoints {
+        kept: 0,
+        total: scan.points.len(),
+        max_distance_mm: config.c2m.max_distance * 1e3,
+    })?;
+    let (points, c2m) = c2m::face_points(scan.points, &scan.scanner_to_design, design, &face, &config.c2m)?;
+    lap("c2m", &mut timings);
+
+    let map = raster::rasterize(&points, &face, &config.raster)?;
+    if !map.sampling.sufficient {
+        warnings.push(map.sampling.describe());
+    }
+    let material_top = map.material_top.ok_or(PipelineError::NoMaterial)?;
+    lap("raster", &mut timings);
+
+    let smoothed = denoise::bilateral(
+        &map.image,
+        (config.denoise.sigma_space / map.pixel_size) as f32,
+        config.denoise.sigma_range as f32,
+    );
+    lap("denoise", &mut timings);
+
+    let canny = edges::canny(&smoothed, map.pixel_size, config.edges.canny_low, config.edges.canny_high);
+    let edges = edges::open_horizontal(&canny, config.edges.opening_length);
+    lap("edges", &mut timings);
+
+    let lines = lines::paper_interlayers(&edges, &map, plan, material_top, &config.lines, &mut warnings);
+    lap("lines", &mut timings);
+
+    let filaments = filaments::between_lines(&lines, &map, material_top, face.width);
+    lap("filaments", &mut timings);
+
+    Ok(ScanResult { face, c2m, map, smoothed, edges, lines, filaments, material_top, timings, warnings })
+}

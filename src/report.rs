@@ -1,0 +1,72 @@
+//! The `filaments.json` document (schema `filament-qc/filaments/v1`). Ground-truth labels use
+//! the same document, so evaluation reads detections and labels with one parser.
+
+use crate::geometry::Face;
+use serde::{Deserialize, Serialize};
+
+pub const FILAMENTS_SCHEMA: &str = "filament-qc/filaments/v1";
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FilamentsDocument {
+    pub schema: String,
+    pub scans: Vec<ScanFilaments>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ScanFilaments {
+    /// Header stamp of the scan: sec * 1e9 + nanosec.
+    pub stamp_ns: i64,
+    pub frame_id: String,
+    pub face: FaceFrame,
+    pub filaments: Vec<FilamentRecord>,
+}
+
+/// Places face coordinates in the design frame: (u, v) -> origin + u * u_axis + v * v_axis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FaceFrame {
+    pub origin: [f64; 3],
+    pub u_axis: [f64; 3],
+    pub v_axis: [f64; 3],
+    /// Face extent in metres (u, v); optional for labels made elsewhere.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size: Option<[f64; 2]>,
+}
+
+impl From<&Face> for FaceFrame {
+    fn from(f: &Face) -> Self {
+        Self { origin: f.origin, u_axis: f.u_axis, v_axis: f.v_axis, size: Some([f.width, f.height]) }
+    }
+}
+
+/// One filament: the region between its lower and upper boundary polylines ([u, v] metres, u
+/// increasing). Measures are optional so that label files need only the geometry.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FilamentRecord {
+    pub index: u32,
+    pub lower: Vec<[f64; 2]>,
+    pub upper: Vec<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub measures: Option<FilamentMeasures>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FilamentMeasures {
+    /// Mean of (lower + upper) / 2 along u, metres above the bed.
+    pub mean_height: f64,
+    /// Mean of upper - lower along u.
+    pub mean_thickness: f64,
+    pub min_thickness: f64,
+    pub max_thickness: f64,
+    /// C2M deviation inside the filament (metres, positive = outside the design).
+    pub deviation_mean: f64,
+    pub deviation_min: f64,
+    pub deviation_max: f64,
+    /// Fraction of the filament's pixels that were measured (not hole-filled).
+    pub coverage: f64,
+}
+
+impl FilamentsDocument {
+    pub fn new(scans: Vec<ScanFilaments>) -> Self {
+        Self { schema: FILAMENTS_SCHEMA.to_string(), scans }
+    }
+}
