@@ -73,3 +73,38 @@ mod tests {
         assert!((p - Point3::new(0.0, 1.0, 1.0)).norm() < 1e-12);
     }
 }
+
+/// The v of a polyline ([u, v] points, u increasing) at `u`, linear between points and held
+/// constant beyond its ends. NaN for an empty polyline.
+pub fn polyline_at(polyline: &[[f64; 2]], u: f64) -> f64 {
+    let (Some(first), Some(last)) = (polyline.first(), polyline.last()) else {
+        return f64::NAN;
+    };
+    if u <= first[0] {
+        return first[1];
+    }
+    if u >= last[0] {
+        return last[1];
+    }
+    let i = polyline.partition_point(|p| p[0] <= u).clamp(1, polyline.len() - 1);
+    let ([u0, v0], [u1, v1]) = (polyline[i - 1], polyline[i]);
+    if u1 - u0 <= f64::EPSILON {
+        return v1;
+    }
+    v0 + (v1 - v0) * (u - u0) / (u1 - u0)
+}
+
+#[cfg(test)]
+mod polyline_tests {
+    use super::polyline_at;
+
+    #[test]
+    fn interpolates_and_clamps() {
+        let p = [[0.0, 1.0], [1.0, 3.0], [2.0, 3.0]];
+        assert_eq!(polyline_at(&p, -1.0), 1.0);
+        assert_eq!(polyline_at(&p, 0.5), 2.0);
+        assert_eq!(polyline_at(&p, 1.5), 3.0);
+        assert_eq!(polyline_at(&p, 9.0), 3.0);
+        assert!(polyline_at(&[], 0.0).is_nan());
+    }
+}

@@ -1,5 +1,7 @@
-//! Filaments: the regions between consecutive interlayer lines, with per-filament measures.
+//! Filaments: the regions between consecutive interlayer lines (the bed below the first, the top
+//! of the printed material above the last), numbered bottom to top, with per-filament measures.
 
+use crate::geometry::polyline_at;
 use crate::pipeline::lines::InterlayerLine;
 use crate::pipeline::raster::DeviationMap;
 use crate::report::FilamentMeasures;
@@ -13,7 +15,93 @@ pub struct Filament {
     pub measures: FilamentMeasures,
 }
 
+/// Top-of-material polylines are medians over bins of this width.
+const TOP_STEP: f64 = 0.005;
+
 pub fn between_lines(lines: &[InterlayerLine], map: &DeviationMap, material_top: f64, width: f64) -> Vec<Filament> {
-    let _ = (lines, map, material_top, width);
-    unimplemented!("filaments")
+    let mut boundaries: Vec<Vec<[f64; 2]>> = vec![vec![[0.0, 0.0], [width, 0.0]]];
+    boundaries.extend(lines.iter().map(|l| l.polyline.clone()));
+    boundaries.push(material_top_polyline(map, material_top, width));
+    boundaries
+        .windows(2)
+        .enumerate()
+        .map(|(i, pair)| {
+            let lower = pair[0].clone();
+            // A boundary never dips below the one beneath it: filaments do not overlap.
+            let upper: Vec<[f64; 2]> =
+                pair[1].iter().map(|&[u, v]| [u, v.max(polyline_at(&lower, u))]).collect();
+            let measures = measure(map, &lower, &upper);
+            Filament { index: i as u32 + 1, lower, upper, measures }
+        })
+        .collect()
+}
+
+/// The top of the material per bin of u: the v of the top edge of the highest known pixel,
+/// median over the bin's columns; `material_top` where a bin has no data.
+pub fn material_top_polyline(map: &DeviationMap, material_top: f64, width: f64) -> Vec<[f64; 2]> {
+    let (w, h) = map.image.dimensions();
+    let column_top: Vec<Option<f64>> = (0..w)
+        .map(|x| (0..h).find(|&y| map.image.get_pixel(x, y).0[0].is_finite()).map(|y| map.v_of(y as f64) + 0.5 * map.pixel_size))
+        .collect();
+    let per_bin = ((TOP_STEP / map.pixel_size).round() as usize).max(1);
+    let mut polyline = Vec::new();
+    for (b, chunk) in column_top.chunks(per_bin).enumerate() {
+        let mut tops: Vec<f64> = chunk.iter().flatten().copied().collect();
+        let v = if tops.is_empty() {
+            material_top
+        } else {
+            let mid = tops.len() / 2;
+            tops.select_nth_unstable_by(mid, f64::total_cmp);
+            tops[mid].min(material_top + map.pixel_size)
+        };
+        let u = ((b * per_bin) as f64 + 0.5 * chunk.len() as f64) * map.pixel_size;
+        polyline.push([u.min(width), v]);
+    }
+    if let (Some(&[_, v0]), Some(&[_, v1])) = (polyline.first(), polyline.last()) {
+        polyline.insert(0, [0.0, v0]);
+        polyline.push([width, v1]);
+    }
+    polyline
+}
+
+fn measure(map: &DeviationMap, lower: &[[f64; 2]], upper: &[[f64; 2]]) -> FilamentMeasures {
+    let (w, _) = map.image.dimensions();
+    let mut thickness = Vec::with_capacity(w as usize);
+    let mut centre_sum = 0.0;
+    let (mut dev_sum, mut dev_n, mut dev_min, mut dev_max) = (0.0, 0usize, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut pixels, mut measured) = (0usize, 0usize);
+    for x in 0..w {
+        let u = map.u_of(x as f64);
+        let (lo, hi) = (polyline_at(lower, u), polyline_at(upper, u));
+        thickness.push(hi - lo);
+        centre_sum += 0.5 * (lo + hi);
+        let y_top = map.y_of(hi).ceil().max(0.0) as u32;
+        let y_bottom = (map.y_of(lo).floor().max(-1.0) as i64).min(map.image.height() as i64 - 1);
+        for y in y_top as i64..=y_bottom {
+            let y = y as u32;
+            pixels += 1;
+            if map.measured.get_pixel(x, y).0[0] != 0 {
+                measured += 1;
+            }
+            let d = map.image.get_pixel(x, y).0[0] as f64;
+            if d.is_finite() {
+                dev_sum += d;
+                dev_n += 1;
+                dev_min = dev_min.min(d);
+                dev_max = dev_max.max(d);
+            }
+        }
+    }
+    let n = thickness.len().max(1) as f64;
+    let finite_or_zero = |x: f64| if x.is_finite() { x } else { 0.0 };
+    FilamentMeasures {
+        mean_height: centre_sum / n,
+        mean_thickness: thickness.iter().sum::<f64>() / n,
+        min_thickness: finite_or_zero(thickness.iter().copied().fold(f64::INFINITY, f64::min)),
+        max_thickness: finite_or_zero(thickness.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
+        deviation_mean: if dev_n > 0 { dev_sum / dev_n as f64 } else { 0.0 },
+        deviation_min: finite_or_zero(dev_min),
+        deviation_max: finite_or_zero(dev_max),
+        coverage: if pixels > 0 { measured as f64 / pixels as f64 } else { 0.0 },
+    }
 }

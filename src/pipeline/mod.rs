@@ -7,6 +7,7 @@ pub mod denoise;
 pub mod edges;
 pub mod filaments;
 pub mod lines;
+pub mod msac;
 pub mod raster;
 
 use crate::config::Config;
