@@ -84,3 +84,19 @@ pub enum RecordingError {
     #[error("message on {topic} at log time {log_time} is not a valid {type_name}: {reason}")]
     BadMessage { topic: String, log_time: u64, type_name: &'static str, reason: String },
 }
+
+/// Why a replay could not run at all. Problems with single messages or scans are not errors:
+/// they are counted in the replay report and the rest is processed.
+#[derive(Debug, Error)]
+pub enum ReplayError {
+    #[error(transparent)]
+    Recording(#[from] RecordingError),
+    #[error(transparent)]
+    Design(#[from] DesignError),
+    #[error(transparent)]
+    Pipeline(#[from] PipelineError),
+    #[error("no design model: pass --design or set design.path in the params file")]
+    NoDesign,
+    #[error("cannot write {path}: {source}")]
+    Write { path: String, source: std::io::Error },
+}

@@ -1,1 +1,135 @@
-fn main() {}
+//! The filament-qc command line: thin adapters over the library.
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand};
+use filament_qc::config::Config;
+use filament_qc::replay::{self, ReplayOptions};
+use std::path::{Path, PathBuf};
+
+mod cli_eval;
+mod cli_sim;
+
+const DEFAULT_PARAMS: &str = "launch-config/filament_qc.yaml";
+const NODE_NAME: &str = "filament_qc";
+
+#[derive(Parser)]
+#[command(name = "filament-qc", version, about = "Filament extraction from TLS scans of shotcrete 3D-printed walls")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Process every scan of an MCAP recording: filaments.json and deviation-map PNGs.
+    Replay(ReplayArgs),
+    /// Generate a synthetic wall and TLS scans with ground truth as a recording.
+    Simulate(cli_sim::SimulateArgs),
+    /// Score detections (filaments.json) against labels (ground-truth JSON or CVAT XML).
+    Evaluate(cli_eval::EvaluateArgs),
+}
+
+#[derive(clap::Args)]
+struct ReplayArgs {
+    /// Recording (MCAP, as rosbag2 writes it).
+    #[arg(default_value = "recordings/demo.mcap")]
+    recording: PathBuf,
+    /// Design model (STL, OBJ or PLY, metres, design frame). Default: design.path of the params,
+    /// else the recording's `<name>_design.stl` beside it.
+    #[arg(long)]
+    design: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    #[command(flatten)]
+    params: ParamsArgs,
+}
+
+#[derive(clap::Args)]
+pub struct ParamsArgs {
+    /// ROS 2 params file (the live node's); default launch-config/filament_qc.yaml if present.
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// Parameter override, as `--ros-args -p`: NAME:=VALUE (repeatable).
+    #[arg(short = 'p', long = "param", value_name = "NAME:=VALUE")]
+    overrides: Vec<String>,
+}
+
+impl ParamsArgs {
+    pub fn load(&self) -> Result<Config> {
+        let path = match &self.params {
+            Some(p) => Some(p.clone()),
+            None => Some(PathBuf::from(DEFAULT_PARAMS)).filter(|p| p.exists()),
+        };
+        let base = match path {
+            Some(p) => {
+                let text = std::fs::read_to_string(&p).with_context(|| format!("cannot read params file {}", p.display()))?;
+                Config::from_ros_params_yaml(&text, &p.display().to_string(), NODE_NAME)?
+            }
+            None => Config::default(),
+        };
+        Ok(base.with_overrides(&self.overrides)?)
+    }
+}
+
+fn default_design(recording: &Path) -> Option<PathBuf> {
+    let stem = recording.file_stem()?.to_string_lossy().to_string();
+    let candidate = recording.with_file_name(format!("{stem}_design.stl"));
+    candidate.exists().then_some(candidate)
+}
+
+fn run_replay(args: &ReplayArgs) -> Result<()> {
+    let config = args.params.load()?;
+    let design = args.design.clone().or_else(|| {
+        if config.design.path.is_empty() {
+            default_design(&args.recording)
+        } else {
+            None
+        }
+    });
+    let options = ReplayOptions { recording: args.recording.clone(), design, out: args.out.clone(), config };
+    let report = replay::run(&options)?;
+    for scan in &report.document.scans {
+        println!("scan stamp {} ({} filaments):", scan.stamp_ns, scan.filaments.len());
+        print!("{}", filament_qc::report::filament_table(scan));
+    }
+    for path in &report.written {
+        println!("wrote {}", path.display());
+    }
+    if let Some(t) = &report.truncated {
+        eprintln!("warning: recording is truncated: {t}");
+    }
+    if !report.skipped.is_empty() || !report.failed.is_empty() {
+        eprintln!(
+            "warning: {} message(s) skipped, {} scan(s) not processed (see log above)",
+            report.skipped.len(),
+            report.failed.len()
+        );
+    }
+    if report.document.scans.is_empty() {
+        bail!("no scan of {} could be processed", args.recording.display());
+    }
+    Ok(())
+}
+
+fn main() -> std::process::ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    let outcome = match &cli.command {
+        Command::Replay(args) => run_replay(args),
+        Command::Simulate(args) => cli_sim::run(args),
+        Command::Evaluate(args) => cli_eval::run(args),
+    };
+    match outcome {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -70,3 +70,56 @@ impl FilamentsDocument {
         Self { schema: FILAMENTS_SCHEMA.to_string(), scans }
     }
 }
+
+impl FilamentRecord {
+    pub fn from_filament(f: &crate::pipeline::Filament) -> Self {
+        Self { index: f.index, lower: f.lower.clone(), upper: f.upper.clone(), measures: Some(f.measures.clone()) }
+    }
+}
+
+impl ScanFilaments {
+    /// The filaments of one processed scan, in the design frame `frame_id`.
+    pub fn from_result(stamp_ns: i64, frame_id: &str, result: &crate::pipeline::ScanResult) -> Self {
+        Self {
+            stamp_ns,
+            frame_id: frame_id.to_string(),
+            face: FaceFrame::from(&result.face),
+            filaments: result.filaments.iter().map(FilamentRecord::from_filament).collect(),
+        }
+    }
+}
+
+/// A fixed-width text table of a scan's filaments, for people at a terminal.
+pub fn filament_table(scan: &ScanFilaments) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{:>3} {:>9} {:>27} {:>27} {:>6}",
+        "#", "centre", "thickness mean/min/max", "deviation mean/min/max", "cover"
+    );
+    let _ = writeln!(out, "{:>3} {:>9} {:>27} {:>27} {:>6}", "", "mm", "mm", "mm", "%");
+    for f in &scan.filaments {
+        match &f.measures {
+            Some(m) => {
+                let _ = writeln!(
+                    out,
+                    "{:>3} {:>9.1} {:>9.1}{:>9.1}{:>9.1} {:>9.1}{:>9.1}{:>9.1} {:>6.0}",
+                    f.index,
+                    m.mean_height * 1e3,
+                    m.mean_thickness * 1e3,
+                    m.min_thickness * 1e3,
+                    m.max_thickness * 1e3,
+                    m.deviation_mean * 1e3,
+                    m.deviation_min * 1e3,
+                    m.deviation_max * 1e3,
+                    m.coverage * 100.0
+                );
+            }
+            None => {
+                let _ = writeln!(out, "{:>3} (no measures)", f.index);
+            }
+        }
+    }
+    out
+}
