@@ -9,8 +9,8 @@ use serde::Serialize;
 /// vectors stay cheap.
 pub const MAX_GRID_SIDE: u64 = 100_000;
 
-/// Square cells over the face. Column i has its centre at u = origin[0] + (i + 0.5) * cell,
-/// row j at v = origin[1] + (j + 0.5) * cell (row 0 at the bottom, unlike the deviation map:
+/// Square cells over the face. Column i has its centre at `u = origin[0] + (i + 0.5) * cell`,
+/// row j at `v = origin[1] + (j + 0.5) * cell` (row 0 at the bottom, unlike the deviation map:
 /// nothing here is an image).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Grid {
