@@ -78,7 +78,7 @@ fn read_image(
     };
     let (name, width, height) = (attr("name")?.to_string(), size("width")?, size("height")?);
 
-    let mut found: Vec<(Option<u32>, Vec<[f64; 2]>)> = Vec::new();
+    let (mut polygons, mut indices) = (Vec::new(), Vec::new());
     for polygon in image.children().filter(|n| n.has_tag_name("polygon")) {
         let line = line_of(doc, polygon);
         let points = polygon.attribute("points").ok_or(EvalError::MissingAttribute {
@@ -90,25 +90,25 @@ fn read_image(
             .into_iter()
             .map(|[x, y]| [x * pixel_size, (f64::from(height) - y) * pixel_size])
             .collect();
-        found.push((polygon_index(polygon, line)?, ring));
+        indices.push(polygon_index(polygon, line)?);
+        polygons.push(FilamentPolygon { index: 0, ring });
     }
 
-    let mut used: Vec<u32> = found.iter().filter_map(|(i, _)| *i).collect();
-    let mut unindexed: Vec<usize> = (0..found.len()).filter(|k| found[*k].0.is_none()).collect();
-    let mean_v = |k: &usize| found[*k].1.iter().map(|p| p[1]).sum::<f64>() / found[*k].1.len().max(1) as f64;
-    unindexed.sort_by(|a, b| mean_v(a).total_cmp(&mean_v(b)));
+    let mut used: Vec<u32> = indices.iter().flatten().copied().collect();
+    let mut unindexed: Vec<usize> = (0..polygons.len()).filter(|k| indices[*k].is_none()).collect();
+    unindexed.sort_by(|a, b| polygons[*a].mean_v().total_cmp(&polygons[*b].mean_v()));
     let mut next = 1u32;
     for k in unindexed {
         while used.contains(&next) {
             next += 1;
         }
-        found[k].0 = Some(next);
+        indices[k] = Some(next);
         used.push(next);
     }
-
-    let polygons: Vec<FilamentPolygon> =
-        found.into_iter().map(|(index, ring)| FilamentPolygon { index: index.unwrap_or(0), ring }).collect();
-    polygons.iter().try_for_each(FilamentPolygon::validate)?;
+    for (polygon, index) in polygons.iter_mut().zip(indices) {
+        polygon.index = index.unwrap_or(0);
+        polygon.validate()?;
+    }
     let size = Some([f64::from(width) * pixel_size, f64::from(height) * pixel_size]);
     Ok(LabelledImage { name, width, height, labels: PolygonSet { size, polygons } })
 }
