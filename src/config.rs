@@ -30,7 +30,7 @@ pub struct Config {
     pub lines: LinesConfig,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DesignConfig {
     /// Design mesh (STL, OBJ or PLY, metres, in the design frame). Empty: given on the command line.
@@ -119,12 +119,6 @@ impl Default for Config {
             edges: EdgesConfig::default(),
             lines: LinesConfig::default(),
         }
-    }
-}
-
-impl Default for DesignConfig {
-    fn default() -> Self {
-        Self { path: String::new() }
     }
 }
 

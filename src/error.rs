@@ -99,6 +99,7 @@ pub enum ReplayError {
     NoDesign,
     #[error("cannot write {path}: {source}")]
     Write { path: String, source: std::io::Error },
+}
 
 /// Labels, detections or a CVAT annotation file that cannot be evaluated.
 #[derive(Debug, Error, PartialEq)]
