@@ -1,4 +1,14 @@
 //! Serde mirrors of the ROS 2 messages we read and write, in field order of their `.msg`
-//! definitions, plus CDR encapsulation and the `ros2msg` schema texts for MCAP.
+//! definitions (CDR is positional), plus CDR encapsulation and the `ros2msg` schema texts for MCAP.
 
+pub mod builtin_interfaces;
+pub mod cdr;
+pub mod geometry_msgs;
+pub mod nav_msgs;
+pub mod schemas;
 pub mod sensor_msgs;
+pub mod std_msgs;
+pub mod tf2_msgs;
+
+#[cfg(test)]
+mod field_order_tests;

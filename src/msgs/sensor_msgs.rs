@@ -1,6 +1,68 @@
-//! sensor_msgs.
+//! sensor_msgs: point clouds (the scans) and images (the deviation maps we publish).
 
+use super::std_msgs::Header;
 use serde::{Deserialize, Serialize};
 
+/// `sensor_msgs/msg/PointField`: one channel of a point's binary layout.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PointField {
+    pub name: String,
+    pub offset: u32,
+    pub datatype: u8,
+    pub count: u32,
+}
+
+impl PointField {
+    pub const INT8: u8 = 1;
+    pub const UINT8: u8 = 2;
+    pub const INT16: u8 = 3;
+    pub const UINT16: u8 = 4;
+    pub const INT32: u8 = 5;
+    pub const UINT32: u8 = 6;
+    pub const FLOAT32: u8 = 7;
+    pub const FLOAT64: u8 = 8;
+
+    pub fn new(name: impl Into<String>, offset: u32, datatype: u8, count: u32) -> Self {
+        Self { name: name.into(), offset, datatype, count }
+    }
+
+    /// Bytes of one element of a datatype; `None` for values outside 1..=8.
+    pub fn datatype_size(datatype: u8) -> Option<u32> {
+        match datatype {
+            Self::INT8 | Self::UINT8 => Some(1),
+            Self::INT16 | Self::UINT16 => Some(2),
+            Self::INT32 | Self::UINT32 | Self::FLOAT32 => Some(4),
+            Self::FLOAT64 => Some(8),
+            _ => None,
+        }
+    }
+}
+
+/// `sensor_msgs/msg/PointCloud2`. `data` goes through serde_bytes so CDR reads it as one block
+/// instead of element by element.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct PointCloud2 {}
+pub struct PointCloud2 {
+    pub header: Header,
+    pub height: u32,
+    pub width: u32,
+    pub fields: Vec<PointField>,
+    pub is_bigendian: bool,
+    pub point_step: u32,
+    pub row_step: u32,
+    #[serde(with = "serde_bytes")]
+    pub data: Vec<u8>,
+    pub is_dense: bool,
+}
+
+/// `sensor_msgs/msg/Image`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Image {
+    pub header: Header,
+    pub height: u32,
+    pub width: u32,
+    pub encoding: String,
+    pub is_bigendian: u8,
+    pub step: u32,
+    #[serde(with = "serde_bytes")]
+    pub data: Vec<u8>,
+}
