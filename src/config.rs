@@ -14,6 +14,8 @@ use serde::{Deserialize, Serialize};
 pub enum Method {
     /// Mawas et al. 2023: Canny edges, 1x3 opening, MSAC lines in fixed windows of the layer height.
     Paper,
+    /// Troughs of vertical deviation profiles, adaptive windows, tracked across the width.
+    Profile,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -28,6 +30,7 @@ pub struct Config {
     pub denoise: DenoiseConfig,
     pub edges: EdgesConfig,
     pub lines: LinesConfig,
+    pub profile: ProfileConfig,
 }
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -106,6 +109,44 @@ pub struct LinesConfig {
     pub min_inlier_fraction: f64,
 }
 
+/// The profile (adaptive) interlayer detector.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ProfileConfig {
+    /// Width of the column bands whose median profiles are tracked across the wall.
+    pub band_width: f64,
+    /// Half-widths at which the trough operator compares a row with its neighbours.
+    pub groove_scales: Vec<f64>,
+    /// Bands this close to the wall ends (where material bulks) stay out of the global profile.
+    pub end_margin: f64,
+    /// Search window for the next boundary: +-this fraction of the planned layer height
+    /// around one layer above the previous boundary.
+    pub search: f64,
+    /// Gaussian prior on that prediction, as a fraction of the layer height.
+    pub prior_sigma: f64,
+    /// Tracking window across the width: +-this fraction of the layer height.
+    pub track: f64,
+    /// Trough depth (metres) below which a groove counts as not seen.
+    pub min_strength: f64,
+    /// Tracking smoothness: penalty per squared pixel step between bands, relative to strength.
+    pub smoothness: f64,
+}
+
+impl Default for ProfileConfig {
+    fn default() -> Self {
+        Self {
+            band_width: 0.005,
+            groove_scales: vec![0.002, 0.004, 0.008, 0.016],
+            end_margin: 0.06,
+            search: 0.45,
+            prior_sigma: 0.3,
+            track: 0.3,
+            min_strength: 0.0005,
+            smoothness: 0.05,
+        }
+    }
+}
+
 impl Default for Config {
     fn default() -> Self {
         Self {
@@ -118,6 +159,7 @@ impl Default for Config {
             denoise: DenoiseConfig::default(),
             edges: EdgesConfig::default(),
             lines: LinesConfig::default(),
+            profile: ProfileConfig::default(),
         }
     }
 }

@@ -8,6 +8,7 @@ pub mod edges;
 pub mod filaments;
 pub mod lines;
 pub mod msac;
+pub mod profile;
 pub mod raster;
 
 use crate::config::Config;
