@@ -28,6 +28,9 @@ pub struct BoundaryReport {
     pub p95_mm: Option<f64>,
     pub max_mm: Option<f64>,
     pub boundaries: Vec<BoundaryStat>,
+    /// Every column sample (mm, sorted), so that reports over several scans can pool them.
+    #[serde(skip)]
+    pub samples_mm: Vec<f64>,
 }
 
 /// Tops of one polygon per grid column (`None` outside it) and its filament index.
@@ -74,6 +77,7 @@ pub fn boundary_errors(labels: &[Edge<'_>], detections: &[Edge<'_>], matched: &[
         p95_mm: quantile_sorted(&all, 0.95),
         max_mm: all.last().copied(),
         boundaries,
+        samples_mm: all,
     }
 }
 

@@ -11,7 +11,7 @@ pub mod msac;
 pub mod profile;
 pub mod raster;
 
-use crate::config::Config;
+use crate::config::{Config, Method};
 use crate::design::DesignModel;
 use crate::error::PipelineError;
 use crate::geometry::{Face, Pose};
@@ -37,8 +37,11 @@ pub struct ScanResult {
     pub c2m: C2mStats,
     pub map: DeviationMap,
     pub smoothed: DeviationImage,
-    pub edges: image::GrayImage,
+    /// The opened Canny edge map (paper method only).
+    pub edges: Option<image::GrayImage>,
     pub lines: Vec<InterlayerLine>,
+    /// Per line, the spans of u where its groove was not seen and the line was bridged.
+    pub bridged: Vec<Vec<[f64; 2]>>,
     pub filaments: Vec<Filament>,
     /// Top of the printed material on the face (v, metres).
     pub material_top: f64,
@@ -90,15 +93,26 @@ pub fn process_scan(
     );
     lap("denoise", &mut timings);
 
-    let canny = edges::canny(&smoothed, map.pixel_size, config.edges.canny_low, config.edges.canny_high);
-    let edges = edges::open_horizontal(&canny, config.edges.opening_length);
-    lap("edges", &mut timings);
-
-    let lines = lines::paper_interlayers(&edges, &map, plan, material_top, &config.lines, &mut warnings);
+    let (edges, lines, bridged) = match config.method {
+        Method::Paper => {
+            let canny = edges::canny(&smoothed, map.pixel_size, config.edges.canny_low, config.edges.canny_high);
+            let edges = edges::open_horizontal(&canny, config.edges.opening_length);
+            lap("edges", &mut timings);
+            let lines = lines::paper_interlayers(&edges, &map, plan, material_top, &config.lines, &mut warnings);
+            let bridged = vec![Vec::new(); lines.len()];
+            (Some(edges), lines, bridged)
+        }
+        Method::Profile => {
+            let found =
+                profile::profile_interlayers(&smoothed, map.pixel_size, plan, material_top, &config.profile, &mut warnings);
+            let (lines, bridged) = found.into_iter().unzip();
+            (None, lines, bridged)
+        }
+    };
     lap("lines", &mut timings);
 
     let filaments = filaments::between_lines(&lines, &map, material_top, face.width);
     lap("filaments", &mut timings);
 
-    Ok(ScanResult { face, c2m, map, smoothed, edges, lines, filaments, material_top, timings, warnings })
+    Ok(ScanResult { face, c2m, map, smoothed, edges, lines, bridged, filaments, material_top, timings, warnings })
 }

@@ -1,0 +1,53 @@
+//! A simulated case as a recording in the print cell's convention (tf_static first, then the
+//! printing path, then the scans), built in memory so tests and the CLI share one encoder.
+
+use crate::cloud::encode_xyzi;
+use crate::config::TopicsConfig;
+use crate::error::RecordingError;
+use crate::msgs::builtin_interfaces::Time;
+use crate::msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped};
+use crate::msgs::nav_msgs::Path;
+use crate::msgs::std_msgs::Header;
+use crate::msgs::tf2_msgs::TFMessage;
+use crate::replay::writer::RecordingWriter;
+use crate::sim::SimCase;
+use std::io::Cursor;
+
+pub const DESIGN_FRAME: &str = "wall";
+pub const SCANNER_FRAME: &str = "scanner";
+
+fn header(stamp_ns: i64, frame_id: &str) -> Header {
+    Header { stamp: Time::from_ns(stamp_ns), frame_id: frame_id.to_string() }
+}
+
+/// The MCAP bytes of a case: the reported (registered) scanner pose on tf_static, the planned
+/// path, and every scan, each logged at its stamp.
+pub fn case_recording(case: &SimCase, topics: &TopicsConfig) -> Result<Vec<u8>, RecordingError> {
+    let t0 = case.scans.first().map_or(0, |s| s.stamp_ns) - 1_000_000_000;
+    let mut writer = RecordingWriter::for_topics(Cursor::new(Vec::new()), topics)?;
+    let tf = TFMessage {
+        transforms: vec![TransformStamped {
+            header: header(t0, DESIGN_FRAME),
+            child_frame_id: SCANNER_FRAME.to_string(),
+            transform: Transform::from_pose(&case.reported_scanner_pose),
+        }],
+    };
+    writer.write_tf(&topics.tf_static, t0 as u64, &tf)?;
+    let poses = case
+        .path
+        .iter()
+        .map(|p| PoseStamped {
+            header: header(t0, DESIGN_FRAME),
+            pose: Pose {
+                position: Point { x: p[0], y: p[1], z: p[2] },
+                orientation: Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 },
+            },
+        })
+        .collect();
+    writer.write_path(&topics.path, t0 as u64 + 1, &Path { header: header(t0, DESIGN_FRAME), poses })?;
+    for scan in &case.scans {
+        let cloud = encode_xyzi(&scan.points, header(scan.stamp_ns, SCANNER_FRAME));
+        writer.write_cloud(&topics.scan, scan.stamp_ns as u64, &cloud)?;
+    }
+    Ok(writer.finish()?.into_inner())
+}
