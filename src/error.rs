@@ -96,4 +96,6 @@ pub enum RecordingError {
     NoTransform { parent: String, child: String, topic: String, seen: String },
     #[error("message on {topic} at log time {log_time} is not a valid {type_name}: {reason}")]
     BadMessage { topic: String, log_time: u64, type_name: &'static str, reason: String },
+    #[error("cannot write recording: {0}")]
+    Write(String),
 }

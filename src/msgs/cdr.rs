@@ -7,7 +7,7 @@
 use crate::error::CdrError;
 use byteorder::{BigEndian, LittleEndian};
 use serde::de::DeserializeOwned;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Encapsulation header of the payloads we write: CDR little endian, no options.
 pub const CDR_LE_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
@@ -15,6 +15,12 @@ pub const CDR_LE_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
 /// Decodes one serialized message. Alignment is counted from the end of the encapsulation
 /// header, as rmw does. Trailing bytes (rmw pads to 4) are ignored.
 pub fn decode<T: DeserializeOwned>(payload: &[u8]) -> Result<T, CdrError> {
+    decode_borrowed(payload)
+}
+
+/// Like [`decode`], for types that borrow from the payload (`&serde_bytes::Bytes` fields), so
+/// that a large blob can be checked without being copied.
+pub fn decode_borrowed<'a, T: Deserialize<'a>>(payload: &'a [u8]) -> Result<T, CdrError> {
     let Some((header, body)) = payload.split_first_chunk::<4>() else {
         return Err(CdrError::TooShort { len: payload.len() });
     };

@@ -134,6 +134,14 @@ pub fn field_names(short_name: &str) -> Option<Vec<&'static str>> {
     Some(names)
 }
 
+/// The schema name (`sensor_msgs/msg/PointCloud2`) of a type defined here, from either its
+/// schema name or its short name (`sensor_msgs/PointCloud2`).
+pub fn canonical_name(name: &str) -> Option<String> {
+    let d = def(&name.replacen("/msg/", "/", 1))?;
+    let (package, type_name) = d.name.split_once('/')?;
+    Some(format!("{package}/msg/{type_name}"))
+}
+
 /// Short names of every type defined here.
 pub fn known_types() -> impl Iterator<Item = &'static str> {
     DEFS.iter().map(|d| d.name)
@@ -184,6 +192,9 @@ mod tests {
         );
         assert!(schema_text(TF_MESSAGE).is_some() && schema_text(IMAGE).is_some());
         assert!(schema_text("std_msgs/msg/String").is_none());
+        assert_eq!(canonical_name("nav_msgs/Path").as_deref(), Some(PATH));
+        assert_eq!(canonical_name(TF_MESSAGE).as_deref(), Some(TF_MESSAGE));
+        assert_eq!(canonical_name("nav_msgs/msg/Odometry"), None);
     }
 
     #[test]

@@ -1,1 +1,4 @@
 //! replay (to be written).
+
+pub mod recording;
+pub mod writer;
