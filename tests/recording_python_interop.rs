@@ -1,0 +1,268 @@
+//! Interop with an independent implementation: recordings we write are decoded by the Python
+//! `mcap` + `mcap-ros2-support` packages, and their re-encoding is read back by our reader.
+//!
+//! Python comes from `FQC_PYTHON` (default `<crate>/.venv/bin/python`). Without it, or without
+//! the packages, the test prints a note and passes, unless `FQC_REQUIRE_INTEROP=1` (CI).
+
+use filament_qc::cloud::encode_xyzi;
+use filament_qc::config::TopicsConfig;
+use filament_qc::msgs::builtin_interfaces::Time;
+use filament_qc::msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Vector3};
+use filament_qc::msgs::nav_msgs::Path;
+use filament_qc::msgs::sensor_msgs::{Image, PointCloud2, PointField};
+use filament_qc::msgs::std_msgs::Header;
+use filament_qc::msgs::tf2_msgs::TFMessage;
+use filament_qc::replay::recording::{scans, summarize, ScanMessage};
+use filament_qc::replay::writer::RecordingWriter;
+use serde_json::Value;
+use std::path::{Path as FsPath, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const SEC: u64 = 1_000_000_000;
+
+fn python() -> Option<PathBuf> {
+    let python = std::env::var_os("FQC_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| FsPath::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python"));
+    let ok = Command::new(&python)
+        .args(["-c", "import mcap, mcap_ros2.decoder, mcap_ros2.writer"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if ok {
+        return Some(python);
+    }
+    let note = format!(
+        "{} cannot import mcap and mcap_ros2 (set FQC_PYTHON or create <crate>/.venv with \
+         `pip install mcap mcap-ros2-support`)",
+        python.display()
+    );
+    assert!(std::env::var("FQC_REQUIRE_INTEROP").as_deref() != Ok("1"), "FQC_REQUIRE_INTEROP=1 but {note}");
+    eprintln!("NOTE: skipping Python interop test: {note}");
+    None
+}
+
+/// Runs a script of tests/python with a time limit, so a stuck interpreter cannot hang CI.
+fn run(python: &FsPath, script: &str, args: &[&FsPath]) -> String {
+    let script = FsPath::new(env!("CARGO_MANIFEST_DIR")).join("tests/python").join(script);
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (out_path, err_path) = (dir.path().join("stdout"), dir.path().join("stderr"));
+    let mut child = Command::new(python)
+        .arg(&script)
+        .args(args)
+        .stdout(std::fs::File::create(&out_path).expect("stdout file"))
+        .stderr(std::fs::File::create(&err_path).expect("stderr file"))
+        .spawn()
+        .expect("spawn python");
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            break status;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("{} did not finish within 120 s", script.display());
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
+    assert!(status.success(), "{} failed ({status}):\n{stderr}", script.display());
+    std::fs::read_to_string(&out_path).expect("stdout")
+}
+
+fn stamp(sec: i32) -> Time {
+    Time { sec, nanosec: 250_000_000 }
+}
+
+fn transform(parent: &str, child: &str, t: [f64; 3], q: [f64; 4], sec: i32) -> TransformStamped {
+    TransformStamped {
+        header: Header::new(stamp(sec), parent),
+        child_frame_id: child.into(),
+        transform: Transform {
+            translation: Vector3 { x: t[0], y: t[1], z: t[2] },
+            rotation: Quaternion { x: q[0], y: q[1], z: q[2], w: q[3] },
+        },
+    }
+}
+
+/// A cloud unlike the common layout: big endian, FLOAT64 z before y, an INT16 x, padding.
+fn odd_cloud() -> PointCloud2 {
+    let (width, height, point_step, row_step) = (3u32, 2u32, 24u32, 80u32);
+    let mut data = vec![0xEEu8; (row_step * height) as usize];
+    for r in 0..height as usize {
+        for c in 0..width as usize {
+            let base = r * row_step as usize + c * point_step as usize;
+            let i = (r * width as usize + c) as f64;
+            data[base..base + 2].copy_from_slice(&(-7i16 + i as i16).to_be_bytes());
+            data[base + 4..base + 12].copy_from_slice(&(0.5 + i).to_be_bytes());
+            data[base + 16..base + 20].copy_from_slice(&(1.25 * i as f32).to_be_bytes());
+        }
+    }
+    PointCloud2 {
+        header: Header::new(stamp(30), "scanner"),
+        height,
+        width,
+        fields: vec![
+            PointField::new("x", 0, PointField::INT16, 1),
+            PointField::new("z", 4, PointField::FLOAT64, 1),
+            PointField::new("y", 16, PointField::FLOAT32, 1),
+        ],
+        is_bigendian: true,
+        point_step,
+        row_step,
+        data,
+        is_dense: true,
+    }
+}
+
+struct Written {
+    transforms: Vec<TransformStamped>,
+    path: Path,
+    clouds: Vec<(u64, PointCloud2)>,
+    image: Image,
+}
+
+fn write_recording(file: &FsPath) -> Written {
+    let topics = TopicsConfig::default();
+    let mut w = RecordingWriter::for_topics(std::fs::File::create(file).expect("create"), &topics).expect("writer");
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    let tf_static = transform("wall", "scanner", [1.5, -4.0, 0.75], [0.0, 0.0, s, s], 1);
+    let tf = transform("wall", "nozzle", [0.2, 0.1, 1.6], [0.0, 0.0, 0.0, 1.0], 5);
+    w.write_tf(&topics.tf_static, SEC, &TFMessage { transforms: vec![tf_static.clone()] }).expect("tf_static");
+    let poses = (0..4)
+        .map(|i| PoseStamped {
+            header: Header::new(stamp(2), "wall"),
+            pose: Pose {
+                position: Point { x: 0.3 * i as f64, y: 0.0, z: 0.0125 + 0.025 * i as f64 },
+                ..Default::default()
+            },
+        })
+        .collect();
+    let path = Path { header: Header::new(stamp(2), "wall"), poses };
+    w.write_path(&topics.path, 2 * SEC, &path).expect("path");
+    let points: Vec<[f32; 4]> =
+        (0..1000).map(|k| [0.001 * k as f32, -0.5, 3.0 + 0.0001 * k as f32, (k % 100) as f32]).collect();
+    let mut clouds = vec![(10 * SEC, encode_xyzi(&points, Header::new(stamp(10), "scanner")))];
+    let mut with_nan = points[..10].to_vec();
+    with_nan[0][1] = f32::NAN;
+    clouds.push((20 * SEC + 7, encode_xyzi(&with_nan, Header::new(stamp(20), "scanner"))));
+    clouds.push((30 * SEC, odd_cloud()));
+    for (log_time, cloud) in &clouds {
+        w.write_cloud(&topics.scan, *log_time, cloud).expect("cloud");
+    }
+    w.write_tf(&topics.tf, 21 * SEC, &TFMessage { transforms: vec![tf.clone()] }).expect("tf");
+    let image = Image {
+        header: Header::new(stamp(40), "wall"),
+        height: 2,
+        width: 3,
+        encoding: "mono8".into(),
+        is_bigendian: 0,
+        step: 3,
+        data: vec![0, 50, 100, 150, 200, 250],
+    };
+    w.write_image("/filament_qc/deviation", 40 * SEC, &image).expect("image");
+    w.finish().expect("finish");
+    Written { transforms: vec![tf_static, tf], path, clouds, image }
+}
+
+fn check_python_view(json: &Value, written: &Written) {
+    assert_eq!(json["profile"], "ros2");
+    let topics = &json["topics"];
+    let expect_topic = |topic: &str, schema: &str, count: u64| {
+        let t = &topics[topic];
+        assert_eq!(t["schema"], schema, "{topic}");
+        assert_eq!(t["count"], count, "{topic}");
+        assert_eq!(t["schema_encoding"], "ros2msg");
+        assert_eq!(t["message_encoding"], "cdr");
+    };
+    expect_topic("/scan", "sensor_msgs/msg/PointCloud2", 3);
+    expect_topic("/tf_static", "tf2_msgs/msg/TFMessage", 1);
+    expect_topic("/tf", "tf2_msgs/msg/TFMessage", 1);
+    expect_topic("/printing_path", "nav_msgs/msg/Path", 1);
+    expect_topic("/filament_qc/deviation", "sensor_msgs/msg/Image", 1);
+    assert!(topics["/tf_static"]["qos"].as_str().is_some_and(|q| q.contains("durability: 1")));
+    assert!(topics["/scan"]["qos"].as_str().is_some_and(|q| q.contains("durability: 2")));
+
+    let clouds = json["clouds"].as_array().expect("clouds");
+    assert_eq!(clouds.len(), written.clouds.len());
+    for (py, (log_time, cloud)) in clouds.iter().zip(&written.clouds) {
+        assert_eq!(py["log_time"], *log_time);
+        assert_eq!(py["stamp_ns"], cloud.header.stamp.to_ns());
+        assert_eq!(py["frame_id"], cloud.header.frame_id.as_str());
+        assert_eq!(
+            (py["width"].as_u64(), py["height"].as_u64()),
+            (Some(cloud.width.into()), Some(cloud.height.into()))
+        );
+        assert_eq!(py["point_step"], cloud.point_step);
+        assert_eq!(py["row_step"], cloud.row_step);
+        assert_eq!(py["is_bigendian"], cloud.is_bigendian);
+        assert_eq!(py["is_dense"], cloud.is_dense);
+        assert_eq!(py["data_len"], cloud.data.len());
+        let fields: Vec<Value> =
+            cloud.fields.iter().map(|f| serde_json::json!([f.name, f.offset, f.datatype, f.count])).collect();
+        assert_eq!(py["fields"], Value::Array(fields));
+    }
+    // First points, decoded by Python's struct module from the fields alone.
+    let first = |i: usize| -> Vec<f64> {
+        clouds[i]["first_point"].as_array().expect("point").iter().map(|v| v.as_f64().unwrap_or(f64::NAN)).collect()
+    };
+    assert_eq!(first(0), [0.0, -0.5, 3.0]);
+    assert_eq!(first(2), [-7.0, 0.0, 0.5]);
+    assert!(clouds[1]["first_point"][1].is_null(), "NaN y of the second cloud's first point");
+
+    let tf = json["tf"].as_array().expect("tf");
+    assert_eq!(tf.len(), 2);
+    for (py, t) in tf.iter().zip(&written.transforms) {
+        assert_eq!(py["parent"], t.header.frame_id.as_str());
+        assert_eq!(py["child"], t.child_frame_id.as_str());
+        assert_eq!(py["stamp_ns"], t.header.stamp.to_ns());
+        let tr = t.transform.translation;
+        assert_eq!(py["translation"], serde_json::json!([tr.x, tr.y, tr.z]));
+        let q = t.transform.rotation;
+        assert_eq!(py["rotation"], serde_json::json!([q.x, q.y, q.z, q.w]));
+    }
+    let path = &json["paths"][0];
+    assert_eq!(path["pose_count"], written.path.poses.len());
+    let z: Vec<f64> = written.path.poses.iter().map(|p| p.pose.position.z).collect();
+    assert_eq!(path["z"], serde_json::json!(z));
+    let image = &json["images"][0];
+    assert_eq!((image["width"].as_u64(), image["height"].as_u64()), (Some(3), Some(2)));
+    assert_eq!(image["encoding"], "mono8");
+    assert_eq!(image["data"], serde_json::json!(written.image.data));
+}
+
+fn read_all(bytes: &[u8]) -> Vec<ScanMessage> {
+    scans(bytes, &TopicsConfig::default()).map(|r| r.expect("scan decodes")).collect()
+}
+
+#[test]
+fn python_reads_what_we_write_and_we_read_what_python_rewrites() {
+    let Some(python) = python() else { return };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let ours = dir.path().join("ours.mcap");
+    let theirs = dir.path().join("rewritten.mcap");
+    let written = write_recording(&ours);
+
+    let json: Value = serde_json::from_str(&run(&python, "check_recording.py", &[&ours])).expect("json");
+    check_python_view(&json, &written);
+
+    run(&python, "rewrite_recording.py", &[&ours, &theirs]);
+    let (a, b) = (std::fs::read(&ours).expect("ours"), std::fs::read(&theirs).expect("theirs"));
+    let topics = TopicsConfig::default();
+    let (sa, sb) = (summarize(&a, &topics).expect("ours"), summarize(&b, &topics).expect("theirs"));
+    assert!(sb.skipped.is_empty() && sb.truncated.is_none(), "{sb:?}");
+    assert_eq!(sb.transforms, sa.transforms);
+    assert_eq!(sb.transforms, written.transforms);
+    assert_eq!(sb.path.as_ref(), Some(&written.path));
+    assert_eq!(sb.scan_count, 3);
+    assert_eq!(sb.topics, sa.topics);
+    let (ra, rb) = (read_all(&a), read_all(&b));
+    assert_eq!(rb.len(), written.clouds.len());
+    for ((ma, mb), (log_time, cloud)) in ra.iter().zip(&rb).zip(&written.clouds) {
+        assert_eq!((mb.log_time, mb.publish_time), (*log_time, *log_time));
+        assert_eq!(&mb.cloud, cloud);
+        assert_eq!(ma, mb);
+    }
+}
