@@ -330,3 +330,28 @@ proptest! {
         prop_assert_eq!(decode_xyz(&fast).expect("decode"), naive_decode(&fast));
     }
 }
+
+proptest! {
+    #[test]
+    fn arbitrary_headers_never_panic(
+        width in 0u32..6,
+        height in 0u32..4,
+        point_step in 0u32..20,
+        row_step in 0u32..80,
+        offsets in proptest::collection::vec(0u32..24, 3),
+        types in proptest::collection::vec(0u8..10, 3),
+        big in any::<bool>(),
+        data in proptest::collection::vec(any::<u8>(), 0..300),
+    ) {
+        let fields = ["x", "y", "z"]
+            .iter()
+            .zip(offsets.iter().zip(&types))
+            .map(|(n, (o, t))| PointField::new(*n, *o, *t, 1))
+            .collect();
+        let cloud = PointCloud2 { height, width, fields, is_bigendian: big, point_step, row_step, data, ..Default::default() };
+        if let Ok(d) = decode_xyz(&cloud) {
+            prop_assert_eq!(d.points.len() + d.non_finite, (width * height) as usize);
+            prop_assert_eq!(d, naive_decode(&cloud));
+        }
+    }
+}
