@@ -96,6 +96,8 @@ pub enum RecordingError {
     NoTransform { parent: String, child: String, topic: String, seen: String },
     #[error("message on {topic} at log time {log_time} is not a valid {type_name}: {reason}")]
     BadMessage { topic: String, log_time: u64, type_name: &'static str, reason: String },
+    #[error("cannot write recording: {0}")]
+    Write(String),
 }
 
 /// Why a replay could not run at all. Problems with single messages or scans are not errors:
