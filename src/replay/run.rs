@@ -114,7 +114,8 @@ pub fn run(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         truncated: summary.truncated.clone(),
         written: Vec::new(),
     };
-    for (n, item) in recording::scans(&bytes, &config.topics).enumerate() {
+    let mut stream = recording::scans(&bytes, &config.topics);
+    for (n, item) in (&mut stream).enumerate() {
         let scan = match item {
             Ok(scan) => scan,
             Err(skipped) => {
@@ -156,6 +157,9 @@ pub fn run(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
                 report.failed.push(FailedScan { log_time: scan.log_time, reason });
             }
         }
+    }
+    if let (None, Some(why)) = (&report.truncated, stream.stopped()) {
+        report.truncated = Some(why.to_string());
     }
     let json_path = options.out.join("filaments.json");
     super::outputs::write_json(&json_path, &report.document)?;
