@@ -35,6 +35,10 @@ pub enum DesignError {
     Degenerate(String),
     #[error("design model spans {extent_m:.1} m; units must be metres (did you export millimetres?)")]
     NotMetres { extent_m: f64 },
+    #[error("design model is not watertight: {open_edges} open and {nonmanifold_edges} non-manifold edges (one at {example:?}); inside and outside need a closed surface")]
+    NotWatertight { open_edges: usize, nonmanifold_edges: usize, example: [f64; 3] },
+    #[error("design model is not consistently oriented: {conflicting_edges} edges are shared by triangles winding the same way (one at {example:?})")]
+    NotOriented { conflicting_edges: usize, example: [f64; 3] },
     #[error("no face of the design model looks at the scanner at {scanner:?}")]
     NoFaceTowardsScanner { scanner: [f64; 3] },
 }
