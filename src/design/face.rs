@@ -57,7 +57,8 @@ pub fn planar_faces(mesh: &CleanMesh) -> Vec<PlanarFace> {
                 if group[nbu] != u32::MAX || dot(normals[nbu].0, n0) < COPLANAR_COS {
                     continue;
                 }
-                let on_plane = mesh.triangles[nbu].iter().all(|&i| (dot(n0, v[i as usize]) - d0).abs() <= COPLANAR_OFFSET_M);
+                let on_plane =
+                    mesh.triangles[nbu].iter().all(|&i| (dot(n0, v[i as usize]) - d0).abs() <= COPLANAR_OFFSET_M);
                 if on_plane {
                     group[nbu] = id;
                     stack.push(nb);
@@ -123,11 +124,7 @@ pub fn scanned_face(mesh: &CleanMesh, faces: &[PlanarFace], scanner: [f64; 3]) -
         let cos = if dist > 0.0 { dot(f.normal, to_scanner) / dist } else { 0.0 };
         (f.normal[2].abs() < MAX_VERTICAL_NZ && cos > 0.0).then_some(f.area * cos)
     };
-    let best = faces
-        .iter()
-        .filter_map(|f| seen(f).map(|s| (s, f)))
-        .max_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|(_, f)| f);
+    let best = faces.iter().filter_map(|f| seen(f).map(|s| (s, f))).max_by(|a, b| a.0.total_cmp(&b.0)).map(|(_, f)| f);
     best.and_then(|f| frame(mesh, f)).ok_or(DesignError::NoFaceTowardsScanner { scanner })
 }
 

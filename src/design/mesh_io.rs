@@ -78,10 +78,9 @@ pub fn read_obj(bytes: &[u8]) -> Result<RawMesh, DesignError> {
     let obj_err = |reason: String| DesignError::Parse { format: "OBJ", reason };
     guarded("OBJ", || {
         let options = tobj::LoadOptions { triangulate: true, single_index: false, ..Default::default() };
-        let (models, _) = tobj::load_obj_buf(&mut Cursor::new(bytes), &options, |_| {
-            Err(tobj::LoadError::OpenFileFailed)
-        })
-        .map_err(|e| obj_err(e.to_string()))?;
+        let (models, _) =
+            tobj::load_obj_buf(&mut Cursor::new(bytes), &options, |_| Err(tobj::LoadError::OpenFileFailed))
+                .map_err(|e| obj_err(e.to_string()))?;
         let mut vertices = Vec::new();
         let mut triangles = Vec::new();
         for model in &models {
@@ -190,7 +189,8 @@ mod tests {
 
     #[test]
     fn ascii_stl_with_and_without_name() {
-        let body = "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid\n";
+        let body =
+            "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid\n";
         for head in ["solid wall\n", "solid\n"] {
             let (v, t) = read_stl(format!("{head}{body}").as_bytes()).expect("ascii");
             assert_eq!((v.len(), t.len()), (3, 1));

@@ -81,7 +81,8 @@ impl Body<'_> {
             return self.next_token();
         }
         let n = ty.size();
-        let raw = self.bytes.get(self.pos..self.pos + n).ok_or_else(|| err("data ends before all elements are read"))?;
+        let raw =
+            self.bytes.get(self.pos..self.pos + n).ok_or_else(|| err("data ends before all elements are read"))?;
         self.pos += n;
         let mut b = [0u8; 8];
         b[..n].copy_from_slice(raw);
@@ -145,7 +146,8 @@ fn header(bytes: &[u8]) -> Result<(Encoding, Vec<Element>, usize), DesignError> 
                 elements.push(Element { name: name.to_string(), count, properties: Vec::new() });
             }
             ["property", "list", count, item, name] => {
-                let property = Property { name: name.to_string(), list: Some(Scalar::parse(count)?), item: Scalar::parse(item)? };
+                let property =
+                    Property { name: name.to_string(), list: Some(Scalar::parse(count)?), item: Scalar::parse(item)? };
                 elements.last_mut().ok_or_else(|| err("property before any element"))?.properties.push(property);
             }
             ["property", ty, name] => {
@@ -173,8 +175,10 @@ pub fn read_ply(bytes: &[u8]) -> Result<RawMesh, DesignError> {
         if is_vertex && xyz.iter().any(Option::is_none) {
             return Err(err("vertex element lacks x, y or z"));
         }
-        let indices =
-            element.properties.iter().position(|p| p.list.is_some() && matches!(p.name.as_str(), "vertex_indices" | "vertex_index"));
+        let indices = element
+            .properties
+            .iter()
+            .position(|p| p.list.is_some() && matches!(p.name.as_str(), "vertex_indices" | "vertex_index"));
         if is_face && indices.is_none() {
             return Err(err("face element has no vertex_indices list"));
         }

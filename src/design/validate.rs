@@ -53,7 +53,9 @@ pub fn clean(vertices: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> Result<CleanM
     }
     let n = vertices.len();
     if let Some((t, tri)) = triangles.iter().enumerate().find(|(_, tri)| tri.iter().any(|&i| i as usize >= n)) {
-        return Err(DesignError::Degenerate(format!("triangle {t} refers to vertices {tri:?}, but there are only {n}")));
+        return Err(DesignError::Degenerate(format!(
+            "triangle {t} refers to vertices {tri:?}, but there are only {n}"
+        )));
     }
     let (vertices, triangles) = weld(&vertices, &triangles);
     let total = triangles.len();
