@@ -84,3 +84,10 @@ pub enum RecordingError {
     #[error("message on {topic} at log time {log_time} is not a valid {type_name}: {reason}")]
     BadMessage { topic: String, log_time: u64, type_name: &'static str, reason: String },
 }
+
+/// A simulation spec that cannot be simulated.
+#[derive(Debug, Error, PartialEq)]
+pub enum SimError {
+    #[error("simulation parameter {name} = {value}: {reason}")]
+    Invalid { name: &'static str, value: String, reason: &'static str },
+}

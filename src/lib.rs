@@ -20,7 +20,7 @@ pub mod sim;
 
 pub use config::Config;
 pub use design::DesignModel;
-pub use error::{CloudError, ConfigError, DesignError, PipelineError, RecordingError};
+pub use error::{CloudError, ConfigError, DesignError, PipelineError, RecordingError, SimError};
 pub use geometry::Face;
 pub use pipeline::{process_scan, ScanInput, ScanResult};
 pub use plan::PrintPlan;

@@ -1,0 +1,228 @@
+//! The scene a ray can hit: the printed wall (face height field, ends, rounded top), the floor,
+//! a background wall and clutter boxes; first hit along a ray.
+
+use super::wall::WallModel;
+use nalgebra::Vector3;
+
+/// What a ray hit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Object {
+    Face,
+    WallEnd,
+    WallTop,
+    Floor,
+    Background,
+    Clutter,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Range along the (unit) ray.
+    pub t: f64,
+    pub object: Object,
+    /// |cos| of the incidence angle.
+    pub cos_incidence: f64,
+}
+
+/// An axis-aligned box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+impl Aabb {
+    /// Entry and exit range of the ray, and the axis through which it enters.
+    pub fn slab(&self, o: &Vector3<f64>, d: &Vector3<f64>) -> Option<(f64, f64, usize)> {
+        let (mut t0, mut t1, mut axis) = (0.0_f64, f64::INFINITY, 0);
+        for a in 0..3 {
+            if d[a].abs() < 1e-15 {
+                if o[a] < self.min[a] || o[a] > self.max[a] {
+                    return None;
+                }
+                continue;
+            }
+            let inv = 1.0 / d[a];
+            let (mut near, mut far) = ((self.min[a] - o[a]) * inv, (self.max[a] - o[a]) * inv);
+            if near > far {
+                std::mem::swap(&mut near, &mut far);
+            }
+            if near > t0 {
+                t0 = near;
+                axis = a;
+            }
+            t1 = t1.min(far);
+        }
+        (t0 <= t1).then_some((t0, t1, axis))
+    }
+}
+
+/// Sphere-tracing stops when this close outside the material.
+const HIT_TOLERANCE: f64 = 1e-6;
+/// Below this distance the tracer switches from safe steps to secant steps.
+const NEAR: f64 = 1e-3;
+const MAX_STEPS: usize = 200;
+
+pub struct Scene<'a> {
+    pub wall: &'a WallModel,
+    pub printed: usize,
+    pub floor: bool,
+    pub background_y: Option<f64>,
+    pub clutter: Vec<Aabb>,
+    /// Bounds of the wall solid: x in [0, L], y in [-s_max, T], z in [0, top_max].
+    bounds: Aabb,
+    top_slope: f64,
+}
+
+impl<'a> Scene<'a> {
+    pub fn new(
+        wall: &'a WallModel,
+        printed: usize,
+        floor: bool,
+        background_y: Option<f64>,
+        clutter: Vec<Aabb>,
+    ) -> Self {
+        let top = wall.boundaries.max_of(printed);
+        let bounds = Aabb { min: [0.0, -wall.s_max, 0.0], max: [wall.length, wall.thickness, top] };
+        let top_slope = wall.boundaries.max_slope;
+        Self { wall, printed, floor, background_y, clutter, bounds, top_slope }
+    }
+
+    /// First hit along the unit ray o + t d within (0, t_max].
+    pub fn cast(&self, o: &Vector3<f64>, d: &Vector3<f64>, t_max: f64) -> Option<Hit> {
+        let mut best: Option<Hit> = None;
+        let mut consider = |hit: Hit| {
+            if hit.t > 0.0 && hit.t <= t_max && best.is_none_or(|b| hit.t < b.t) {
+                best = Some(hit);
+            }
+        };
+        if self.floor && d.z < 0.0 {
+            consider(Hit { t: -o.z / d.z, object: Object::Floor, cos_incidence: -d.z });
+        }
+        if let Some(y) = self.background_y {
+            if d.y > 0.0 {
+                consider(Hit { t: (y - o.y) / d.y, object: Object::Background, cos_incidence: d.y });
+            }
+        }
+        for b in &self.clutter {
+            if let Some((t0, _, axis)) = b.slab(o, d) {
+                consider(Hit { t: t0, object: Object::Clutter, cos_incidence: d[axis].abs() });
+            }
+        }
+        let limit = best.map_or(t_max, |b| b.t);
+        if let Some(hit) = self.trace_wall(o, d, limit) {
+            best = Some(hit);
+        }
+        best
+    }
+
+    /// Signed inside-ness of the wall solid at p (>= 0 inside) and which constraint binds.
+    /// `cheap` skips the face term when another term already rules the point far outside.
+    fn inside(&self, p: &Vector3<f64>, cheap_bound: f64) -> (f64, Object) {
+        let w = self.wall;
+        let x = p.x.clamp(0.0, w.length);
+        let top = w.top(x, self.printed) - p.z;
+        let ends = p.x.min(w.length - p.x);
+        let back = w.thickness - p.y;
+        let mut value = top;
+        let mut object = Object::WallTop;
+        if ends < value {
+            value = ends;
+            object = Object::WallEnd;
+        }
+        value = value.min(back).min(p.z);
+        let front_bound = p.y + w.s_max;
+        if value.min(front_bound) < cheap_bound {
+            return (value.min(front_bound), Object::Face);
+        }
+        let front = p.y + w.protrusion(x, p.z.max(0.0), self.printed);
+        if front < value {
+            (front, Object::Face)
+        } else {
+            (value, object)
+        }
+    }
+
+    /// Marches the ray through the wall's bounding box with steps that cannot cross the
+    /// surface (Lipschitz bound of the inside-ness), then refines the crossing by secant steps.
+    fn trace_wall(&self, o: &Vector3<f64>, d: &Vector3<f64>, t_limit: f64) -> Option<Hit> {
+        let (t_in, t_out, _) = self.bounds.slab(o, d)?;
+        if t_in > t_limit {
+            return None;
+        }
+        let t_end = t_out.min(t_limit);
+        let w = self.wall;
+        let lip_face = d.y.abs() + w.slope_x * d.x.abs() + w.slope_z * d.z.abs();
+        let lip = lip_face.max(d.x.abs()).max(d.z.abs() + self.top_slope * d.x.abs()).max(d.y.abs()) * 1.0001;
+        let mut t = t_in;
+        let (mut f, _) = self.inside(&(o + d * t), -NEAR);
+        let mut prev: Option<(f64, f64)> = None;
+        for _ in 0..MAX_STEPS {
+            if f >= -HIT_TOLERANCE {
+                return Some(self.hit_at(o, d, t));
+            }
+            let safe = t - f / lip;
+            let mut next = safe;
+            if f > -NEAR {
+                if let Some((tp, fp)) = prev.filter(|&(_, fp)| f > fp) {
+                    next = (t - f * (t - tp) / (f - fp)).max(safe);
+                }
+            }
+            if next > t_end {
+                // The end of the box (or a nearer object) may still be at the surface.
+                next = t_end;
+            }
+            let (fn_, _) = self.inside(&(o + d * next), -NEAR);
+            if fn_ >= 0.0 {
+                return Some(self.refine(o, d, (t, f), (next, fn_)));
+            }
+            if next >= t_end {
+                return None;
+            }
+            prev = Some((t, f));
+            t = next;
+            f = fn_;
+        }
+        None
+    }
+
+    /// Illinois regula falsi on a bracket (outside, inside).
+    fn refine(&self, o: &Vector3<f64>, d: &Vector3<f64>, mut a: (f64, f64), mut b: (f64, f64)) -> Hit {
+        let mut side = 0;
+        for _ in 0..40 {
+            if b.0 - a.0 < HIT_TOLERANCE {
+                break;
+            }
+            let t = (a.0 * b.1 - b.0 * a.1) / (b.1 - a.1);
+            let (f, _) = self.inside(&(o + d * t), f64::NEG_INFINITY);
+            if f >= 0.0 {
+                b = (t, f);
+                if side == 1 {
+                    a.1 *= 0.5;
+                }
+                side = 1;
+            } else {
+                a = (t, f);
+                if side == -1 {
+                    b.1 *= 0.5;
+                }
+                side = -1;
+            }
+        }
+        self.hit_at(o, d, b.0)
+    }
+
+    fn hit_at(&self, o: &Vector3<f64>, d: &Vector3<f64>, t: f64) -> Hit {
+        let p = o + d * t;
+        let (_, object) = self.inside(&p, f64::NEG_INFINITY);
+        let cos_incidence = match object {
+            Object::Face => {
+                let n = self.wall.normal(p.x.clamp(0.0, self.wall.length), p.z.max(0.0), self.printed);
+                (n[0] * d.x + n[1] * d.y + n[2] * d.z).abs()
+            }
+            Object::WallEnd => d.x.abs(),
+            _ => d.z.abs(),
+        };
+        Hit { t, object, cos_incidence }
+    }
+}
