@@ -90,7 +90,7 @@ fn simulate_with_model(spec: &WallSpec, seed: u64) -> Result<(SimCase, WallModel
     let true_pose = scanner_pose(spec);
     let reported = misregister(&true_pose, &spec.scanner, &mut ChaCha8Rng::seed_from_u64(sub_seed(seed, 3)));
     let clutter = clutter_boxes(spec, &mut ChaCha8Rng::seed_from_u64(sub_seed(seed, 4)));
-    let background_y = (spec.scene.background_distance > 0.0).then(|| spec.thickness + spec.scene.background_distance);
+    let background_y = (spec.scene.background_distance > 0.0).then_some(spec.thickness + spec.scene.background_distance);
 
     let scans = spec
         .scan_layers()
@@ -172,7 +172,7 @@ fn dropout_patches(
     printed: usize,
     seed: u64,
 ) -> Vec<Patch> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7061_7463_6865_73);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x0070_6174_6368_6573);
     let top = model.boundaries.min_of(printed);
     (0..spec.scanner.dropout_patches)
         .map(|_| {

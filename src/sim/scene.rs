@@ -59,8 +59,13 @@ impl Aabb {
 
 /// Sphere-tracing stops when this close outside the material.
 const HIT_TOLERANCE: f64 = 1e-6;
-/// Below this distance the tracer switches from safe steps to secant steps.
+/// Below this inside-ness the tracer also tries secant steps.
 const NEAR: f64 = 1e-3;
+/// Secant steps may cross features thinner than this along the ray (far below the footprint
+/// of a laser beam); safe steps cross nothing.
+pub const SKIP: f64 = 3e-4;
+/// Shortest step, so rays running along the surface do not stall.
+const MIN_STEP: f64 = 2e-5;
 const MAX_STEPS: usize = 200;
 
 pub struct Scene<'a> {
@@ -161,17 +166,18 @@ impl<'a> Scene<'a> {
             if f >= -HIT_TOLERANCE {
                 return Some(self.hit_at(o, d, t));
             }
-            let safe = t - f / lip;
-            let mut next = safe;
+            // Nothing lies within `radius` of an outside point. Near the surface, secant steps
+            // may reach a little further (by at most `SKIP`), and no step is shorter than
+            // `MIN_STEP`, so grazing rays do not stall.
+            let radius = -f / lip;
+            let mut step = radius.max(MIN_STEP);
             if f > -NEAR {
                 if let Some((tp, fp)) = prev.filter(|&(_, fp)| f > fp) {
-                    next = (t - f * (t - tp) / (f - fp)).max(safe);
+                    let secant = -f * (t - tp) / (f - fp);
+                    step = secant.clamp(step, step.max(SKIP));
                 }
             }
-            if next > t_end {
-                // The end of the box (or a nearer object) may still be at the surface.
-                next = t_end;
-            }
+            let next = (t + step).min(t_end);
             let (fn_, _) = self.inside(&(o + d * next), -NEAR);
             if fn_ >= 0.0 {
                 return Some(self.refine(o, d, (t, f), (next, fn_)));
@@ -183,7 +189,8 @@ impl<'a> Scene<'a> {
             t = next;
             f = fn_;
         }
-        None
+        // Still grazing the surface after all steps: the beam touches it here.
+        (f > -NEAR).then(|| self.hit_at(o, d, t))
     }
 
     /// Illinois regula falsi on a bracket (outside, inside).
@@ -224,5 +231,101 @@ impl<'a> Scene<'a> {
             _ => d.z.abs(),
         };
         Hit { t, object, cos_incidence }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::boundaries::Boundaries;
+    use crate::sim::presets;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// First point along the ray inside the wall, by tiny fixed steps.
+    fn naive_first_hit(scene: &Scene<'_>, o: &Vector3<f64>, d: &Vector3<f64>, step: f64) -> Option<f64> {
+        let (t_in, t_out, _) = scene.bounds.slab(o, d)?;
+        let mut t = t_in;
+        while t <= t_out {
+            if scene.inside(&(o + d * t), f64::NEG_INFINITY).0 >= 0.0 {
+                return Some(t);
+            }
+            t += step;
+        }
+        None
+    }
+
+    #[test]
+    fn wall_trace_matches_reference_implementation() {
+        let mut spec = presets::planned_variation();
+        spec.layers = 6;
+        spec.surface.groove_roundness = 0.0;
+        spec.surface.groove_depth = 0.006;
+        spec.surface.groove_half_width = 0.004;
+        spec.surface.texture_amplitude = 0.002;
+        spec.surface.texture_correlation = 0.004;
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let b = Boundaries::generate(&spec, &mut rng);
+        let wall = WallModel::generate(&spec, b, &mut rng, 4);
+        let top = wall.boundaries.max_of(spec.layers);
+        let step = 2e-5;
+        let mut hits = 0;
+        for printed in [spec.layers, 3] {
+            let scene = Scene::new(&wall, printed, false, None, Vec::new());
+            // Scanners far and near, low and high, so some rays graze grooves, ends and the top.
+            for origin in [Vector3::new(0.2, -3.0, 1.0), Vector3::new(0.5, -0.4, 0.05), Vector3::new(-0.3, -0.5, 0.6)] {
+                for _ in 0..150 {
+                    let target = Vector3::new(rng.random_range(-0.02..0.45), 0.0, rng.random_range(0.0..top + 0.02));
+                    let d = (target - origin).normalize();
+                    let fast = scene.trace_wall(&origin, &d, f64::INFINITY).map(|h| h.t);
+                    let naive = naive_first_hit(&scene, &origin, &d, step);
+                    // Fast may only pass over a run of material thinner than SKIP.
+                    let thin_run = |n: f64| {
+                        let mut e = n;
+                        while scene.inside(&(origin + d * e), f64::NEG_INFINITY).0 >= 0.0 {
+                            e += step;
+                        }
+                        e - n < SKIP
+                    };
+                    match (fast, naive) {
+                        (Some(f), Some(n)) => {
+                            assert!(
+                                f <= n + 1e-6 || thin_run(n),
+                                "ray from {origin:?} to {target:?}: fast {f} naive {n}"
+                            );
+                            let at = scene.inside(&(origin + d * f), f64::NEG_INFINITY).0;
+                            assert!(at.abs() < 1e-5 && f > n - 1e-3, "ray to {target:?}: F {at} at {f}, naive {n}");
+                            hits += 1;
+                        }
+                        (None, Some(n)) => assert!(thin_run(n), "ray from {origin:?} to {target:?}: missed {n}"),
+                        (Some(f), None) => {
+                            let at = scene.inside(&(origin + d * f), f64::NEG_INFINITY).0;
+                            assert!(at.abs() < 1e-5, "ray to {target:?}: F {at} at {f}, naive none");
+                        }
+                        (None, None) => {}
+                    }
+                }
+            }
+        }
+        assert!(hits > 500, "{hits} hits");
+    }
+
+    #[test]
+    fn nearest_object_wins() {
+        let spec = presets::nominal();
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let b = Boundaries::generate(&spec, &mut rng);
+        let wall = WallModel::generate(&spec, b, &mut rng, 4);
+        let clutter = vec![Aabb { min: [-1.0, -1.0, 0.0], max: [-0.5, -0.5, 0.5] }];
+        let scene = Scene::new(&wall, spec.layers, true, Some(3.2), clutter);
+        let o = Vector3::new(0.2, -3.0, 1.0);
+        let at = |p: Vector3<f64>| scene.cast(&o, &(p - o).normalize(), 30.0).map(|h| h.object);
+        assert_eq!(at(Vector3::new(0.2, 0.0, 0.8)), Some(Object::Face));
+        assert_eq!(at(Vector3::new(1.0, 0.0, 0.8)), Some(Object::Background));
+        assert_eq!(at(Vector3::new(0.2, -1.5, 0.0)), Some(Object::Floor));
+        assert_eq!(at(Vector3::new(-0.75, -0.75, 0.25)), Some(Object::Clutter));
+        assert_eq!(at(Vector3::new(0.2, 0.1, 2.5)), Some(Object::Background));
+        // Far beyond the background: nothing within range.
+        assert_eq!(scene.cast(&o, &Vector3::new(0.0, 1.0, 0.0), 2.0), None);
     }
 }

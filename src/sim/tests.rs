@@ -205,3 +205,43 @@ fn paper_wall_timing() {
     let case = simulate(&WallSpec::paper(), 1).expect("simulates");
     println!("paper: {} points in {:?}", case.scans[0].points.len(), start.elapsed());
 }
+
+#[test]
+#[ignore]
+fn scratch_render() {
+    for spec in [WallSpec::paper(), WallSpec::demo(), presets::sag_and_bulking(), presets::faded()] {
+        let (case, model) = simulate_with_model(&spec, 1).expect("simulates");
+        let scan = &case.scans[0];
+        let px = 0.001;
+        let h = case.design_max[2] + 0.1;
+        let (w, hh) = ((spec.length / px) as u32 + 1, (h / px) as u32 + 1);
+        let mut img = image::GrayImage::new(w, hh);
+        let mut counts = std::collections::BTreeMap::new();
+        let pts = wall_points(&case, scan);
+        for p in &pts {
+            if p.y.abs() < 0.05 && p.x >= 0.0 && p.x < spec.length && p.z >= 0.0 && p.z < h {
+                let v = ((-p.y + 0.01) / 0.025 * 255.0).clamp(0.0, 255.0) as u8;
+                img.put_pixel((p.x / px) as u32, hh - 1 - (p.z / px) as u32, image::Luma([v]));
+            }
+            let key = if p.y.abs() < 0.05 {
+                "face"
+            } else if p.z.abs() < 0.01 {
+                "floor"
+            } else {
+                "other"
+            };
+            *counts.entry(key).or_insert(0) += 1;
+        }
+        img.save(format!("/tmp/sim_{}.png", spec.name)).expect("save");
+        println!(
+            "{} {} pts {:?} s range {} {} slopes {} {}",
+            spec.name,
+            scan.points.len(),
+            counts,
+            model.s_min,
+            model.s_max,
+            model.slope_x,
+            model.slope_z
+        );
+    }
+}
