@@ -142,3 +142,10 @@ pub enum EvalError {
     #[error("evaluation grid would be {cols}x{rows} cells of {cell_size_mm} mm (limit {limit} per side)")]
     GridTooLarge { cols: u64, rows: u64, cell_size_mm: f64, limit: u64 },
 }
+
+/// A simulation spec that cannot be simulated.
+#[derive(Debug, Error, PartialEq)]
+pub enum SimError {
+    #[error("simulation parameter {name} = {value}: {reason}")]
+    Invalid { name: &'static str, value: String, reason: &'static str },
+}

@@ -6,6 +6,7 @@
 //! report; [`replay`], [`sim`] and the binary are adapters that feed it and write its results.
 
 pub mod cloud;
+pub mod bench;
 pub mod config;
 pub mod design;
 pub mod error;
@@ -14,13 +15,14 @@ pub mod geometry;
 pub mod msgs;
 pub mod pipeline;
 pub mod plan;
+pub mod render;
 pub mod replay;
 pub mod report;
 pub mod sim;
 
 pub use config::Config;
 pub use design::DesignModel;
-pub use error::{CdrError, CloudError, ConfigError, DesignError, PipelineError, RecordingError};
+pub use error::{CdrError, CloudError, ConfigError, DesignError, PipelineError, RecordingError, SimError};
 pub use geometry::Face;
 pub use pipeline::{process_scan, ScanInput, ScanResult};
 pub use plan::PrintPlan;
