@@ -5,8 +5,8 @@
 //! async) and turns a scan, a design model and a print plan into filaments and a quality
 //! report; [`replay`], [`sim`] and the binary are adapters that feed it and write its results.
 
-pub mod cloud;
 pub mod bench;
+pub mod cloud;
 pub mod config;
 pub mod design;
 pub mod error;

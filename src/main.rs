@@ -6,6 +6,7 @@ use filament_qc::config::Config;
 use filament_qc::replay::{self, ReplayOptions};
 use std::path::{Path, PathBuf};
 
+mod cli_bench;
 mod cli_eval;
 mod cli_sim;
 
@@ -27,6 +28,8 @@ enum Command {
     Simulate(cli_sim::SimulateArgs),
     /// Score detections (filaments.json) against labels (ground-truth JSON or CVAT XML).
     Evaluate(cli_eval::EvaluateArgs),
+    /// Benchmarks that print figures (accuracy on the simulated suite).
+    Bench(cli_bench::BenchArgs),
 }
 
 #[derive(clap::Args)]
@@ -63,7 +66,8 @@ impl ParamsArgs {
         };
         let base = match path {
             Some(p) => {
-                let text = std::fs::read_to_string(&p).with_context(|| format!("cannot read params file {}", p.display()))?;
+                let text =
+                    std::fs::read_to_string(&p).with_context(|| format!("cannot read params file {}", p.display()))?;
                 Config::from_ros_params_yaml(&text, &p.display().to_string(), NODE_NAME)?
             }
             None => Config::default(),
@@ -80,13 +84,16 @@ fn default_design(recording: &Path) -> Option<PathBuf> {
 
 fn run_replay(args: &ReplayArgs) -> Result<()> {
     let config = args.params.load()?;
-    let design = args.design.clone().or_else(|| {
-        if config.design.path.is_empty() {
-            default_design(&args.recording)
-        } else {
-            None
-        }
-    });
+    let design =
+        args.design.clone().or_else(
+            || {
+                if config.design.path.is_empty() {
+                    default_design(&args.recording)
+                } else {
+                    None
+                }
+            },
+        );
     let options = ReplayOptions { recording: args.recording.clone(), design, out: args.out.clone(), config };
     let report = replay::run(&options)?;
     for scan in &report.document.scans {
@@ -115,7 +122,8 @@ fn run_replay(args: &ReplayArgs) -> Result<()> {
 fn main() -> std::process::ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
         )
         .with_writer(std::io::stderr)
         .init();
@@ -124,6 +132,7 @@ fn main() -> std::process::ExitCode {
         Command::Replay(args) => run_replay(args),
         Command::Simulate(args) => cli_sim::run(args),
         Command::Evaluate(args) => cli_eval::run(args),
+        Command::Bench(args) => cli_bench::run(args),
     };
     match outcome {
         Ok(()) => std::process::ExitCode::SUCCESS,

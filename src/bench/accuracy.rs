@@ -43,7 +43,8 @@ pub fn score_case(spec: &WallSpec, seed: u64, method: Method, base: &Config) -> 
     let (vertices, triangles) = case.design_mesh();
     let design = DesignModel::from_triangles(vertices, triangles).map_err(|e| e.to_string())?;
     let config = Config { method, ..base.clone() };
-    let mut score = CaseScore { case: spec.name.clone(), method: method_name(method).into(), min_iou: 1.0, ..Default::default() };
+    let mut score =
+        CaseScore { case: spec.name.clone(), method: method_name(method).into(), min_iou: 1.0, ..Default::default() };
     let (mut ious, mut precisions, mut recalls, mut f1s, mut errors) = (vec![], vec![], vec![], vec![], vec![]);
     for scan in &case.scans {
         score.scans += 1;

@@ -28,8 +28,7 @@ pub fn between_lines(lines: &[InterlayerLine], map: &DeviationMap, material_top:
         .map(|(i, pair)| {
             let lower = pair[0].clone();
             // A boundary never dips below the one beneath it: filaments do not overlap.
-            let upper: Vec<[f64; 2]> =
-                pair[1].iter().map(|&[u, v]| [u, v.max(polyline_at(&lower, u))]).collect();
+            let upper: Vec<[f64; 2]> = pair[1].iter().map(|&[u, v]| [u, v.max(polyline_at(&lower, u))]).collect();
             let measures = measure(map, &lower, &upper);
             Filament { index: i as u32 + 1, lower, upper, measures }
         })
@@ -41,7 +40,11 @@ pub fn between_lines(lines: &[InterlayerLine], map: &DeviationMap, material_top:
 pub fn material_top_polyline(map: &DeviationMap, material_top: f64, width: f64) -> Vec<[f64; 2]> {
     let (w, h) = map.image.dimensions();
     let column_top: Vec<Option<f64>> = (0..w)
-        .map(|x| (0..h).find(|&y| map.image.get_pixel(x, y).0[0].is_finite()).map(|y| map.v_of(y as f64) + 0.5 * map.pixel_size))
+        .map(|x| {
+            (0..h)
+                .find(|&y| map.image.get_pixel(x, y).0[0].is_finite())
+                .map(|y| map.v_of(y as f64) + 0.5 * map.pixel_size)
+        })
         .collect();
     let per_bin = ((TOP_STEP / map.pixel_size).round() as usize).max(1);
     let mut polyline = Vec::new();

@@ -103,8 +103,14 @@ pub fn process_scan(
             (Some(edges), lines, bridged)
         }
         Method::Profile => {
-            let found =
-                profile::profile_interlayers(&smoothed, map.pixel_size, plan, material_top, &config.profile, &mut warnings);
+            let found = profile::profile_interlayers(
+                &smoothed,
+                map.pixel_size,
+                plan,
+                material_top,
+                &config.profile,
+                &mut warnings,
+            );
             let (lines, bridged) = found.into_iter().unzip();
             (None, lines, bridged)
         }

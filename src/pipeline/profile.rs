@@ -142,7 +142,8 @@ pub fn find_boundaries(
             break;
         }
         let lo = (((prev + (1.0 - config.search) * h) / pixel_size).floor().max(0.0)) as usize;
-        let hi = (((prev + (1.0 + config.search) * h) / pixel_size).ceil() as usize).min(profile.len().saturating_sub(1));
+        let hi =
+            (((prev + (1.0 + config.search) * h) / pixel_size).ceil() as usize).min(profile.len().saturating_sub(1));
         let sigma = config.prior_sigma * h;
         let mut best: Option<(usize, f64)> = None;
         for r in lo..=hi {
@@ -422,7 +423,8 @@ mod tests {
 
     #[test]
     fn spans_of_unseen_bands() {
-        let pts: Vec<([f64; 2], bool)> = (0..10).map(|i| ([i as f64 * 0.01 + 0.005, 0.0], !(3..6).contains(&i))).collect();
+        let pts: Vec<([f64; 2], bool)> =
+            (0..10).map(|i| ([i as f64 * 0.01 + 0.005, 0.0], !(3..6).contains(&i))).collect();
         let spans = unseen_spans(&pts, 0.01, 0.02);
         assert_eq!(spans.len(), 1);
         assert!((spans[0][0] - 0.03).abs() < 1e-12 && (spans[0][1] - 0.06).abs() < 1e-12, "{spans:?}");

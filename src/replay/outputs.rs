@@ -14,7 +14,9 @@ fn write_err(path: &Path) -> impl FnOnce(std::io::Error) -> ReplayError + '_ {
 }
 
 pub fn write_json(path: &Path, document: &FilamentsDocument) -> Result<(), ReplayError> {
-    let text = serde_json::to_string_pretty(document).map_err(|e| std::io::Error::other(e.to_string())).map_err(write_err(path))?;
+    let text = serde_json::to_string_pretty(document)
+        .map_err(|e| std::io::Error::other(e.to_string()))
+        .map_err(write_err(path))?;
     std::fs::write(path, text + "\n").map_err(write_err(path))
 }
 

@@ -7,6 +7,7 @@
 mod boundaries;
 mod labels;
 pub mod presets;
+pub mod recording;
 mod scanner;
 mod scene;
 mod spec;
@@ -90,7 +91,8 @@ fn simulate_with_model(spec: &WallSpec, seed: u64) -> Result<(SimCase, WallModel
     let true_pose = scanner_pose(spec);
     let reported = misregister(&true_pose, &spec.scanner, &mut ChaCha8Rng::seed_from_u64(sub_seed(seed, 3)));
     let clutter = clutter_boxes(spec, &mut ChaCha8Rng::seed_from_u64(sub_seed(seed, 4)));
-    let background_y = (spec.scene.background_distance > 0.0).then_some(spec.thickness + spec.scene.background_distance);
+    let background_y =
+        (spec.scene.background_distance > 0.0).then_some(spec.thickness + spec.scene.background_distance);
 
     let scans = spec
         .scan_layers()
