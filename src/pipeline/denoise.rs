@@ -109,7 +109,7 @@ fn sum_rows_portable(win: &Window<'_>, y: usize, center: &[f32], sw: &mut [f32],
 fn accumulate(center: &[f32], neighbour: &[f32], log_spatial: f32, inv_two_sr2: f32, sw: &mut [f32], sdv: &mut [f32]) {
     for (((&c, &n), w), dv) in center.iter().zip(neighbour).zip(sw.iter_mut()).zip(sdv.iter_mut()) {
         let diff = n - c;
-        let known = diff == diff;
+        let known = !diff.is_nan();
         let diff = if known { diff } else { 0.0 };
         let weight = exp_neg(log_spatial - diff * diff * inv_two_sr2);
         let weight = if known { weight } else { 0.0 };

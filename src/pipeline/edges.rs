@@ -26,7 +26,7 @@ enum Direction {
 pub fn canny(image: &DeviationImage, pixel_size: f64, low: f64, high: f64) -> GrayImage {
     let (w, h) = (image.width() as usize, image.height() as usize);
     let mut edges = GrayImage::new(w as u32, h as u32);
-    if w < 3 || h < 3 || !(pixel_size > 0.0) {
+    if w < 3 || h < 3 || pixel_size.is_nan() || pixel_size <= 0.0 || low.is_nan() || high.is_nan() {
         return edges;
     }
     let (magnitude, direction) = gradients(image.as_raw(), w, h, (1.0 / (8.0 * pixel_size)) as f32);
@@ -38,7 +38,7 @@ pub fn canny(image: &DeviationImage, pixel_size: f64, low: f64, high: f64) -> Gr
         for (x, c) in row.iter_mut().enumerate().skip(1).take(w - 2) {
             let i = y * w + x;
             let m = magnitude[i];
-            if !(m >= low) {
+            if m < low {
                 continue;
             }
             let (a, b) = match direction[i] {
