@@ -14,6 +14,7 @@ pub mod geometry;
 pub mod msgs;
 pub mod pipeline;
 pub mod plan;
+pub mod render;
 pub mod replay;
 pub mod report;
 pub mod sim;
