@@ -26,7 +26,7 @@ filament_qc:
       pixel_size: 0.001
       # Holes up to this far from measured pixels are filled by nearest neighbour.
       max_fill_distance: 0.02
-      # A row is printed material when at least this fraction of it was measured.
+      # A row is printed material when measured at least this fraction as densely as a typical one.
       min_row_coverage: 0.3
     denoise:
       # Bilateral filter sigmas: spatial (metres on the face) and range (metres of deviation).

@@ -73,7 +73,8 @@ pub struct RasterConfig {
     pub pixel_size: f64,
     /// Holes in the map up to this distance from measured pixels are filled by nearest neighbour.
     pub max_fill_distance: f64,
-    /// A row belongs to the printed material when at least this fraction of it was measured.
+    /// A row belongs to the printed material when it is measured at least this fraction as
+    /// densely as a typical material row.
     pub min_row_coverage: f64,
 }
 

@@ -26,8 +26,8 @@ pub struct DeviationMap {
     pub measured: image::GrayImage,
     pub pixel_size: f64,
     pub sampling: Sampling,
-    /// Top of the printed material (v of the highest row whose coverage reaches
-    /// `min_row_coverage`), None when no row does.
+    /// Top of the printed material (v of the top edge of the highest row measured at least
+    /// `min_row_coverage` times as densely as a typical material row), None without data.
     pub material_top: Option<f64>,
 }
 
@@ -121,15 +121,22 @@ fn to_image<P: image::Primitive>(width: usize, height: usize, data: Vec<P>, fill
     ImageBuffer::from_raw(w, h, data).unwrap_or_else(|| ImageBuffer::from_pixel(w, h, Luma([fill])))
 }
 
-/// Highest row (smallest y) with at least one measured pixel and the required coverage.
+/// Highest row (smallest y) whose measured count reaches `min_coverage` times that of a typical
+/// material row (the 90th percentile of rows with data). Relative, so that a sparse scan whose
+/// rows are only a quarter measured still has a material top.
 fn material_top_row(measured: &[u8], width: usize, min_coverage: f64) -> Option<usize> {
     if width == 0 {
         return None;
     }
-    measured.chunks(width).position(|row| {
-        let count = row.iter().filter(|&&m| m != 0).count();
-        count > 0 && count as f64 >= min_coverage * width as f64
-    })
+    let counts: Vec<usize> = measured.chunks(width).map(|row| row.iter().filter(|&&m| m != 0).count()).collect();
+    let mut with_data: Vec<usize> = counts.iter().copied().filter(|&c| c > 0).collect();
+    if with_data.is_empty() {
+        return None;
+    }
+    let k = (with_data.len() * 9 / 10).min(with_data.len() - 1);
+    let (_, typical, _) = with_data.select_nth_unstable(k);
+    let needed = min_coverage * *typical as f64;
+    counts.iter().position(|&c| c > 0 && c as f64 >= needed)
 }
 
 /// Sampling statistics over the material region (all rows from the material top down).
