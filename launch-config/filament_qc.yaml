@@ -3,8 +3,9 @@
 # Every value here equals the built-in default (checked by tests/params_file.rs).
 filament_qc:
   ros__parameters:
-    # Interlayer detector: "paper" (Mawas et al. 2023).
-    method: paper
+    # Interlayer detector: "profile" (groove troughs, adaptive windows, tracked across the
+    # width) or "paper" (Mawas et al. 2023: Canny + 1x3 opening + MSAC in fixed windows).
+    method: profile
     design:
       # Design mesh (STL/OBJ/PLY, metres, design frame). Empty: given with --design.
       path: ""
@@ -45,3 +46,20 @@ filament_qc:
       seed: 1
       # A line is accepted when its inliers cover this fraction of the wall width.
       min_inlier_fraction: 0.2
+    profile:
+      # Width of the column bands whose median vertical profiles are tracked across the wall.
+      band_width: 0.005
+      # Half-widths at which a row is compared with its neighbours to measure trough depth.
+      groove_scales: [0.002, 0.004, 0.008, 0.016]
+      # Bands this close to the wall ends (material bulking) stay out of the global profile.
+      end_margin: 0.06
+      # Next boundary searched within +-search x layer height around one layer above the last.
+      search: 0.45
+      # Gaussian prior on that prediction, as a fraction of the layer height.
+      prior_sigma: 0.3
+      # Tracking window across the width, +-track x layer height.
+      track: 0.3
+      # Trough depth (metres) below which a groove counts as not seen (bridged and flagged).
+      min_strength: 0.0005
+      # Tracking smoothness (penalty per squared pixel step between bands).
+      smoothness: 0.05

@@ -151,7 +151,7 @@ impl Default for ProfileConfig {
 impl Default for Config {
     fn default() -> Self {
         Self {
-            method: Method::Paper,
+            method: Method::Profile,
             design: DesignConfig::default(),
             topics: TopicsConfig::default(),
             frames: FramesConfig::default(),

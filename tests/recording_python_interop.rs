@@ -4,6 +4,7 @@
 //! Python comes from `FQC_PYTHON` (default `<crate>/.venv/bin/python`). Without it, or without
 //! the packages, the test prints a note and passes, unless `FQC_REQUIRE_INTEROP=1` (CI).
 
+use common::{python, run};
 use filament_qc::cloud::encode_xyzi;
 use filament_qc::config::TopicsConfig;
 use filament_qc::msgs::builtin_interfaces::Time;
@@ -15,62 +16,11 @@ use filament_qc::msgs::tf2_msgs::TFMessage;
 use filament_qc::replay::recording::{scans, summarize, ScanMessage};
 use filament_qc::replay::writer::RecordingWriter;
 use serde_json::Value;
-use std::path::{Path as FsPath, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::path::Path as FsPath;
+
+mod common;
 
 const SEC: u64 = 1_000_000_000;
-
-fn python() -> Option<PathBuf> {
-    let python = std::env::var_os("FQC_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| FsPath::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python"));
-    let ok = Command::new(&python)
-        .args(["-c", "import mcap, mcap_ros2.decoder, mcap_ros2.writer"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    if ok {
-        return Some(python);
-    }
-    let note = format!(
-        "{} cannot import mcap and mcap_ros2 (set FQC_PYTHON or create <crate>/.venv with \
-         `pip install mcap mcap-ros2-support`)",
-        python.display()
-    );
-    assert!(std::env::var("FQC_REQUIRE_INTEROP").as_deref() != Ok("1"), "FQC_REQUIRE_INTEROP=1 but {note}");
-    eprintln!("NOTE: skipping Python interop test: {note}");
-    None
-}
-
-/// Runs a script of tests/python with a time limit, so a stuck interpreter cannot hang CI.
-fn run(python: &FsPath, script: &str, args: &[&FsPath]) -> String {
-    let script = FsPath::new(env!("CARGO_MANIFEST_DIR")).join("tests/python").join(script);
-    let dir = tempfile::tempdir().expect("tempdir");
-    let (out_path, err_path) = (dir.path().join("stdout"), dir.path().join("stderr"));
-    let mut child = Command::new(python)
-        .arg(&script)
-        .args(args)
-        .stdout(std::fs::File::create(&out_path).expect("stdout file"))
-        .stderr(std::fs::File::create(&err_path).expect("stderr file"))
-        .spawn()
-        .expect("spawn python");
-    let deadline = Instant::now() + Duration::from_secs(120);
-    let status = loop {
-        if let Some(status) = child.try_wait().expect("wait") {
-            break status;
-        }
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            panic!("{} did not finish within 120 s", script.display());
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
-    assert!(status.success(), "{} failed ({status}):\n{stderr}", script.display());
-    std::fs::read_to_string(&out_path).expect("stdout")
-}
 
 fn stamp(sec: i32) -> Time {
     Time { sec, nanosec: 250_000_000 }

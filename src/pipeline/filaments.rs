@@ -58,7 +58,9 @@ pub fn material_top_polyline(map: &DeviationMap, material_top: f64, width: f64) 
             tops[mid].min(material_top + map.pixel_size)
         };
         let u = ((b * per_bin) as f64 + 0.5 * chunk.len() as f64) * map.pixel_size;
-        polyline.push([u.min(width), v]);
+        if u < width {
+            polyline.push([u, v]);
+        }
     }
     if let (Some(&[_, v0]), Some(&[_, v1])) = (polyline.first(), polyline.last()) {
         polyline.insert(0, [0.0, v0]);

@@ -46,12 +46,12 @@ pub fn paper_interlayers(
     map: &DeviationMap,
     plan: &PrintPlan,
     material_top: f64,
+    width: f64,
     config: &LinesConfig,
     warnings: &mut Vec<String>,
 ) -> Vec<InterlayerLine> {
     let mut points = edge_points(edges, map);
     points.sort_by(|a, b| a[1].total_cmp(&b[1]));
-    let width = edges.width() as f64 * map.pixel_size;
     let mut lines = Vec::new();
     for k in 0..plan.layer_count().saturating_sub(1) {
         let z = plan.layer_tops[k];
@@ -114,7 +114,10 @@ pub fn contour_polyline(inliers: &[[f64; 2]], line: &Line, width: f64) -> Vec<[f
     }
     let mut polyline = vec![[0.0, line.at(0.0)]];
     for (b, vs) in by_bin.iter_mut().enumerate() {
-        let u = ((b as f64 + 0.5) * POLYLINE_STEP).min(width);
+        let u = (b as f64 + 0.5) * POLYLINE_STEP;
+        if u >= width {
+            break;
+        }
         let v = if vs.is_empty() { line.at(u) } else { median(vs) };
         polyline.push([u, v]);
     }

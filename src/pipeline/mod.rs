@@ -98,7 +98,8 @@ pub fn process_scan(
             let canny = edges::canny(&smoothed, map.pixel_size, config.edges.canny_low, config.edges.canny_high);
             let edges = edges::open_horizontal(&canny, config.edges.opening_length);
             lap("edges", &mut timings);
-            let lines = lines::paper_interlayers(&edges, &map, plan, material_top, &config.lines, &mut warnings);
+            let lines =
+                lines::paper_interlayers(&edges, &map, plan, material_top, face.width, &config.lines, &mut warnings);
             let bridged = vec![Vec::new(); lines.len()];
             (Some(edges), lines, bridged)
         }
@@ -108,6 +109,7 @@ pub fn process_scan(
                 map.pixel_size,
                 plan,
                 material_top,
+                face.width,
                 &config.profile,
                 &mut warnings,
             );

@@ -306,11 +306,11 @@ pub fn profile_interlayers(
     pixel_size: f64,
     plan: &PrintPlan,
     material_top: f64,
+    width: f64,
     config: &ProfileConfig,
     warnings: &mut Vec<String>,
 ) -> Vec<(InterlayerLine, Vec<[f64; 2]>)> {
     let width_px = image.width() as usize;
-    let width = width_px as f64 * pixel_size;
     let troughs = trough_map(image, pixel_size, config);
     let profile = global_profile(&troughs, config);
     let boundaries = find_boundaries(&profile, pixel_size, plan, material_top, config);
@@ -327,7 +327,7 @@ pub fn profile_interlayers(
         let half = config.track * plan.layer_height(g.planned);
         let tracked = track_boundary(&troughs, g.v, half, width_px, config);
         let seen = tracked.iter().filter(|t| t.1).count();
-        let mut polyline: Vec<[f64; 2]> = tracked.iter().map(|t| t.0).collect();
+        let mut polyline: Vec<[f64; 2]> = tracked.iter().map(|t| t.0).filter(|p| p[0] < width).collect();
         if let (Some(&[_, v0]), Some(&[_, v1])) = (polyline.first(), polyline.last()) {
             polyline.insert(0, [0.0, v0]);
             polyline.push([width, v1]);
@@ -380,7 +380,7 @@ mod tests {
         let plan = PrintPlan { layer_tops: (1..=6).map(|k| k as f64 * 0.058).collect() };
         let img = grooved(200, &actual, 0.003, 0.001, None);
         let mut warnings = Vec::new();
-        let lines = profile_interlayers(&img, 0.001, &plan, 0.338, &ProfileConfig::default(), &mut warnings);
+        let lines = profile_interlayers(&img, 0.001, &plan, 0.338, 0.2, &ProfileConfig::default(), &mut warnings);
         assert_eq!(lines.len(), 5, "{warnings:?}");
         for (line, truth) in lines.iter().zip(&actual) {
             for p in &line.0.polyline {
@@ -395,7 +395,7 @@ mod tests {
         let actual = [0.058, 0.116, 0.174];
         let plan = PrintPlan { layer_tops: actual.to_vec() };
         let img = grooved(300, &actual, 0.003, 0.001, Some((1, 0.1, 0.2)));
-        let lines = profile_interlayers(&img, 0.001, &plan, 0.174, &ProfileConfig::default(), &mut Vec::new());
+        let lines = profile_interlayers(&img, 0.001, &plan, 0.174, 0.3, &ProfileConfig::default(), &mut Vec::new());
         assert_eq!(lines.len(), 2);
         let (line, spans) = &lines[1];
         assert!(line.polyline.iter().all(|p| (p[1] - 0.116).abs() < 0.001));

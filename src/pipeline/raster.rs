@@ -98,8 +98,9 @@ pub fn rasterize(points: &FacePoints, face: &Face, config: &RasterConfig) -> Res
 }
 
 /// Image size covering the face; the small tolerance keeps 0.43 m / 1 mm at 430 pixels, not 431.
+/// Extents within a thousandth of a pixel of a whole count (f32 STL coordinates) round down.
 fn image_size(face: &Face, px: f64) -> Result<(usize, usize), PipelineError> {
-    let cells = |extent: f64| if extent > 0.0 { (extent / px - 1e-6).ceil().max(1.0) } else { 0.0 };
+    let cells = |extent: f64| if extent > 0.0 { (extent / px - 1e-3).ceil().max(1.0) } else { 0.0 };
     let (w, h) = (cells(face.width), cells(face.height));
     let too_large = || PipelineError::RasterTooLarge {
         width: w as usize,
