@@ -17,6 +17,7 @@ const EPS_M: f64 = 1e-5;
 #[derive(Clone, Debug, Default)]
 pub struct FaceClearance {
     cell: f64,
+    inv_cell: f64,
     nu: usize,
     nv: usize,
     safe: Vec<f32>,
@@ -26,12 +27,18 @@ impl FaceClearance {
     /// Zero outside the grid (no shortcut).
     #[inline]
     pub fn safe_depth(&self, u: f64, v: f64) -> f64 {
-        let (i, j) = ((u / self.cell).floor(), (v / self.cell).floor());
-        if i >= 0.0 && j >= 0.0 && (i as usize) < self.nu && (j as usize) < self.nv {
-            self.safe[j as usize * self.nu + i as usize] as f64
+        // Truncation is floor here (both are non-negative), and avoids a libm call per point.
+        let (i, j) = ((u * self.inv_cell) as usize, (v * self.inv_cell) as usize);
+        if u >= 0.0 && v >= 0.0 && i < self.nu && j < self.nv {
+            self.safe[j * self.nu + i] as f64
         } else {
             0.0
         }
+    }
+
+    /// Side of one grid cell (metres on the face).
+    pub fn cell_size(&self) -> f64 {
+        self.cell
     }
 
     /// Fraction of cells where the shortcut applies at all (diagnostics and tests).
@@ -82,7 +89,7 @@ impl DesignModel {
                 }
             })
             .collect();
-        FaceClearance { cell, nu, nv, safe }
+        FaceClearance { cell, inv_cell: 1.0 / cell, nu, nv, safe }
     }
 
     /// A design-frame point in the f32 frame of the query mesh.

@@ -182,6 +182,9 @@ pub fn read_ply(bytes: &[u8]) -> Result<RawMesh, DesignError> {
         if is_face && indices.is_none() {
             return Err(err("face element has no vertex_indices list"));
         }
+        if element.properties.is_empty() {
+            continue; // rows of nothing: a huge count must not spin
+        }
         // Never trust a count for allocation: each row takes at least one byte.
         let room = bytes.len().saturating_sub(start);
         if is_vertex {
@@ -298,6 +301,8 @@ mod tests {
         let e = read_ply(neg.as_bytes()).expect_err("negative index");
         assert!(e.to_string().contains("-1"), "{e}");
         assert!(read_ply(b"plyx").is_err());
+        let hollow = b"ply\nformat ascii 1.0\nelement nothing 4000000000\nend_header\n";
+        assert_eq!(read_ply(hollow).expect("empty element").1.len(), 0);
         assert!(read_ply(b"").is_err());
     }
 }

@@ -261,6 +261,71 @@ mod tests {
         }
     }
 
+    /// Rough throughput, printed only: `cargo test --release --lib c2m::tests::timing -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn timing() {
+        let (v, t) = box_mesh([0.0; 3], [3.0, 0.3, 1.5]);
+        let design = DesignModel::from_triangles(v, t).expect("wall");
+        let pose = pose();
+        let face = design.scanned_face(pose.translation.vector.into()).expect("face");
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let design_points: Vec<[f64; 3]> = (0..1_000_000)
+            .map(|_| {
+                let (u, v, w) = (rng.random_range(0.0..3.0), rng.random_range(0.0..1.5), rng.random_range(-0.02..0.02));
+                (face.to_design(u, v) + Vector3::from(face.normal) * w).into()
+            })
+            .collect();
+        let start = std::time::Instant::now();
+        let sum: f32 = design_points.iter().map(|p| design.signed_distance_f64(*p)).sum();
+        let single = start.elapsed();
+        let scan: Vec<[f32; 3]> = design_points.iter().map(|p| to_scanner(&pose, Point3::from(*p))).collect();
+        let cfg = C2mConfig { max_distance: 0.05 };
+        let start = std::time::Instant::now();
+        let (out, _) = face_points(&scan, &pose, &design, &face, &cfg).expect("c2m");
+        let stage = start.elapsed();
+        let start = std::time::Instant::now();
+        let grid = design.face_clearance(&face, 0.025);
+        let build = start.elapsed();
+        let start = std::time::Instant::now();
+        let _ = classify(&scan, &pose, &design, &face, 0.05, &grid);
+        println!(
+            "clearance grid: {build:?} to build, covers {:.2}; classify with it: {:?}",
+            grid.coverage(),
+            start.elapsed()
+        );
+        let map = FaceMap::new(&pose, &face);
+        let exact_share = scan
+            .iter()
+            .filter(|p| {
+                let [u, v, w] = map.apply(&Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64));
+                w.abs() >= grid.safe_depth(u, v)
+            })
+            .count();
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
+        let start = std::time::Instant::now();
+        let _ = one.install(|| classify(&scan, &pose, &design, &face, 0.05, &grid));
+        println!("one thread: {:?}, {exact_share} exact queries", start.elapsed());
+        let inner: Vec<[f32; 3]> = (0..1_000_000)
+            .map(|i| {
+                to_scanner(&pose, face.to_design(0.5 + (i % 1000) as f64 * 0.002, 0.3 + (i / 1000) as f64 * 0.0008))
+            })
+            .collect();
+        let start = std::time::Instant::now();
+        let (o, _) = one.install(|| classify(&inner, &pose, &design, &face, 0.05, &grid));
+        println!("one thread, fast path only: {:?} for {}", start.elapsed(), o.len());
+        let exact = FaceClearance::default();
+        let start = std::time::Instant::now();
+        let (ref_out, _) = classify(&scan, &pose, &design, &face, 0.05, &exact);
+        let stage_exact = start.elapsed();
+        println!(
+            "signed_distance: {single:?} per 1M points (1 thread, checksum {sum}); face_points: {stage:?} per 1M \
+             ({} kept, rayon); face_points without clearance grid: {stage_exact:?} ({} kept)",
+            out.len(),
+            ref_out.len()
+        );
+    }
+
     #[test]
     fn empty_far_and_nan_scans_are_errors() {
         let design = wall();
