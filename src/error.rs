@@ -84,6 +84,8 @@ pub enum PipelineError {
     NoMaterial,
     #[error("print plan has no layers")]
     EmptyPlan,
+    #[error("design model: {0}")]
+    NoScannedFace(String),
 }
 
 /// A recording that cannot be replayed as a whole (single bad messages are skipped, counted and

@@ -146,10 +146,10 @@ pub fn find_boundaries(
             (((prev + (1.0 + config.search) * h) / pixel_size).ceil() as usize).min(profile.len().saturating_sub(1));
         let sigma = config.prior_sigma * h;
         let mut best: Option<(usize, f64)> = None;
-        for r in lo..=hi {
+        for (r, &strength) in profile.iter().enumerate().take(hi + 1).skip(lo) {
             let v = (r as f64 + 0.5) * pixel_size;
             let prior = (-0.5 * ((v - predicted) / sigma).powi(2)).exp();
-            let score = profile[r] as f64 * prior;
+            let score = strength as f64 * prior;
             if best.is_none_or(|(_, s)| score > s) {
                 best = Some((r, score));
             }
