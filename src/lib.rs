@@ -16,6 +16,7 @@ pub mod pipeline;
 pub mod plan;
 pub mod replay;
 pub mod report;
+pub mod ros;
 pub mod sim;
 
 pub use config::Config;
