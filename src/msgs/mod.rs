@@ -3,12 +3,15 @@
 
 pub mod builtin_interfaces;
 pub mod cdr;
+pub mod diagnostic_msgs;
+pub mod filament_qc;
 pub mod geometry_msgs;
 pub mod nav_msgs;
 pub mod schemas;
 pub mod sensor_msgs;
 pub mod std_msgs;
 pub mod tf2_msgs;
+pub mod visualization_msgs;
 
 #[cfg(test)]
 mod field_order_tests;
