@@ -1,1 +1,12 @@
-//! The live ROS 2 node: parameters, subscriptions, a worker, publications.
+//! The live ROS 2 node `filament_qc`: the only module that touches ros2-client, RustDDS and
+//! tokio. Everything it decides (arguments, names, parameters, queueing, transforms, messages)
+//! lives in pure submodules; `node` wires them to DDS.
+
+pub mod args;
+pub mod error;
+pub mod names;
+pub mod params;
+pub mod queue;
+pub mod tf;
+
+pub use error::RosError;

@@ -1,0 +1,25 @@
+//! Errors of the live node: bad command lines, names and parameters, and DDS set-up failures.
+
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum RosError {
+    #[error("--ros-args: {flag} needs a value")]
+    MissingValue { flag: String },
+    #[error("--ros-args: {flag} {value:?} is not of the form NAME:=VALUE")]
+    NotAssignment { flag: String, value: String },
+    #[error("--ros-args: unknown argument {0:?}")]
+    UnknownArgument(String),
+    #[error("invalid ROS name {name:?}: {reason}")]
+    BadName { name: String, reason: &'static str },
+    #[error("ROS_DOMAIN_ID={0:?} is not an integer in 0..=232")]
+    BadDomainId(String),
+    #[error("parameter {name}: {reason}")]
+    BadParameter { name: String, reason: String },
+    #[error(transparent)]
+    Config(#[from] crate::error::ConfigError),
+    #[error("cannot read params file {path}: {source}")]
+    ParamsFile { path: String, source: std::io::Error },
+    #[error("DDS: {0}")]
+    Dds(String),
+}
