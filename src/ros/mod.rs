@@ -10,3 +10,5 @@ pub mod queue;
 pub mod tf;
 
 pub use error::RosError;
+pub mod outputs;
+pub mod synthetic;

@@ -1,0 +1,228 @@
+//! The messages the node publishes for one processed scan: filaments, per-layer quality for the
+//! path planner, RViz markers and the deviation map, all in the design frame and stamped with
+//! the scan's stamp.
+
+use super::params::QualityParams;
+use crate::geometry::{polyline_at, Face};
+use crate::msgs::builtin_interfaces::Time;
+use crate::msgs::filament_qc::{Filament as FilamentMsg, FilamentArray, LayerQuality, QualityReport};
+use crate::msgs::geometry_msgs::{Point, Pose, Quaternion, Vector3};
+use crate::msgs::sensor_msgs::Image;
+use crate::msgs::std_msgs::Header;
+use crate::msgs::visualization_msgs::{ColorRGBA, Marker, MarkerArray};
+use crate::pipeline::{DeviationImage, Filament, InterlayerLine, ScanResult};
+use crate::plan::PrintPlan;
+use std::time::Duration;
+
+/// What the node needs of a processed scan (a [`ScanResult`] or a test's stand-in).
+#[derive(Clone, Debug)]
+pub struct ScanOutcome {
+    pub face: Face,
+    pub lines: Vec<InterlayerLine>,
+    pub filaments: Vec<Filament>,
+    pub material_top: f64,
+    pub deviation: Option<DeviationImage>,
+    pub timings: Vec<(&'static str, Duration)>,
+    pub warnings: Vec<String>,
+    pub points_kept: usize,
+}
+
+impl From<ScanResult> for ScanOutcome {
+    fn from(r: ScanResult) -> Self {
+        Self {
+            face: r.face,
+            lines: r.lines,
+            filaments: r.filaments,
+            material_top: r.material_top,
+            deviation: Some(r.map.image),
+            timings: r.timings,
+            warnings: r.warnings,
+            points_kept: r.c2m.kept,
+        }
+    }
+}
+
+fn point(face: &Face, uv: [f64; 2]) -> Point {
+    let p = face.to_design(uv[0], uv[1]);
+    Point { x: p.x, y: p.y, z: p.z }
+}
+
+fn vector(v: [f64; 3]) -> Vector3 {
+    Vector3 { x: v[0], y: v[1], z: v[2] }
+}
+
+pub fn filament_array(o: &ScanOutcome, header: &Header) -> FilamentArray {
+    let f = &o.face;
+    FilamentArray {
+        header: header.clone(),
+        face_origin: Point { x: f.origin[0], y: f.origin[1], z: f.origin[2] },
+        face_u_axis: vector(f.u_axis),
+        face_v_axis: vector(f.v_axis),
+        face_width: f.width,
+        face_height: f.height,
+        filaments: o
+            .filaments
+            .iter()
+            .map(|fil| {
+                let m = &fil.measures;
+                FilamentMsg {
+                    index: fil.index,
+                    mean_height: m.mean_height,
+                    mean_thickness: m.mean_thickness,
+                    min_thickness: m.min_thickness,
+                    max_thickness: m.max_thickness,
+                    deviation_mean: m.deviation_mean,
+                    deviation_min: m.deviation_min,
+                    deviation_max: m.deviation_max,
+                    coverage: m.coverage,
+                    lower: fil.lower.iter().map(|&uv| point(f, uv)).collect(),
+                    upper: fil.upper.iter().map(|&uv| point(f, uv)).collect(),
+                }
+            })
+            .collect(),
+    }
+}
+
+/// Mean v of a polyline over the face width (sampled, so uneven vertex spacing does not bias it).
+fn mean_v(polyline: &[[f64; 2]], width: f64) -> f64 {
+    const SAMPLES: usize = 64;
+    let sum: f64 = (0..SAMPLES).map(|i| polyline_at(polyline, (i as f64 + 0.5) / SAMPLES as f64 * width)).sum();
+    sum / SAMPLES as f64
+}
+
+/// Planned layer (0-based) of each filament: the planned interlayer whose window found its upper
+/// line; the top filament (under the material top) is the layer above the last line.
+fn planned_layer_of(o: &ScanOutcome, filament: usize) -> usize {
+    match o.lines.get(filament) {
+        Some(line) => line.planned,
+        None => o.lines.last().map_or(0, |l| l.planned + 1),
+    }
+}
+
+pub fn quality_report(o: &ScanOutcome, plan: &PrintPlan, tol: &QualityParams, header: &Header) -> QualityReport {
+    let nan = f64::NAN;
+    let mut layers: Vec<LayerQuality> = (0..plan.layer_count())
+        .map(|k| LayerQuality {
+            layer: k as u32 + 1,
+            planned_top: plan.layer_tops[k],
+            planned_thickness: plan.layer_height(k),
+            measured_top: nan,
+            top_error: nan,
+            measured_thickness: nan,
+            thickness_error: nan,
+            min_thickness: nan,
+            max_thickness: nan,
+            deviation_mean: nan,
+            deviation_min: nan,
+            deviation_max: nan,
+            coverage: 0.0,
+            flags: LayerQuality::FLAG_NOT_FOUND,
+        })
+        .collect();
+    let mut measured = 0;
+    for (i, fil) in o.filaments.iter().enumerate() {
+        let Some(q) = layers.get_mut(planned_layer_of(o, i)) else { continue };
+        measured += 1;
+        let m = &fil.measures;
+        q.measured_top = mean_v(&fil.upper, o.face.width);
+        q.top_error = q.measured_top - q.planned_top;
+        q.measured_thickness = m.mean_thickness;
+        q.thickness_error = m.mean_thickness - q.planned_thickness;
+        q.min_thickness = m.min_thickness;
+        q.max_thickness = m.max_thickness;
+        q.deviation_mean = m.deviation_mean;
+        q.deviation_min = m.deviation_min;
+        q.deviation_max = m.deviation_max;
+        q.coverage = m.coverage;
+        let mut flags = 0;
+        if q.thickness_error.abs() > tol.thickness_tolerance {
+            flags |= LayerQuality::FLAG_THICKNESS;
+        }
+        if q.top_error.abs() > tol.height_tolerance {
+            flags |= LayerQuality::FLAG_HEIGHT;
+        }
+        if q.deviation_mean.abs() > tol.deviation_tolerance {
+            flags |= LayerQuality::FLAG_DEVIATION;
+        }
+        if q.coverage < tol.min_coverage {
+            flags |= LayerQuality::FLAG_LOW_COVERAGE;
+        }
+        q.flags = flags;
+    }
+    // Layers above the material are not printed yet: not a defect, so no flag.
+    for q in layers.iter_mut() {
+        if q.flags == LayerQuality::FLAG_NOT_FOUND && q.planned_top - q.planned_thickness >= o.material_top {
+            q.flags = 0;
+        }
+    }
+    QualityReport {
+        header: header.clone(),
+        planned_layers: plan.layer_count() as u32,
+        measured_layers: measured,
+        material_top: o.material_top,
+        thickness_tolerance: tol.thickness_tolerance,
+        height_tolerance: tol.height_tolerance,
+        deviation_tolerance: tol.deviation_tolerance,
+        min_coverage: tol.min_coverage,
+        flags: layers.iter().fold(0, |acc, l| acc | l.flags),
+        layers,
+        warnings: o.warnings.clone(),
+    }
+}
+
+const LINE_COLOR: ColorRGBA = ColorRGBA { r: 1.0, g: 0.4, b: 0.0, a: 1.0 };
+const TEXT_COLOR: ColorRGBA = ColorRGBA { r: 1.0, g: 1.0, b: 1.0, a: 1.0 };
+const FLAGGED_COLOR: ColorRGBA = ColorRGBA { r: 1.0, g: 0.1, b: 0.1, a: 1.0 };
+
+/// DELETEALL, then one LINE_STRIP per interlayer line and one label per filament.
+pub fn markers(o: &ScanOutcome, quality: Option<&QualityReport>, header: &Header) -> MarkerArray {
+    let base = |ns: &str, id: i32, type_: i32| Marker {
+        header: header.clone(),
+        ns: ns.into(),
+        id,
+        type_,
+        action: Marker::ADD,
+        pose: Pose { position: Point::default(), orientation: Quaternion::default() },
+        ..Default::default()
+    };
+    let mut out = vec![Marker { action: Marker::DELETEALL, ..base("", 0, 0) }];
+    for (i, line) in o.lines.iter().enumerate() {
+        let mut m = base("interlayers", i as i32, Marker::LINE_STRIP);
+        m.scale = Vector3 { x: 0.003, y: 0.0, z: 0.0 };
+        m.color = LINE_COLOR;
+        m.points = line.polyline.iter().map(|&uv| point(&o.face, uv)).collect();
+        out.push(m);
+    }
+    let normal = o.face.normal;
+    for (i, fil) in o.filaments.iter().enumerate() {
+        let m = &fil.measures;
+        let flagged = quality
+            .and_then(|q| q.layers.get(planned_layer_of(o, i)))
+            .is_some_and(|l| l.flags & !LayerQuality::FLAG_NOT_FOUND != 0);
+        let mut label = base("labels", fil.index as i32, Marker::TEXT_VIEW_FACING);
+        let p = o.face.to_design(o.face.width + 0.03, m.mean_height);
+        label.pose.position = Point { x: p.x + normal[0] * 0.01, y: p.y + normal[1] * 0.01, z: p.z + normal[2] * 0.01 };
+        label.scale = Vector3 { x: 0.0, y: 0.0, z: 0.02 };
+        label.color = if flagged { FLAGGED_COLOR } else { TEXT_COLOR };
+        label.text = format!("#{} {:.1} mm, dev {:+.1} mm", fil.index, m.mean_thickness * 1e3, m.deviation_mean * 1e3);
+        out.push(label);
+    }
+    MarkerArray { markers: out }
+}
+
+/// The deviation map as a 32FC1 image (metres, NaN unknown, row 0 = top of the face).
+pub fn deviation_image(map: &DeviationImage, header: &Header) -> Image {
+    let (w, h) = map.dimensions();
+    let mut data = Vec::with_capacity(map.as_raw().len() * 4);
+    for v in map.as_raw() {
+        data.extend_from_slice(&v.to_le_bytes());
+    }
+    Image { header: header.clone(), height: h, width: w, encoding: "32FC1".into(), is_bigendian: 0, step: w * 4, data }
+}
+
+pub fn header(stamp: Time, frame: &str) -> Header {
+    Header::new(stamp, frame)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,81 @@
+//! A stand-in for the pipeline, for tests and demos of the node without a design model: the
+//! face is the plane z-up, x-along of the scanner frame, interlayers lie exactly at the planned
+//! heights, and each filament's deviation is the mean height of the scan points in it.
+
+use super::outputs::ScanOutcome;
+use crate::geometry::{Face, Pose};
+use crate::pipeline::{Filament, InterlayerLine};
+use crate::plan::PrintPlan;
+use crate::report::FilamentMeasures;
+use image::{ImageBuffer, Luma};
+
+/// Width of the synthetic face.
+pub const WIDTH: f64 = 1.0;
+
+/// Points are mapped by `pose` into the design frame, where the face is x along, z up and the
+/// outward side -y; a point's deviation is its -y.
+pub fn outcome(points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> ScanOutcome {
+    let top = plan.layer_tops.last().copied().unwrap_or(0.0);
+    let face = Face {
+        origin: [0.0, 0.0, 0.0],
+        u_axis: [1.0, 0.0, 0.0],
+        v_axis: [0.0, 0.0, 1.0],
+        normal: [0.0, -1.0, 0.0],
+        width: WIDTH,
+        height: top,
+    };
+    let n = plan.layer_count();
+    let (mut sum, mut count) = (vec![0.0f64; n], vec![0usize; n]);
+    for p in points {
+        let q = pose * nalgebra::Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
+        let k = plan.layer_tops.partition_point(|&t| t < q.z);
+        if k < n {
+            sum[k] += -q.y;
+            count[k] += 1;
+        }
+    }
+    let flat = |v: f64| vec![[0.0, v], [WIDTH, v]];
+    let lines: Vec<InterlayerLine> = (0..n.saturating_sub(1))
+        .map(|k| InterlayerLine {
+            boundary: k as u32 + 1,
+            polyline: flat(plan.layer_tops[k]),
+            slope: 0.0,
+            intercept: plan.layer_tops[k],
+            inliers: 100,
+            planned: k,
+        })
+        .collect();
+    let filaments = (0..n)
+        .map(|k| {
+            let lo = if k == 0 { 0.0 } else { plan.layer_tops[k - 1] };
+            let hi = plan.layer_tops[k];
+            let dev = if count[k] > 0 { sum[k] / count[k] as f64 } else { 0.0 };
+            Filament {
+                index: k as u32 + 1,
+                lower: flat(lo),
+                upper: flat(hi),
+                measures: FilamentMeasures {
+                    mean_height: 0.5 * (lo + hi),
+                    mean_thickness: hi - lo,
+                    min_thickness: hi - lo,
+                    max_thickness: hi - lo,
+                    deviation_mean: dev,
+                    deviation_min: dev,
+                    deviation_max: dev,
+                    coverage: if count[k] > 0 { 1.0 } else { 0.0 },
+                },
+            }
+        })
+        .collect();
+    let deviation = ImageBuffer::from_fn(4, 3, |x, y| Luma([(x + 10 * y) as f32 * 0.001]));
+    ScanOutcome {
+        face,
+        lines,
+        filaments,
+        material_top: top,
+        deviation: Some(deviation),
+        timings: vec![("synthetic", std::time::Duration::from_micros(10))],
+        warnings: Vec::new(),
+        points_kept: points.len(),
+    }
+}
