@@ -12,3 +12,4 @@ pub mod tf;
 pub use error::RosError;
 pub mod outputs;
 pub mod synthetic;
+pub mod worker;
