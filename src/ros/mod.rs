@@ -10,6 +10,9 @@ pub mod queue;
 pub mod tf;
 
 pub use error::RosError;
+pub mod launch;
+pub mod node;
 pub mod outputs;
+pub mod padded;
 pub mod synthetic;
 pub mod worker;

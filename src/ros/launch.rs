@@ -1,0 +1,73 @@
+//! Starting the node from a command line: ROS arguments, params, design model, signals.
+
+use super::args::split_ros_args;
+use super::node::{self, NodeSetup};
+use super::worker::{PipelineProcessor, Processor, SyntheticProcessor};
+use crate::design::{DesignModel, MeshFormat};
+use anyhow::{bail, Context as _, Result};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// What `filament-qc node` was given besides the ROS arguments.
+#[derive(Clone, Debug, Default)]
+pub struct LaunchOptions {
+    pub design: Option<PathBuf>,
+    pub params: Option<PathBuf>,
+    /// Replace the pipeline by [`super::synthetic`] (demos and interop tests; no design needed).
+    pub synthetic: bool,
+    /// Everything after the node's own options, `--ros-args ...` included.
+    pub ros_args: Vec<String>,
+}
+
+fn load_design(path: &Path) -> Result<DesignModel> {
+    let name = path.display().to_string();
+    let format = MeshFormat::from_path(&name)?;
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read design model {name}"))?;
+    Ok(DesignModel::from_bytes(&bytes, format)?)
+}
+
+pub fn setup(options: &LaunchOptions) -> Result<(NodeSetup, Arc<dyn Processor + Send + Sync>)> {
+    let (rest, ros) = split_ros_args(&options.ros_args)?;
+    if !rest.is_empty() {
+        bail!("unexpected arguments {rest:?} (ROS arguments go after --ros-args)");
+    }
+    let domain = std::env::var("ROS_DOMAIN_ID").ok();
+    let setup = NodeSetup::new(ros, options.params.as_deref(), domain.as_deref())?;
+    let processor: Arc<dyn Processor + Send + Sync> = if options.synthetic {
+        Arc::new(SyntheticProcessor)
+    } else {
+        let config = &setup.effective.config;
+        let path = match (&options.design, config.design.path.as_str()) {
+            (Some(p), _) => p.clone(),
+            (None, "") => bail!("no design model: pass --design or set design.path"),
+            (None, p) => PathBuf::from(p),
+        };
+        let design = load_design(&path)?;
+        Arc::new(PipelineProcessor { design, config: config.clone() })
+    };
+    Ok((setup, processor))
+}
+
+/// Runs the node until SIGINT or SIGTERM.
+pub fn run(options: &LaunchOptions) -> Result<()> {
+    let (setup, processor) = setup(options)?;
+    let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
+    let summary = runtime.block_on(node::run(&setup, processor, shutdown_signal()))?;
+    tracing::info!("stopped: {:?}", summary.counters);
+    Ok(())
+}
+
+async fn shutdown_signal() {
+    #[cfg(unix)]
+    {
+        use tokio::signal::unix::{signal, SignalKind};
+        if let Ok(mut term) = signal(SignalKind::terminate()) {
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = term.recv() => {}
+            }
+            return;
+        }
+    }
+    let _ = tokio::signal::ctrl_c().await;
+}
