@@ -250,7 +250,7 @@ fn layer(k: u32) -> LayerQuality {
 
 fn marker(k: i32) -> Marker {
     let c = |x: f32| ColorRGBA { r: x, g: x + 0.25, b: x + 0.5, a: 1.0 };
-    #[allow(unused_mut)]
+    #[allow(unused_mut, clippy::needless_update)]
     let mut m = Marker {
         header: header(k),
         ns: format!("ns{k}"),
@@ -361,4 +361,19 @@ fn a_wrong_layout_is_caught() {
     let result =
         std::panic::catch_unwind(|| check(&defs, "builtin_interfaces/Time", &Swapped { sec: 1, nanosec: 2, extra: 3 }));
     assert!(result.is_err());
+}
+
+#[test]
+fn launch_file_is_xml_and_passes_ros_args() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("launch-config/filament_qc.launch.xml");
+    let text = std::fs::read_to_string(path).expect("launch file");
+    let doc = roxmltree::Document::parse(&text).expect("well-formed XML");
+    let exe = doc.descendants().find(|n| n.has_tag_name("executable")).expect("<executable>");
+    let cmd = exe.attribute("cmd").expect("cmd");
+    assert!(cmd.contains(" node ") && cmd.contains("--ros-args --params-file"), "{cmd}");
+    let args: Vec<&str> =
+        doc.descendants().filter(|n| n.has_tag_name("arg")).filter_map(|n| n.attribute("name")).collect();
+    for used in ["design", "params", "namespace", "scan", "use_sim_time", "binary"] {
+        assert!(args.contains(&used) && cmd.contains(&format!("$(var {used})")), "{used}");
+    }
 }
