@@ -18,6 +18,7 @@ pub mod plan;
 pub mod render;
 pub mod replay;
 pub mod report;
+pub mod ros;
 pub mod sim;
 
 pub use config::Config;

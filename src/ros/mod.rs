@@ -1,0 +1,18 @@
+//! The live ROS 2 node `filament_qc`: the only module that touches ros2-client, RustDDS and
+//! tokio. Everything it decides (arguments, names, parameters, queueing, transforms, messages)
+//! lives in pure submodules; `node` wires them to DDS.
+
+pub mod args;
+pub mod error;
+pub mod names;
+pub mod params;
+pub mod queue;
+pub mod tf;
+
+pub use error::RosError;
+pub mod launch;
+pub mod node;
+pub mod outputs;
+pub mod padded;
+pub mod synthetic;
+pub mod worker;
