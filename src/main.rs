@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 mod cli_bench;
 mod cli_eval;
+mod cli_node;
 mod cli_sim;
 
 const DEFAULT_PARAMS: &str = "launch-config/filament_qc.yaml";
@@ -28,6 +29,8 @@ enum Command {
     Simulate(cli_sim::SimulateArgs),
     /// Score detections (filaments.json) against labels (ground-truth JSON or CVAT XML).
     Evaluate(cli_eval::EvaluateArgs),
+    /// The live ROS 2 node: scans and printing path in, filaments, quality and markers out.
+    Node(cli_node::NodeArgs),
     /// Benchmarks that print figures (accuracy on the simulated suite).
     Bench(cli_bench::BenchArgs),
 }
@@ -123,7 +126,7 @@ fn main() -> std::process::ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,rustdds=warn")),
         )
         .with_writer(std::io::stderr)
         .init();
@@ -133,6 +136,7 @@ fn main() -> std::process::ExitCode {
         Command::Simulate(args) => cli_sim::run(args),
         Command::Evaluate(args) => cli_eval::run(args),
         Command::Bench(args) => cli_bench::run(args),
+        Command::Node(args) => cli_node::run(args),
     };
     match outcome {
         Ok(()) => std::process::ExitCode::SUCCESS,
