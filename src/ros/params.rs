@@ -379,7 +379,7 @@ mod tests {
         let get = |n: &str| params.iter().find(|(k, _)| k == n).map(|(_, v)| v.clone());
         assert_eq!(get("raster.pixel_size"), Some(ParameterValue::Double(0.001)));
         assert_eq!(get("lines.msac_iterations"), Some(ParameterValue::Integer(300)));
-        assert_eq!(get("method"), Some(ParameterValue::String("paper".into())));
+        assert_eq!(get("method"), Some(ParameterValue::String("profile".into())));
         assert_eq!(get("frames.static_scanner_pose"), Some(ParameterValue::DoubleArray(vec![])));
         assert_eq!(get("use_sim_time"), Some(ParameterValue::Boolean(false)));
         assert_eq!(get("qos.scan.reliability"), Some(ParameterValue::String("reliable".into())));
