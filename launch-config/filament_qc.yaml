@@ -19,6 +19,17 @@ filament_qc:
       design: wall
       # Fallback scanner pose in the design frame [x, y, z, qx, qy, qz, qw] when no tf arrives.
       static_scanner_pose: []
+    registration:
+      # Correct the scanner pose's height, pitch and roll from the floor around the wall.
+      bed_refine: true
+      # Floor points: within bed_band of the bed plane, bed_margin..bed_radius from the wall.
+      bed_band: 0.03
+      bed_margin: 0.05
+      bed_radius: 1.5
+      bed_min_points: 500
+      # Larger corrections are not registration errors and are not applied.
+      max_tilt_deg: 1.0
+      max_offset: 0.02
     c2m:
       # Points farther than this from the scanned face are not part of the wall.
       max_distance: 0.05

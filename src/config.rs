@@ -25,6 +25,7 @@ pub struct Config {
     pub design: DesignConfig,
     pub topics: TopicsConfig,
     pub frames: FramesConfig,
+    pub registration: RegistrationConfig,
     pub c2m: C2mConfig,
     pub raster: RasterConfig,
     pub denoise: DenoiseConfig,
@@ -57,6 +58,39 @@ pub struct FramesConfig {
     /// Fallback scanner pose in the design frame when no tf arrives: x, y, z, qx, qy, qz, qw.
     /// Empty: a transform is required.
     pub static_scanner_pose: Vec<f64>,
+}
+
+/// Refinement of the scanner pose from the print bed around the wall.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RegistrationConfig {
+    /// Fit the floor around the wall and correct the pose's height, pitch and roll.
+    pub bed_refine: bool,
+    /// Floor points lie within this of the design's bed plane (as the given pose places them).
+    pub bed_band: f64,
+    /// ... at least this far from the wall's footprint (material bulks at the base) ...
+    pub bed_margin: f64,
+    /// ... and at most this far.
+    pub bed_radius: f64,
+    /// Fewer floor points than this: no refinement.
+    pub bed_min_points: usize,
+    /// Corrections larger than these are not plausible registration errors and are not applied.
+    pub max_tilt_deg: f64,
+    pub max_offset: f64,
+}
+
+impl Default for RegistrationConfig {
+    fn default() -> Self {
+        Self {
+            bed_refine: true,
+            bed_band: 0.03,
+            bed_margin: 0.05,
+            bed_radius: 1.5,
+            bed_min_points: 500,
+            max_tilt_deg: 1.0,
+            max_offset: 0.02,
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -155,6 +189,7 @@ impl Default for Config {
             design: DesignConfig::default(),
             topics: TopicsConfig::default(),
             frames: FramesConfig::default(),
+            registration: RegistrationConfig::default(),
             c2m: C2mConfig::default(),
             raster: RasterConfig::default(),
             denoise: DenoiseConfig::default(),
@@ -220,6 +255,11 @@ impl Config {
     /// Rejects values that would make a stage meaningless, naming the parameter.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let c = self;
+        let r = &c.registration;
+        check(r.bed_band > 0.0, "registration.bed_band", r.bed_band, "must be > 0")?;
+        check(r.bed_radius > r.bed_margin, "registration.bed_radius", r.bed_radius, "must exceed bed_margin")?;
+        check(r.max_tilt_deg >= 0.0, "registration.max_tilt_deg", r.max_tilt_deg, "must be >= 0")?;
+        check(r.max_offset >= 0.0, "registration.max_offset", r.max_offset, "must be >= 0")?;
         check(c.c2m.max_distance > 0.0, "c2m.max_distance", c.c2m.max_distance, "must be > 0")?;
         check(
             c.raster.pixel_size > 1e-5 && c.raster.pixel_size <= 0.05,

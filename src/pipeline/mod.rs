@@ -10,6 +10,7 @@ pub mod lines;
 pub mod msac;
 pub mod profile;
 pub mod raster;
+pub mod register;
 
 use crate::config::{Config, Method};
 use crate::design::DesignModel;
@@ -34,6 +35,9 @@ pub struct ScanInput<'a> {
 #[derive(Clone, Debug)]
 pub struct ScanResult {
     pub face: Face,
+    /// The scanner pose used (after bed refinement) and what the bed fit found.
+    pub pose: Pose,
+    pub bed: register::BedFit,
     pub c2m: C2mStats,
     pub map: DeviationMap,
     pub smoothed: DeviationImage,
@@ -70,13 +74,19 @@ pub fn process_scan(
     if plan.layer_count() == 0 {
         return Err(PipelineError::EmptyPlan);
     }
-    let scanner = scan.scanner_to_design.translation.vector;
+    let footprint = register::Footprint::of_vertices(design.vertices());
+    let (pose, bed) = register::refine_with_bed(scan.points, &scan.scanner_to_design, &footprint, &config.registration);
+    if let Some(note) = bed.note.as_ref().filter(|_| config.registration.bed_refine) {
+        warnings.push(format!("bed registration: {note}"));
+    }
+    lap("register", &mut timings);
+    let scanner = pose.translation.vector;
     let face = design.scanned_face([scanner.x, scanner.y, scanner.z]).map_err(|_| PipelineError::TooFewFacePoints {
         kept: 0,
         total: scan.points.len(),
         max_distance_mm: config.c2m.max_distance * 1e3,
     })?;
-    let (points, c2m) = c2m::face_points(scan.points, &scan.scanner_to_design, design, &face, &config.c2m)?;
+    let (points, c2m) = c2m::face_points(scan.points, &pose, design, &face, &config.c2m)?;
     lap("c2m", &mut timings);
 
     let map = raster::rasterize(&points, &face, &config.raster)?;
@@ -122,5 +132,19 @@ pub fn process_scan(
     let filaments = filaments::between_lines(&lines, &map, material_top, face.width);
     lap("filaments", &mut timings);
 
-    Ok(ScanResult { face, c2m, map, smoothed, edges, lines, bridged, filaments, material_top, timings, warnings })
+    Ok(ScanResult {
+        face,
+        pose,
+        bed,
+        c2m,
+        map,
+        smoothed,
+        edges,
+        lines,
+        bridged,
+        filaments,
+        material_top,
+        timings,
+        warnings,
+    })
 }
