@@ -74,3 +74,7 @@ filament_qc:
       min_strength: 0.0005
       # Tracking smoothness (penalty per squared pixel step between bands).
       smoothness: 0.05
+      # Not seen where the trough is shallower than this fraction of its median depth.
+      fade_fraction: 0.55
+      # Fades shorter than this (after joining those closer than it) are not flagged.
+      min_fade_length: 0.04

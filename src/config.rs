@@ -165,6 +165,11 @@ pub struct ProfileConfig {
     pub min_strength: f64,
     /// Tracking smoothness: penalty per squared pixel step between bands, relative to strength.
     pub smoothness: f64,
+    /// A boundary counts as not seen where its trough is shallower than this fraction of its
+    /// median depth along the wall (a fading groove).
+    pub fade_fraction: f64,
+    /// Fades shorter than this (after joining those closer than it) are not flagged.
+    pub min_fade_length: f64,
 }
 
 impl Default for ProfileConfig {
@@ -178,6 +183,8 @@ impl Default for ProfileConfig {
             track: 0.3,
             min_strength: 0.0005,
             smoothness: 0.05,
+            fade_fraction: 0.55,
+            min_fade_length: 0.04,
         }
     }
 }

@@ -47,6 +47,28 @@ pub struct FilamentRecord {
     pub upper: Vec<[f64; 2]>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub measures: Option<FilamentMeasures>,
+    /// How much of the filament's two edges was seen rather than bridged (0..1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub confidence: Option<f64>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub flags: Vec<FilamentFlag>,
+}
+
+/// Which boundary of a filament a flag speaks of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Edge {
+    Lower,
+    Upper,
+}
+
+/// Something about a filament that path planning should know.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum FilamentFlag {
+    /// The interlayer groove on this edge was not visible over these spans [u0, u1]; the edge
+    /// was bridged there, not measured (a discontinuous filament).
+    Discontinuous { edge: Edge, spans: Vec<[f64; 2]> },
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -73,7 +95,14 @@ impl FilamentsDocument {
 
 impl FilamentRecord {
     pub fn from_filament(f: &crate::pipeline::Filament) -> Self {
-        Self { index: f.index, lower: f.lower.clone(), upper: f.upper.clone(), measures: Some(f.measures.clone()) }
+        Self {
+            index: f.index,
+            lower: f.lower.clone(),
+            upper: f.upper.clone(),
+            measures: Some(f.measures.clone()),
+            confidence: Some(f.confidence),
+            flags: f.flags.clone(),
+        }
     }
 }
 

@@ -28,6 +28,8 @@ pub struct CaseScore {
     pub mean_f1: f64,
     pub boundary_median_mm: f64,
     pub boundary_p95_mm: f64,
+    /// Interlayers flagged discontinuous (bridged over a span), counted once per interlayer.
+    pub discontinuous: usize,
 }
 
 fn method_name(m: Method) -> &'static str {
@@ -52,7 +54,10 @@ pub fn score_case(spec: &WallSpec, seed: u64, method: Method, base: &Config) -> 
             scan.points.iter().filter(|p| p[0].is_finite()).map(|p| [p[0], p[1], p[2]]).collect();
         let input = ScanInput { points: &points, scanner_to_design: case.reported_scanner_pose };
         let detections = match process_scan(input, &design, &case.plan, &config) {
-            Ok(result) => ScanFilaments::from_result(scan.stamp_ns, "wall", &result),
+            Ok(result) => {
+                score.discontinuous += result.lines.iter().filter(|l| !l.bridged.is_empty()).count();
+                ScanFilaments::from_result(scan.stamp_ns, "wall", &result)
+            }
             Err(_) => {
                 score.failed_scans += 1;
                 ScanFilaments { filaments: Vec::new(), ..scan.labels.clone() }
@@ -89,11 +94,11 @@ pub fn score_case(spec: &WallSpec, seed: u64, method: Method, base: &Config) -> 
 /// A markdown table of scores, one row per case and method.
 pub fn format_table(scores: &[CaseScore]) -> String {
     let mut out = String::from(
-        "| case | method | detected | spurious | mean IoU | min IoU | precision | recall | F1 | boundary median mm | boundary p95 mm |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| case | method | detected | spurious | mean IoU | min IoU | precision | recall | F1 | boundary median mm | boundary p95 mm | flagged discontinuous |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for s in scores {
         out.push_str(&format!(
-            "| {} | {} | {}/{} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} | {:.2} |\n",
+            "| {} | {} | {}/{} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} | {:.2} | {} |\n",
             s.case,
             s.method,
             s.detected,
@@ -105,7 +110,8 @@ pub fn format_table(scores: &[CaseScore]) -> String {
             s.mean_recall,
             s.mean_f1,
             s.boundary_median_mm,
-            s.boundary_p95_mm
+            s.boundary_p95_mm,
+            s.discontinuous
         ));
     }
     out

@@ -19,6 +19,8 @@ fn filament(index: u32, lower: impl Fn(f64) -> f64, upper: impl Fn(f64) -> f64) 
         lower: us.iter().map(|&u| [u, lower(u)]).collect(),
         upper: us.iter().map(|&u| [u, upper(u)]).collect(),
         measures: None,
+        confidence: None,
+        flags: Vec::new(),
     }
 }
 

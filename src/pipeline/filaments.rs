@@ -4,7 +4,7 @@
 use crate::geometry::polyline_at;
 use crate::pipeline::lines::InterlayerLine;
 use crate::pipeline::raster::DeviationMap;
-use crate::report::FilamentMeasures;
+use crate::report::{Edge, FilamentFlag, FilamentMeasures};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Filament {
@@ -13,24 +13,36 @@ pub struct Filament {
     pub lower: Vec<[f64; 2]>,
     pub upper: Vec<[f64; 2]>,
     pub measures: FilamentMeasures,
+    /// The lower of its two edges' confidences (the bed and the material top are measured
+    /// directly and count as 1).
+    pub confidence: f64,
+    pub flags: Vec<FilamentFlag>,
 }
 
 /// Top-of-material polylines are medians over bins of this width.
 const TOP_STEP: f64 = 0.005;
 
 pub fn between_lines(lines: &[InterlayerLine], map: &DeviationMap, material_top: f64, width: f64) -> Vec<Filament> {
-    let mut boundaries: Vec<Vec<[f64; 2]>> = vec![vec![[0.0, 0.0], [width, 0.0]]];
-    boundaries.extend(lines.iter().map(|l| l.polyline.clone()));
-    boundaries.push(material_top_polyline(map, material_top, width));
+    let measured = |polyline: Vec<[f64; 2]>| (polyline, 1.0, Vec::new());
+    let mut boundaries: Vec<(Vec<[f64; 2]>, f64, Vec<[f64; 2]>)> = vec![measured(vec![[0.0, 0.0], [width, 0.0]])];
+    boundaries.extend(lines.iter().map(|l| (l.polyline.clone(), l.confidence, l.bridged.clone())));
+    boundaries.push(measured(material_top_polyline(map, material_top, width)));
     boundaries
         .windows(2)
         .enumerate()
         .map(|(i, pair)| {
-            let lower = pair[0].clone();
+            let lower = pair[0].0.clone();
             // A boundary never dips below the one beneath it: filaments do not overlap.
-            let upper: Vec<[f64; 2]> = pair[1].iter().map(|&[u, v]| [u, v.max(polyline_at(&lower, u))]).collect();
+            let upper: Vec<[f64; 2]> = pair[1].0.iter().map(|&[u, v]| [u, v.max(polyline_at(&lower, u))]).collect();
             let measures = measure(map, &lower, &upper);
-            Filament { index: i as u32 + 1, lower, upper, measures }
+            let mut flags = Vec::new();
+            for (edge, spans) in [(Edge::Lower, &pair[0].2), (Edge::Upper, &pair[1].2)] {
+                if !spans.is_empty() {
+                    flags.push(FilamentFlag::Discontinuous { edge, spans: spans.clone() });
+                }
+            }
+            let confidence = pair[0].1.min(pair[1].1);
+            Filament { index: i as u32 + 1, lower, upper, measures, confidence, flags }
         })
         .collect()
 }

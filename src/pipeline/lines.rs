@@ -21,6 +21,10 @@ pub struct InterlayerLine {
     pub inliers: usize,
     /// Index (0-based) of the planned interlayer whose window produced the line.
     pub planned: usize,
+    /// Fraction of the width where the interlayer was seen (0..1).
+    pub confidence: f64,
+    /// Spans [u0, u1] where it was not seen and the line was bridged (discontinuous groove).
+    pub bridged: Vec<[f64; 2]>,
 }
 
 /// Interlayers steeper than this are not horizontal print paths.
@@ -87,6 +91,8 @@ pub fn paper_interlayers(
             intercept: fit.line.intercept,
             inliers: inliers.len(),
             planned: k,
+            confidence: coverage,
+            bridged: gaps(&inliers, width, 2.0 * POLYLINE_STEP),
         });
     }
     lines
@@ -101,6 +107,21 @@ fn column_coverage(points: &[[f64; 2]], pixel_size: f64, width: f64) -> f64 {
         seen[c] = true;
     }
     seen.iter().filter(|s| **s).count() as f64 / columns as f64
+}
+
+/// Spans of u at least `min_len` long without any inlier: there the line model bridges.
+pub fn gaps(inliers: &[[f64; 2]], width: f64, min_len: f64) -> Vec<[f64; 2]> {
+    let mut us: Vec<f64> = inliers.iter().map(|p| p[0]).collect();
+    us.sort_by(f64::total_cmp);
+    let mut spans = Vec::new();
+    let mut last = 0.0;
+    for u in us.into_iter().chain(std::iter::once(width)) {
+        if u - last >= min_len {
+            spans.push([last, u]);
+        }
+        last = u;
+    }
+    spans
 }
 
 /// Joins inliers along u: the median v of the inliers in each bin, the line model at the face
@@ -148,6 +169,15 @@ mod tests {
         assert!((poly[1][1] - 0.101).abs() < 1e-12);
         assert!((poly[poly.len() - 2][1] - 0.1).abs() < 1e-12);
         assert!(poly.windows(2).all(|w| w[0][0] < w[1][0]));
+    }
+
+    #[test]
+    fn gaps_are_spans_without_inliers() {
+        let pts: Vec<[f64; 2]> = (0..100).filter(|i| !(40..60).contains(i)).map(|i| [i as f64 * 0.001, 0.0]).collect();
+        let spans = gaps(&pts, 0.1, 0.01);
+        assert_eq!(spans.len(), 1);
+        assert!((spans[0][0] - 0.039).abs() < 1e-9 && (spans[0][1] - 0.060).abs() < 1e-9, "{spans:?}");
+        assert_eq!(gaps(&[], 0.1, 0.01), vec![[0.0, 0.1]]);
     }
 
     #[test]

@@ -44,8 +44,6 @@ pub struct ScanResult {
     /// The opened Canny edge map (paper method only).
     pub edges: Option<image::GrayImage>,
     pub lines: Vec<InterlayerLine>,
-    /// Per line, the spans of u where its groove was not seen and the line was bridged.
-    pub bridged: Vec<Vec<[f64; 2]>>,
     pub filaments: Vec<Filament>,
     /// Top of the printed material on the face (v, metres).
     pub material_top: f64,
@@ -103,15 +101,14 @@ pub fn process_scan(
     );
     lap("denoise", &mut timings);
 
-    let (edges, lines, bridged) = match config.method {
+    let (edges, lines) = match config.method {
         Method::Paper => {
             let canny = edges::canny(&smoothed, map.pixel_size, config.edges.canny_low, config.edges.canny_high);
             let edges = edges::open_horizontal(&canny, config.edges.opening_length);
             lap("edges", &mut timings);
             let lines =
                 lines::paper_interlayers(&edges, &map, plan, material_top, face.width, &config.lines, &mut warnings);
-            let bridged = vec![Vec::new(); lines.len()];
-            (Some(edges), lines, bridged)
+            (Some(edges), lines)
         }
         Method::Profile => {
             let found = profile::profile_interlayers(
@@ -123,8 +120,7 @@ pub fn process_scan(
                 &config.profile,
                 &mut warnings,
             );
-            let (lines, bridged) = found.into_iter().unzip();
-            (None, lines, bridged)
+            (None, found)
         }
     };
     lap("lines", &mut timings);
@@ -132,19 +128,5 @@ pub fn process_scan(
     let filaments = filaments::between_lines(&lines, &map, material_top, face.width);
     lap("filaments", &mut timings);
 
-    Ok(ScanResult {
-        face,
-        pose,
-        bed,
-        c2m,
-        map,
-        smoothed,
-        edges,
-        lines,
-        bridged,
-        filaments,
-        material_top,
-        timings,
-        warnings,
-    })
+    Ok(ScanResult { face, pose, bed, c2m, map, smoothed, edges, lines, filaments, material_top, timings, warnings })
 }

@@ -94,6 +94,9 @@ fn trough_strength(profile: &[f32], r: usize, scales: &[usize]) -> f32 {
     }
 }
 
+/// Bands averaged to decide whether a boundary was seen at a band.
+const SEEN_WINDOW: usize = 5;
+
 /// A boundary found in the global profile, before tracking across the width.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GlobalBoundary {
@@ -235,13 +238,23 @@ pub fn track_boundary(
         rows[b] = lo + s;
         s = back[b * states + s] as usize;
     }
+    // A band counts as seen when the trough strength, averaged over its neighbours, reaches
+    // min_strength and fade_fraction of this boundary's median strength: single bands of
+    // texture neither break nor fake a groove, and a groove that fades is noticed even where
+    // texture leaves a shallow dip.
+    let strength: Vec<f64> = rows.iter().enumerate().map(|(b, &r)| troughs.band(b)[r] as f64).collect();
+    let mut sorted = strength.clone();
+    sorted.sort_by(f64::total_cmp);
+    let typical = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+    let threshold = config.min_strength.max(config.fade_fraction * typical);
+    let half = SEEN_WINDOW / 2;
     let mut out: Vec<([f64; 2], bool)> = rows
         .iter()
         .enumerate()
         .map(|(b, &r)| {
-            let band = troughs.band(b);
-            let seen = band[r] as f64 >= config.min_strength;
-            let v = (r as f64 + 0.5 + parabolic_offset(band, r)) * px;
+            let window = &strength[b.saturating_sub(half)..(b + half + 1).min(strength.len())];
+            let seen = window.iter().sum::<f64>() / window.len() as f64 >= threshold;
+            let v = (r as f64 + 0.5 + parabolic_offset(troughs.band(b), r)) * px;
             ([troughs.band_centre_u(b, width_px), v], seen)
         })
         .collect();
@@ -299,8 +312,21 @@ pub fn unseen_spans(points: &[([f64; 2], bool)], band_width: f64, min_len: f64) 
     spans
 }
 
-/// The adaptive detector: interlayer lines from tracked troughs, with the spans where each was
-/// bridged.
+/// Joins spans separated by less than `min_gap`: a groove glimpsed for a few bands inside a
+/// faded stretch does not split it.
+pub fn merge_spans(spans: Vec<[f64; 2]>, min_gap: f64) -> Vec<[f64; 2]> {
+    let mut out: Vec<[f64; 2]> = Vec::with_capacity(spans.len());
+    for span in spans {
+        match out.last_mut() {
+            Some(last) if span[0] - last[1] <= min_gap + 1e-9 => last[1] = span[1],
+            _ => out.push(span),
+        }
+    }
+    out
+}
+
+/// The adaptive detector: interlayer lines from tracked troughs, each with the spans where it
+/// was bridged.
 pub fn profile_interlayers(
     image: &DeviationImage,
     pixel_size: f64,
@@ -309,7 +335,7 @@ pub fn profile_interlayers(
     width: f64,
     config: &ProfileConfig,
     warnings: &mut Vec<String>,
-) -> Vec<(InterlayerLine, Vec<[f64; 2]>)> {
+) -> Vec<InterlayerLine> {
     let width_px = image.width() as usize;
     let troughs = trough_map(image, pixel_size, config);
     let profile = global_profile(&troughs, config);
@@ -333,18 +359,18 @@ pub fn profile_interlayers(
             polyline.push([width, v1]);
         }
         let fit = msac::least_squares(&polyline).unwrap_or(msac::Line { slope: 0.0, intercept: g.v });
-        let spans = unseen_spans(&tracked, band_width, 2.0 * band_width);
-        out.push((
-            InterlayerLine {
-                boundary: i as u32 + 1,
-                polyline,
-                slope: fit.slope,
-                intercept: fit.intercept,
-                inliers: seen,
-                planned: g.planned,
-            },
-            spans,
-        ));
+        let mut spans = merge_spans(unseen_spans(&tracked, band_width, band_width), config.min_fade_length);
+        spans.retain(|s| s[1] - s[0] >= config.min_fade_length);
+        out.push(InterlayerLine {
+            boundary: i as u32 + 1,
+            polyline,
+            slope: fit.slope,
+            intercept: fit.intercept,
+            inliers: seen,
+            planned: g.planned,
+            confidence: seen as f64 / tracked.len().max(1) as f64,
+            bridged: spans,
+        });
     }
     out
 }
@@ -383,10 +409,10 @@ mod tests {
         let lines = profile_interlayers(&img, 0.001, &plan, 0.338, 0.2, &ProfileConfig::default(), &mut warnings);
         assert_eq!(lines.len(), 5, "{warnings:?}");
         for (line, truth) in lines.iter().zip(&actual) {
-            for p in &line.0.polyline {
-                assert!((p[1] - truth).abs() < 0.001, "boundary {} at {:?}, truth {truth}", line.0.boundary, p);
+            for p in &line.polyline {
+                assert!((p[1] - truth).abs() < 0.001, "boundary {} at {:?}, truth {truth}", line.boundary, p);
             }
-            assert!(line.1.is_empty());
+            assert!(line.bridged.is_empty() && line.confidence == 1.0);
         }
     }
 
@@ -397,8 +423,9 @@ mod tests {
         let img = grooved(300, &actual, 0.003, 0.001, Some((1, 0.1, 0.2)));
         let lines = profile_interlayers(&img, 0.001, &plan, 0.174, 0.3, &ProfileConfig::default(), &mut Vec::new());
         assert_eq!(lines.len(), 2);
-        let (line, spans) = &lines[1];
+        let (line, spans) = (&lines[1], &lines[1].bridged);
         assert!(line.polyline.iter().all(|p| (p[1] - 0.116).abs() < 0.001));
+        assert!(line.confidence < 0.75 && line.confidence > 0.55, "{}", line.confidence);
         assert_eq!(spans.len(), 1, "{spans:?}");
         assert!(spans[0][0] > 0.09 && spans[0][0] < 0.115 && spans[0][1] > 0.185 && spans[0][1] < 0.21, "{spans:?}");
     }
@@ -419,6 +446,12 @@ mod tests {
             assert!(*seen);
             assert!((p[1] - (0.058 + 0.02 * p[0])).abs() < 0.0007, "{p:?}");
         }
+    }
+
+    #[test]
+    fn close_spans_merge() {
+        let merged = merge_spans(vec![[0.0, 0.1], [0.12, 0.2], [0.3, 0.4]], 0.025);
+        assert_eq!(merged, vec![[0.0, 0.2], [0.3, 0.4]]);
     }
 
     #[test]

@@ -43,6 +43,8 @@ pub fn outcome(points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> ScanOutcom
             intercept: plan.layer_tops[k],
             inliers: 100,
             planned: k,
+            confidence: 1.0,
+            bridged: Vec::new(),
         })
         .collect();
     let filaments = (0..n)
@@ -64,6 +66,8 @@ pub fn outcome(points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> ScanOutcom
                     deviation_max: dev,
                     coverage: if count[k] > 0 { 1.0 } else { 0.0 },
                 },
+                confidence: 1.0,
+                flags: Vec::new(),
             }
         })
         .collect();

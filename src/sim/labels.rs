@@ -18,7 +18,14 @@ pub fn scan_labels(boundaries: &Boundaries, printed: usize, stamp_ns: i64) -> Sc
     let us = label_us(length);
     let line = |k: usize| -> Vec<[f64; 2]> { us.iter().map(|&u| [u, boundaries.at(k, u)]).collect() };
     let filaments = (1..=printed)
-        .map(|k| FilamentRecord { index: k as u32, lower: line(k - 1), upper: line(k), measures: None })
+        .map(|k| FilamentRecord {
+            index: k as u32,
+            lower: line(k - 1),
+            upper: line(k),
+            measures: None,
+            confidence: None,
+            flags: Vec::new(),
+        })
         .collect();
     ScanFilaments {
         stamp_ns,
