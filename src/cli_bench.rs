@@ -24,6 +24,8 @@ enum Which {
         #[command(flatten)]
         params: crate::ParamsArgs,
     },
+    /// One large scan end to end (MCAP read to outputs): stage times and peak memory.
+    Speed(crate::cli_bench_speed::SpeedArgs),
 }
 
 pub fn run(args: &BenchArgs) -> Result<()> {
@@ -45,5 +47,6 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             print!("{}", accuracy::format_table(&scores));
             Ok(())
         }
+        Which::Speed(speed) => crate::cli_bench_speed::run(speed),
     }
 }

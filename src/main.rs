@@ -7,6 +7,7 @@ use filament_qc::replay::{self, ReplayOptions};
 use std::path::{Path, PathBuf};
 
 mod cli_bench;
+mod cli_bench_speed;
 mod cli_eval;
 mod cli_node;
 mod cli_sim;
