@@ -57,6 +57,8 @@ filament_qc:
       seed: 1
       # A line is accepted when its inliers cover this fraction of the wall width.
       min_inlier_fraction: 0.2
+      # Stretches at least this long without inliers are reported as bridged (discontinuous).
+      min_gap_length: 0.04
     profile:
       # Width of the column bands whose median vertical profiles are tracked across the wall.
       band_width: 0.005

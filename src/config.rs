@@ -142,6 +142,8 @@ pub struct LinesConfig {
     pub seed: u64,
     /// A window's line is accepted when its inliers cover at least this fraction of the width.
     pub min_inlier_fraction: f64,
+    /// Stretches at least this long without inliers are reported as bridged (discontinuous).
+    pub min_gap_length: f64,
 }
 
 /// The profile (adaptive) interlayer detector.
@@ -245,7 +247,7 @@ impl Default for EdgesConfig {
 
 impl Default for LinesConfig {
     fn default() -> Self {
-        Self { msac_threshold: 0.002, msac_iterations: 300, seed: 1, min_inlier_fraction: 0.2 }
+        Self { msac_threshold: 0.002, msac_iterations: 300, seed: 1, min_inlier_fraction: 0.2, min_gap_length: 0.04 }
     }
 }
 

@@ -11,8 +11,13 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
 export FQC_PYTHON="$PWD/$venv/bin/python"
-export FQC_REQUIRE_INTEROP=1
+# Interop tests must run (not skip) in CI and wherever we are root (the DDS test needs a
+# private network namespace, which needs root).
+if [ "${CI:-}" = true ] || [ "$(id -u)" = 0 ]; then
+  export FQC_REQUIRE_INTEROP=1
+fi
 
 cargo fmt --check
 cargo clippy --all-targets --quiet -- -D warnings
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet
 cargo test

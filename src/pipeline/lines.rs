@@ -92,7 +92,7 @@ pub fn paper_interlayers(
             inliers: inliers.len(),
             planned: k,
             confidence: coverage,
-            bridged: gaps(&inliers, width, 2.0 * POLYLINE_STEP),
+            bridged: gaps(&inliers, width, config.min_gap_length),
         });
     }
     lines
