@@ -118,7 +118,9 @@ fn run_replay(args: &ReplayArgs) -> Result<()> {
         );
     }
     if report.document.scans.is_empty() {
-        bail!("no scan of {} could be processed", args.recording.display());
+        let why =
+            report.failed.first().map(|f| f.reason.clone()).or_else(|| report.skipped.first().map(|m| m.to_string()));
+        bail!("no scan of {} could be processed: {}", args.recording.display(), why.unwrap_or_default());
     }
     Ok(())
 }

@@ -109,7 +109,8 @@ pub fn run(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
     let mut report = ReplayReport {
         document: FilamentsDocument::new(Vec::new()),
         results: Vec::new(),
-        skipped: summary.skipped.clone(),
+        // Bad scan messages are counted once, by the scan stream below.
+        skipped: summary.skipped.iter().filter(|m| m.topic != config.topics.scan).cloned().collect(),
         failed: Vec::new(),
         truncated: summary.truncated.clone(),
         written: Vec::new(),
