@@ -22,26 +22,38 @@ pub struct Filament {
 /// Top-of-material polylines are medians over bins of this width.
 const TOP_STEP: f64 = 0.005;
 
+/// One edge between filaments, as the filaments need it.
+struct Boundary {
+    polyline: Vec<[f64; 2]>,
+    confidence: f64,
+    bridged: Vec<[f64; 2]>,
+}
+
 pub fn between_lines(lines: &[InterlayerLine], map: &DeviationMap, material_top: f64, width: f64) -> Vec<Filament> {
-    let measured = |polyline: Vec<[f64; 2]>| (polyline, 1.0, Vec::new());
-    let mut boundaries: Vec<(Vec<[f64; 2]>, f64, Vec<[f64; 2]>)> = vec![measured(vec![[0.0, 0.0], [width, 0.0]])];
-    boundaries.extend(lines.iter().map(|l| (l.polyline.clone(), l.confidence, l.bridged.clone())));
+    let measured = |polyline: Vec<[f64; 2]>| Boundary { polyline, confidence: 1.0, bridged: Vec::new() };
+    let mut boundaries = vec![measured(vec![[0.0, 0.0], [width, 0.0]])];
+    boundaries.extend(lines.iter().map(|l| Boundary {
+        polyline: l.polyline.clone(),
+        confidence: l.confidence,
+        bridged: l.bridged.clone(),
+    }));
     boundaries.push(measured(material_top_polyline(map, material_top, width)));
     boundaries
         .windows(2)
         .enumerate()
         .map(|(i, pair)| {
-            let lower = pair[0].0.clone();
+            let lower = pair[0].polyline.clone();
             // A boundary never dips below the one beneath it: filaments do not overlap.
-            let upper: Vec<[f64; 2]> = pair[1].0.iter().map(|&[u, v]| [u, v.max(polyline_at(&lower, u))]).collect();
+            let upper: Vec<[f64; 2]> =
+                pair[1].polyline.iter().map(|&[u, v]| [u, v.max(polyline_at(&lower, u))]).collect();
             let measures = measure(map, &lower, &upper);
             let mut flags = Vec::new();
-            for (edge, spans) in [(Edge::Lower, &pair[0].2), (Edge::Upper, &pair[1].2)] {
+            for (edge, spans) in [(Edge::Lower, &pair[0].bridged), (Edge::Upper, &pair[1].bridged)] {
                 if !spans.is_empty() {
                     flags.push(FilamentFlag::Discontinuous { edge, spans: spans.clone() });
                 }
             }
-            let confidence = pair[0].1.min(pair[1].1);
+            let confidence = pair[0].confidence.min(pair[1].confidence);
             Filament { index: i as u32 + 1, lower, upper, measures, confidence, flags }
         })
         .collect()

@@ -32,9 +32,9 @@ impl Footprint {
     pub fn of_vertices(vertices: &[[f64; 3]]) -> Self {
         let mut fp = Footprint { min: [f64::INFINITY; 2], max: [f64::NEG_INFINITY; 2], bed_z: f64::INFINITY };
         for v in vertices {
-            for i in 0..2 {
-                fp.min[i] = fp.min[i].min(v[i]);
-                fp.max[i] = fp.max[i].max(v[i]);
+            for (i, &x) in v.iter().take(2).enumerate() {
+                fp.min[i] = fp.min[i].min(x);
+                fp.max[i] = fp.max[i].max(x);
             }
             fp.bed_z = fp.bed_z.min(v[2]);
         }
