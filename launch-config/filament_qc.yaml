@@ -63,3 +63,33 @@ filament_qc:
       min_strength: 0.0005
       # Tracking smoothness (penalty per squared pixel step between bands).
       smoothness: 0.05
+    # ---- Live node only (the replay reads plan.layer_z_tolerance too) ----
+    # Stamps of logs and diagnostics follow /clock (results always carry the scan's stamp).
+    use_sim_time: false
+    qos:
+      scan:
+        # "reliable" or "best_effort" (a best-effort scanner driver needs best_effort).
+        reliability: reliable
+        # History depth of the scan reader.
+        depth: 2
+    dds:
+      # Requested SO_RCVBUF in bytes; Linux caps it at net.core.rmem_max (see docs/node.md).
+      socket_receive_buffer: 33554432
+    worker:
+      # Scans waiting for the worker; when full the oldest is dropped (latest wins).
+      queue_length: 1
+      # Publish ~/deviation_map (sensor_msgs/Image, 32FC1, several MB per scan).
+      publish_deviation_map: true
+    plan:
+      # Printing-path poses closer than this in z belong to one layer.
+      layer_z_tolerance: 0.005
+    quality:
+      # A layer is flagged when |measured - planned| thickness, interlayer height or mean
+      # deviation from the design exceeds these, or when less than min_coverage is measured.
+      thickness_tolerance: 0.005
+      height_tolerance: 0.005
+      deviation_tolerance: 0.01
+      min_coverage: 0.5
+    diagnostics:
+      # Receive-to-publish time (s) above which /diagnostics warns.
+      max_processing_time: 1.0

@@ -14,9 +14,6 @@ pub struct NodeArgs {
     /// --params-file` files are applied after it.
     #[arg(long)]
     pub params: Option<PathBuf>,
-    /// Use a synthetic stand-in for the pipeline (demos and interop tests).
-    #[arg(long, hide = true)]
-    pub synthetic: bool,
     /// `--ros-args -p NAME:=VALUE -r FROM:=TO --params-file FILE -r __ns:=/NS -r __node:=NAME ... [--]`
     #[arg(trailing_var_arg = true, allow_hyphen_values = true, value_name = "ROS_ARGS")]
     pub ros_args: Vec<String>,
@@ -27,7 +24,6 @@ pub fn run(args: &NodeArgs) -> anyhow::Result<()> {
     let options = LaunchOptions {
         design: args.design.clone(),
         params,
-        synthetic: args.synthetic,
         ros_args: args.ros_args.clone(),
     };
     launch::run(&options)

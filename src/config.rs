@@ -31,6 +31,19 @@ pub struct Config {
     pub edges: EdgesConfig,
     pub lines: LinesConfig,
     pub profile: ProfileConfig,
+    /// Live node only: stamps of logs and diagnostics follow /clock (ROS's own name, top level).
+    pub use_sim_time: bool,
+    /// Live node only.
+    pub qos: QosConfig,
+    /// Live node only.
+    pub dds: DdsConfig,
+    /// Live node only.
+    pub worker: WorkerConfig,
+    pub plan: PlanConfig,
+    /// Live node only: flags of the per-layer quality report.
+    pub quality: QualityConfig,
+    /// Live node only.
+    pub diagnostics: DiagnosticsConfig,
 }
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -161,6 +174,13 @@ impl Default for Config {
             edges: EdgesConfig::default(),
             lines: LinesConfig::default(),
             profile: ProfileConfig::default(),
+            use_sim_time: false,
+            qos: QosConfig::default(),
+            dds: DdsConfig::default(),
+            worker: WorkerConfig::default(),
+            plan: PlanConfig::default(),
+            quality: QualityConfig::default(),
+            diagnostics: DiagnosticsConfig::default(),
         }
     }
 }
@@ -204,6 +224,103 @@ impl Default for EdgesConfig {
 impl Default for LinesConfig {
     fn default() -> Self {
         Self { msac_threshold: 0.002, msac_iterations: 300, seed: 1, min_inlier_fraction: 0.2 }
+    }
+}
+
+// ---- Sections of the live node (and the plan grouping the replay shares) ----
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct QosConfig {
+    pub scan: TopicQosConfig,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TopicQosConfig {
+    /// `reliable` or `best_effort`; a best-effort scanner driver needs `best_effort` here.
+    pub reliability: String,
+    /// History depth of the reader.
+    pub depth: u32,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DdsConfig {
+    /// Requested SO_RCVBUF of the DDS sockets. Scans are several MB: a small buffer loses
+    /// fragments and the scan never arrives (Linux caps this at net.core.rmem_max).
+    pub socket_receive_buffer: u64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WorkerConfig {
+    /// Scans waiting for the worker; when full the oldest is dropped (latest wins).
+    pub queue_length: u32,
+    /// Publish the deviation map image (several MB per scan).
+    pub publish_deviation_map: bool,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlanConfig {
+    /// Path poses closer than this in z belong to one layer.
+    pub layer_z_tolerance: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct QualityConfig {
+    /// |measured - planned| layer thickness above which a layer is flagged.
+    pub thickness_tolerance: f64,
+    /// |measured - planned| interlayer height above which a layer is flagged.
+    pub height_tolerance: f64,
+    /// |mean deviation| from the design above which a layer is flagged.
+    pub deviation_tolerance: f64,
+    /// Measured fraction below which a layer is flagged.
+    pub min_coverage: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DiagnosticsConfig {
+    /// Processing time (seconds, receive to publish) above which diagnostics warn.
+    pub max_processing_time: f64,
+}
+
+impl Default for TopicQosConfig {
+    fn default() -> Self {
+        Self { reliability: "reliable".into(), depth: 2 }
+    }
+}
+
+impl Default for DdsConfig {
+    fn default() -> Self {
+        Self { socket_receive_buffer: 32 * 1024 * 1024 }
+    }
+}
+
+impl Default for WorkerConfig {
+    fn default() -> Self {
+        Self { queue_length: 1, publish_deviation_map: true }
+    }
+}
+
+impl Default for PlanConfig {
+    fn default() -> Self {
+        Self { layer_z_tolerance: 0.005 }
+    }
+}
+
+impl Default for QualityConfig {
+    fn default() -> Self {
+        Self { thickness_tolerance: 0.005, height_tolerance: 0.005, deviation_tolerance: 0.01, min_coverage: 0.5 }
+    }
+}
+
+impl Default for DiagnosticsConfig {
+    fn default() -> Self {
+        Self { max_processing_time: 1.0 }
     }
 }
 

@@ -88,7 +88,7 @@ pub fn run(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         present: summary.topics.iter().map(|t| t.0.clone()).collect::<Vec<_>>().join(", "),
     })?;
     let heights: Vec<f64> = path.poses.iter().map(|p| p.pose.position.z).collect();
-    let plan = PrintPlan::from_path_heights(&heights, LAYER_Z_TOLERANCE)?;
+    let plan = PrintPlan::from_path_heights(&heights, config.plan.layer_z_tolerance)?;
     if summary.scan_count == 0 {
         return Err(RecordingError::MissingTopic {
             topic: config.topics.scan.clone(),

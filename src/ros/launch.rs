@@ -2,7 +2,7 @@
 
 use super::args::split_ros_args;
 use super::node::{self, NodeSetup};
-use super::worker::{PipelineProcessor, Processor, SyntheticProcessor};
+use super::worker::{PipelineProcessor, Processor};
 use crate::design::{DesignModel, MeshFormat};
 use anyhow::{bail, Context as _, Result};
 use std::path::{Path, PathBuf};
@@ -13,8 +13,6 @@ use std::sync::Arc;
 pub struct LaunchOptions {
     pub design: Option<PathBuf>,
     pub params: Option<PathBuf>,
-    /// Replace the pipeline by [`super::synthetic`] (demos and interop tests; no design needed).
-    pub synthetic: bool,
     /// Everything after the node's own options, `--ros-args ...` included.
     pub ros_args: Vec<String>,
 }
@@ -33,18 +31,14 @@ pub fn setup(options: &LaunchOptions) -> Result<(NodeSetup, Arc<dyn Processor + 
     }
     let domain = std::env::var("ROS_DOMAIN_ID").ok();
     let setup = NodeSetup::new(ros, options.params.as_deref(), domain.as_deref())?;
-    let processor: Arc<dyn Processor + Send + Sync> = if options.synthetic {
-        Arc::new(SyntheticProcessor)
-    } else {
-        let config = &setup.effective.config;
-        let path = match (&options.design, config.design.path.as_str()) {
-            (Some(p), _) => p.clone(),
-            (None, "") => bail!("no design model: pass --design or set design.path"),
-            (None, p) => PathBuf::from(p),
-        };
-        let design = load_design(&path)?;
-        Arc::new(PipelineProcessor { design, config: config.clone() })
+    let config = &setup.config;
+    let path = match (&options.design, config.design.path.as_str()) {
+        (Some(p), _) => p.clone(),
+        (None, "") => bail!("no design model: pass --design or set design.path"),
+        (None, p) => PathBuf::from(p),
     };
+    let design = load_design(&path)?;
+    let processor: Arc<dyn Processor + Send + Sync> = Arc::new(PipelineProcessor { design, config: config.clone() });
     Ok((setup, processor))
 }
 

@@ -14,5 +14,6 @@ pub mod launch;
 pub mod node;
 pub mod outputs;
 pub mod padded;
+#[cfg(test)]
 pub mod synthetic;
 pub mod worker;

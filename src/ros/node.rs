@@ -5,7 +5,8 @@ use super::args::RosArgs;
 use super::error::RosError;
 use super::names;
 use super::padded::Padded;
-use super::params::{self, Effective, ParamsSource};
+use super::params::{self, ParamsSource};
+use crate::config::Config;
 use super::queue::LatestQueue;
 use super::worker::{self, lock, Event, Job, Processor, Shared, WorkerSettings};
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
@@ -20,7 +21,6 @@ use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::log::LogLevel;
 use ros2_client::qos::{Durability, History, QosProfile, Reliability, WhenFull};
 use ros2_client::{Context, MessageTypeName, Name, NodeLoggingHandle, NodeName, NodeOptions, Publisher, RosoutRaw};
-use serde::{Deserialize, Serialize};
 use std::future::Future;
 use std::sync::atomic::{AtomicI64, Ordering};
 use std::sync::Arc;
@@ -28,11 +28,14 @@ use std::time::Instant;
 
 pub const DEFAULT_NODE_NAME: &str = "filament_qc";
 
+/// How often the sim-time stamp of logs and diagnostics is refreshed from ros2-client's clock.
+const CLOCK_POLL: std::time::Duration = std::time::Duration::from_millis(20);
+
 /// Everything decided before DDS starts.
 #[derive(Clone, Debug)]
 pub struct NodeSetup {
     pub ros: RosArgs,
-    pub effective: Effective,
+    pub config: Config,
     pub node_name: String,
     pub namespace: String,
     pub domain_id: u16,
@@ -63,8 +66,8 @@ impl NodeSetup {
         }
         let sources: Vec<ParamsSource<'_>> = texts.iter().map(|(p, t)| ParamsSource { path: p, text: t }).collect();
         let fqn = fully_qualified(&namespace, &node_name);
-        let effective = params::load(&sources, &ros.params, &node_name, &fqn)?;
-        Ok(Self { ros, effective, node_name, namespace, domain_id })
+        let config = params::load(&sources, &ros.params, &node_name, &fqn)?;
+        Ok(Self { ros, config, node_name, namespace, domain_id })
     }
 
     pub fn fully_qualified_name(&self) -> String {
@@ -83,12 +86,6 @@ fn fully_qualified(ns: &str, node: &str) -> String {
     } else {
         format!("{ns}/{node}")
     }
-}
-
-/// `rosgraph_msgs/msg/Clock`.
-#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
-struct Clock {
-    clock: crate::msgs::builtin_interfaces::Time,
 }
 
 /// Logs to /rosout and the terminal, stamped with sim time when asked to.
@@ -190,14 +187,14 @@ pub async fn run(
     processor: Arc<dyn Processor + Send + Sync>,
     shutdown: impl Future<Output = ()>,
 ) -> Result<RunSummary, RosError> {
-    let eff = &setup.effective;
+    let eff = &setup.config;
     let participant = DomainParticipantBuilder::new(setup.domain_id)
-        .socket_receive_buffer_size(usize::try_from(eff.node.dds.socket_receive_buffer).unwrap_or(usize::MAX))
+        .socket_receive_buffer_size(usize::try_from(eff.dds.socket_receive_buffer).unwrap_or(usize::MAX))
         .build()
         .map_err(dds("cannot create the DDS participant"))?;
     let context = Context::from_domain_participant(participant).map_err(dds("cannot create the ROS context"))?;
     let mut options = NodeOptions::new().enable_rosout(true).start_parameter_services(true);
-    let declared = eff.parameters();
+    let declared = params::ros_parameters(eff);
     for (pname, value) in &declared {
         options = options.declare_parameter(pname, value.clone());
     }
@@ -216,11 +213,11 @@ pub async fn run(
     let mut node = context.new_node(node_name, options).map_err(dds("cannot create the node"))?;
     let spinner = node.spinner().map_err(dds("cannot create the spinner"))?;
 
-    let sim_ns = eff.node.use_sim_time.then(|| Arc::new(AtomicI64::new(0)));
+    let sim_ns = eff.use_sim_time.then(|| Arc::new(AtomicI64::new(0)));
     let log =
         Logger { handle: Arc::new(node.logging_handle()), name: setup.fully_qualified_name(), sim_ns: sim_ns.clone() };
 
-    let topics = &eff.config.topics;
+    let topics = &eff.topics;
     let t_scan = setup.resolve(&topics.scan)?;
     let t_path = setup.resolve(&topics.path)?;
     let t_tf_static = setup.resolve(&topics.tf_static)?;
@@ -230,8 +227,8 @@ pub async fn run(
         (out("~/filaments")?, out("~/quality")?, out("~/markers")?, out("~/deviation_map")?, out("/diagnostics")?);
 
     let scan_qos = {
-        let q = reliable(eff.node.qos.scan.depth as usize);
-        if eff.node.qos.scan.reliability == "best_effort" {
+        let q = reliable(eff.qos.scan.depth as usize);
+        if eff.qos.scan.reliability == "best_effort" {
             q.reliability(Reliability::BestEffort)
         } else {
             q
@@ -253,14 +250,6 @@ pub async fn run(
     let tfs_sub = node.create_subscription::<TFMessage>(&tfs_topic, Some(tf_static_qos)).map_err(dds(&t_tf_static))?;
     let tf_topic = topic(&node, &t_tf, msg("tf2_msgs", "TFMessage"), &reliable(100))?;
     let tf_sub = node.create_subscription::<TFMessage>(&tf_topic, Some(reliable(100))).map_err(dds(&t_tf))?;
-    let clock_sub = match &sim_ns {
-        Some(_) => {
-            let clock_qos = QosProfile::subscription_default().history(History::KeepLast { depth: 1 });
-            let clock_topic = topic(&node, "/clock", msg("rosgraph_msgs", "Clock"), &clock_qos)?;
-            Some(node.create_subscription::<Clock>(&clock_topic, Some(clock_qos)).map_err(dds("/clock"))?)
-        }
-        None => None,
-    };
 
     let pub_topic = |node: &mut ros2_client::Node, n: &str, ty: MessageTypeName, q: QosProfile| {
         let t = node.create_topic(&name(n)?, ty, &q).map_err(dds(n))?;
@@ -290,18 +279,16 @@ pub async fn run(
     }
     log.info(&format!(
         "subscribed: {t_scan} ({:?}, depth {}), {t_path}, {t_tf_static}, {t_tf}; publishing {t_fil}, {t_q}, {t_m}, {t_img}, {t_diag}",
-        eff.node.qos.scan.reliability, eff.node.qos.scan.depth
+        eff.qos.scan.reliability, eff.qos.scan.depth
     ));
     for ignored in &setup.ros.ignored {
         log.warn(&format!("--ros-args {ignored} is accepted but has no effect here"));
     }
 
     let shared = Arc::new(Shared::default());
-    let queue = Arc::new(LatestQueue::<Job>::new(eff.node.worker.queue_length as usize));
+    let queue = Arc::new(LatestQueue::<Job>::new(eff.worker.queue_length as usize));
     let settings = WorkerSettings {
-        design_frame: eff.config.frames.design.clone(),
-        static_scanner_pose: eff.config.frames.static_scanner_pose.clone(),
-        node: eff.node.clone(),
+        config: eff.clone(),
         tf_topic: t_tf_static.clone(),
         path_topic: t_path.clone(),
         hardware_id: setup.fully_qualified_name(),
@@ -322,16 +309,15 @@ pub async fn run(
         }
     });
 
-    let design_frame = eff.config.frames.design.clone();
-    let z_tol = eff.node.plan.layer_z_tolerance;
+    let design_frame = eff.frames.design.clone();
+    let z_tol = eff.plan.layer_z_tolerance;
     let mut scans = Box::pin(scan_sub.async_stream());
     let mut paths = Box::pin(path_sub.async_stream());
     let mut tfs = Box::pin(tfs_sub.async_stream());
     let mut tf = Box::pin(tf_sub.async_stream());
-    let mut clock = match &clock_sub {
-        Some(s) => s.async_stream().boxed(),
-        None => futures::stream::pending().boxed(),
-    };
+    // ros2-client's spinner reads /clock itself (a second /clock topic of ours would clash with
+    // its type); the logger's stamp follows node.time_now(), which honours use_sim_time.
+    let mut clock_tick = tokio::time::interval(CLOCK_POLL);
     let mut shutdown = std::pin::pin!(shutdown);
     loop {
         tokio::select! {
@@ -370,8 +356,8 @@ pub async fn run(
                 lock(&shared.counters).transforms_received += msg.transforms.len() as u64;
                 lock(&shared.tf).insert(&msg, false);
             },
-            Some(item) = clock.next() => if let (Ok((c, _)), Some(ns)) = (item, &sim_ns) {
-                ns.store(c.clock.to_ns(), Ordering::Relaxed);
+            _ = clock_tick.tick(), if sim_ns.is_some() => if let Some(ns) = &sim_ns {
+                ns.store(node.time_now().to_nanos(), Ordering::Relaxed);
             },
         }
     }

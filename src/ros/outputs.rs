@@ -2,7 +2,7 @@
 //! path planner, RViz markers and the deviation map, all in the design frame and stamped with
 //! the scan's stamp.
 
-use super::params::QualityParams;
+use crate::config::QualityConfig;
 use crate::geometry::{polyline_at, Face};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::filament_qc::{Filament as FilamentMsg, FilamentArray, LayerQuality, QualityReport};
@@ -99,7 +99,7 @@ fn planned_layer_of(o: &ScanOutcome, filament: usize) -> usize {
     }
 }
 
-pub fn quality_report(o: &ScanOutcome, plan: &PrintPlan, tol: &QualityParams, header: &Header) -> QualityReport {
+pub fn quality_report(o: &ScanOutcome, plan: &PrintPlan, tol: &QualityConfig, header: &Header) -> QualityReport {
     let nan = f64::NAN;
     let mut layers: Vec<LayerQuality> = (0..plan.layer_count())
         .map(|k| LayerQuality {

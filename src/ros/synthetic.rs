@@ -1,4 +1,4 @@
-//! A stand-in for the pipeline, for tests and demos of the node without a design model: the
+//! Test-only stand-in for the pipeline, for unit tests of the node without a design model: the
 //! face is the plane z-up, x-along of the scanner frame, interlayers lie exactly at the planned
 //! heights, and each filament's deviation is the mean height of the scan points in it.
 

@@ -3,7 +3,6 @@
 //! touches DDS itself: what to do with the messages is the caller's sink.
 
 use super::outputs::{self, ScanOutcome};
-use super::params::NodeParams;
 use super::queue::LatestQueue;
 use super::tf::TfBuffer;
 use crate::cloud::decode_xyz;
@@ -39,9 +38,11 @@ impl Processor for PipelineProcessor {
     }
 }
 
-/// [`super::synthetic`]: for tests and demos without a design model.
+/// [`super::synthetic`]: unit tests of the worker without a design model.
+#[cfg(test)]
 pub struct SyntheticProcessor;
 
+#[cfg(test)]
 impl Processor for SyntheticProcessor {
     fn process(&self, points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> Result<ScanOutcome, String> {
         Ok(super::synthetic::outcome(points, pose, plan))
@@ -97,9 +98,8 @@ pub enum Event {
 /// Settings the worker needs.
 #[derive(Clone, Debug)]
 pub struct WorkerSettings {
-    pub design_frame: String,
-    pub static_scanner_pose: Vec<f64>,
-    pub node: NodeParams,
+    /// Frames, quality tolerances, worker and diagnostics settings.
+    pub config: Config,
     pub tf_topic: String,
     pub path_topic: String,
     pub hardware_id: String,
@@ -120,7 +120,7 @@ pub fn run(
 }
 
 fn handle(job: Job, queue: &LatestQueue<Job>, shared: &Shared, processor: &dyn Processor, s: &WorkerSettings) -> Event {
-    let header = Header::new(job.cloud.header.stamp, s.design_frame.clone());
+    let header = Header::new(job.cloud.header.stamp, s.config.frames.design.clone());
     let stamp_ns = job.cloud.header.stamp.to_ns();
     let started = Instant::now();
     let outcome = process(&job, shared, processor, s);
@@ -131,10 +131,10 @@ fn handle(job: Job, queue: &LatestQueue<Job>, shared: &Shared, processor: &dyn P
         Ok((outcome, plan, decode)) => {
             counters.scans_processed += 1;
             let counters = counters.clone();
-            let quality = outputs::quality_report(&outcome, &plan, &s.node.quality, &header);
+            let quality = outputs::quality_report(&outcome, &plan, &s.config.quality, &header);
             let markers = outputs::markers(&outcome, Some(&quality), &header);
             let filaments = outputs::filament_array(&outcome, &header);
-            let deviation_map = if s.node.worker.publish_deviation_map {
+            let deviation_map = if s.config.worker.publish_deviation_map {
                 outcome.deviation.as_ref().map(|d| outputs::deviation_image(d, &header))
             } else {
                 None
@@ -164,13 +164,13 @@ fn process(job: &Job, shared: &Shared, processor: &dyn Processor, s: &WorkerSett
     let frame = &job.cloud.header.frame_id;
     let pose = {
         let tf = lock(&shared.tf);
-        match (tf.lookup(&s.design_frame, frame), &s.static_scanner_pose[..]) {
+        match (tf.lookup(&s.config.frames.design, frame), &s.config.frames.static_scanner_pose[..]) {
             (Some(pose), _) => pose,
             (None, &[x, y, z, qx, qy, qz, qw]) => pose_from_tf([x, y, z], [qx, qy, qz, qw]),
             (None, _) => {
                 return Err(format!(
                     "no transform from {frame:?} to {:?} on {} and frames.static_scanner_pose is empty (known: {})",
-                    s.design_frame,
+                    s.config.frames.design,
                     s.tf_topic,
                     tf.describe()
                 ))
@@ -200,7 +200,7 @@ fn diagnostics(
         KeyValue::new("paths_received", c.paths_received),
         KeyValue::new("transforms_received", c.transforms_received),
     ];
-    let limit = s.node.diagnostics.max_processing_time;
+    let limit = s.config.diagnostics.max_processing_time;
     let (level, message) = match (done, failure) {
         (_, Some(reason)) => (DiagnosticStatus::ERROR, format!("scan not processed: {reason}")),
         (Some((outcome, timings, total, _)), None) => {

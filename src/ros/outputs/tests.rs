@@ -36,7 +36,7 @@ fn missing_interlayer_flags_the_merged_and_the_missing_layer() {
     for f in &mut o.filaments {
         f.measures.coverage = 1.0;
     }
-    let tol = QualityParams::default();
+    let tol = crate::config::QualityConfig::default();
     let q = quality_report(&o, &plan4(), &tol, &hdr());
     assert_eq!((q.planned_layers, q.measured_layers), (4, 3));
     let flags: Vec<u16> = q.layers.iter().map(|l| l.flags).collect();
@@ -54,7 +54,7 @@ fn deviation_and_coverage_tolerances_flag_layers() {
     o.filaments[0].measures.coverage = 1.0;
     o.filaments[3].measures.coverage = 0.2;
     o.filaments[3].measures.deviation_mean = 0.0;
-    let q = quality_report(&o, &plan4(), &QualityParams::default(), &hdr());
+    let q = quality_report(&o, &plan4(), &crate::config::QualityConfig::default(), &hdr());
     assert_eq!(q.layers[0].flags, LQ::FLAG_DEVIATION);
     assert_eq!(q.layers[3].flags, LQ::FLAG_LOW_COVERAGE);
 }
@@ -66,7 +66,7 @@ fn unprinted_layers_are_not_defects() {
         f.measures.coverage = 1.0;
     }
     let plan = PrintPlan { layer_tops: vec![0.05, 0.10, 0.15, 0.20, 0.25, 0.30] };
-    let q = quality_report(&o, &plan, &QualityParams::default(), &hdr());
+    let q = quality_report(&o, &plan, &crate::config::QualityConfig::default(), &hdr());
     assert_eq!(q.layers[4].flags, 0);
     assert_eq!(q.layers[5].flags, 0);
     assert_eq!(q.flags, 0);
@@ -75,7 +75,7 @@ fn unprinted_layers_are_not_defects() {
 #[test]
 fn markers_start_with_deleteall_and_label_each_filament() {
     let o = crate::ros::synthetic::outcome(&[], &crate::geometry::Pose::identity(), &plan4());
-    let q = quality_report(&o, &plan4(), &QualityParams::default(), &hdr());
+    let q = quality_report(&o, &plan4(), &crate::config::QualityConfig::default(), &hdr());
     let m = markers(&o, Some(&q), &hdr());
     assert_eq!(m.markers[0].action, Marker::DELETEALL);
     let lines: Vec<_> = m.markers.iter().filter(|m| m.ns == "interlayers").collect();

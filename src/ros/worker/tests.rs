@@ -6,9 +6,7 @@ use crate::msgs::tf2_msgs::TFMessage;
 
 fn settings() -> WorkerSettings {
     WorkerSettings {
-        design_frame: "wall".into(),
-        static_scanner_pose: Vec::new(),
-        node: NodeParams::default(),
+        config: Config::default(),
         tf_topic: "/tf_static".into(),
         path_topic: "/printing_path".into(),
         hardware_id: "/filament_qc".into(),
@@ -40,7 +38,7 @@ fn missing_plan_and_pose_are_reported_not_panicked() {
     assert_eq!(*stamp_ns, 1_000_000_005);
     assert_eq!(diagnostics.status[0].level, DiagnosticStatus::ERROR);
     let mut s = settings();
-    s.static_scanner_pose = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    s.config.frames.static_scanner_pose = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
     let events = run_jobs(&shared, &s, vec![job(1, &[[0.0, 0.0, 0.0, 0.0]])], 1);
     let Event::Failed { reason, .. } = &events[0] else { panic!("{events:?}") };
     assert!(reason.contains("no printing path received on /printing_path"), "{reason}");
@@ -85,8 +83,8 @@ fn slow_processing_warns_with_the_threshold_in_the_text() {
     let shared = Shared::default();
     *lock(&shared.plan) = Some(PrintPlan { layer_tops: vec![0.05] });
     let mut s = settings();
-    s.static_scanner_pose = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
-    s.node.diagnostics.max_processing_time = 0.01;
+    s.config.frames.static_scanner_pose = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    s.config.diagnostics.max_processing_time = 0.01;
     let queue = LatestQueue::new(1);
     queue.push(job(1, &[[0.0, 0.0, 0.02, 0.0]]));
     queue.close();
@@ -106,7 +104,7 @@ fn a_full_queue_keeps_the_latest_scan() {
     let shared = Shared::default();
     *lock(&shared.plan) = Some(PrintPlan { layer_tops: vec![0.05] });
     let mut s = settings();
-    s.static_scanner_pose = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    s.config.frames.static_scanner_pose = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
     let jobs = (1..=3).map(|k| job(k, &[[0.0, 0.0, 0.02, 0.0]])).collect();
     let events = run_jobs(&shared, &s, jobs, 1);
     assert_eq!(events.len(), 1);
