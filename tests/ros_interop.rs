@@ -1,116 +1,81 @@
-//! The live node against an independent DDS implementation: Eclipse Cyclone DDS (Python,
-//! tests/python/ros_peer.py) sends a path, a transform and two scans and checks what the node
-//! publishes. The test re-runs itself inside a private network namespace (`unshare -n`, loopback
-//! only), so no DDS traffic leaves the process tree. Without root, `unshare` or the Python
-//! modules it prints a note and passes, unless FQC_REQUIRE_INTEROP=1.
+//! The live node (`filament-qc node`, the real binary with the shipped params file) against an
+//! independent DDS implementation: Eclipse Cyclone DDS (Python, tests/python/ros_peer.py)
+//! replays a recording into DDS, path first and before the node starts, and the messages the
+//! node publishes must equal what the offline replay computes for the same recording. Each test
+//! re-runs itself inside a private network namespace (`unshare -n`, loopback only), so no DDS
+//! traffic leaves the process tree. Without root, `unshare` or the Python modules it prints a
+//! note and passes, unless FQC_REQUIRE_INTEROP=1.
 
-use filament_qc::ros::args::split_ros_args;
-use filament_qc::ros::node::{self, NodeSetup};
-use filament_qc::ros::worker::SyntheticProcessor;
-use std::path::PathBuf;
-use std::process::{Command, Stdio};
-use std::sync::Arc;
-use std::time::{Duration, Instant};
+mod ros_common;
 
-const TEST_NAME: &str = "cyclone_peer_exchanges_scans_and_results";
-const IN_NETNS: &str = "FQC_IN_NETNS";
-const PEER_TIMEOUT: Duration = Duration::from_secs(120);
+use filament_qc::config::Config;
+use filament_qc::sim::{self, WallSpec};
+use ros_common::*;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
 
-fn required() -> bool {
-    std::env::var("FQC_REQUIRE_INTEROP").is_ok_and(|v| v == "1")
-}
-
-fn skip(why: &str) {
-    assert!(!required(), "interop test required (FQC_REQUIRE_INTEROP=1) but {why}");
-    eprintln!("note: skipping the Cyclone DDS interop test: {why}");
-}
-
-fn python() -> String {
-    std::env::var("FQC_PYTHON").unwrap_or_else(|_| "python3".into())
-}
-
-fn peer_script() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/python/ros_peer.py")
-}
-
-/// Runs `cmd` with a deadline; kills it when the deadline passes.
-fn run_with_deadline(mut cmd: Command, deadline: Duration) -> Result<std::process::Output, String> {
-    let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().map_err(|e| e.to_string())?;
-    let start = Instant::now();
-    loop {
-        match child.try_wait() {
-            Ok(Some(_)) => return child.wait_with_output().map_err(|e| e.to_string()),
-            Ok(None) if start.elapsed() > deadline => {
-                let _ = child.kill();
-                let out = child.wait_with_output().map_err(|e| e.to_string())?;
-                return Err(format!(
-                    "timed out after {deadline:?}\nstdout:\n{}\nstderr:\n{}",
-                    String::from_utf8_lossy(&out.stdout),
-                    String::from_utf8_lossy(&out.stderr)
-                ));
-            }
-            Ok(None) => std::thread::sleep(Duration::from_millis(50)),
-            Err(e) => return Err(e.to_string()),
-        }
-    }
-}
-
+/// demo.mcap (one scan, ~170k points): filaments, quality and markers equal the replay's, the
+/// latched path published before the node started is used, and with use_sim_time the node's
+/// logs carry the peer's /clock time.
 #[test]
-fn cyclone_peer_exchanges_scans_and_results() {
-    let probe = Command::new(python()).args(["-c", "import cyclonedds, numpy"]).output();
-    if !probe.as_ref().is_ok_and(|o| o.status.success()) {
-        return skip(&format!(
-            "{} cannot import cyclonedds and numpy (pip install cyclonedds==11.0.1 numpy)",
-            python()
-        ));
-    }
-    if std::env::var(IN_NETNS).is_err() {
-        // Re-run just this test in a fresh network namespace with only loopback up.
-        let exe = std::env::current_exe().expect("test binary");
-        let mut cmd = Command::new("unshare");
-        cmd.args(["-n", "--", "sh", "-c", "ip link set lo up && exec \"$0\" \"$@\""])
-            .arg(exe)
-            .args(["--exact", TEST_NAME, "--nocapture", "--test-threads=1"])
-            .env(IN_NETNS, "1");
-        match run_with_deadline(cmd, PEER_TIMEOUT + Duration::from_secs(30)) {
-            Ok(out) => {
-                let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-                if !out.status.success()
-                    && (text.contains("unshare failed") || text.contains("Operation not permitted"))
-                {
-                    return skip("unshare -n is not permitted here (needs root)");
-                }
-                assert!(out.status.success(), "interop test in the network namespace failed:\n{text}");
-                assert!(text.contains("PEER OK"), "peer did not report success:\n{text}");
-            }
-            Err(e) if e.contains("No such file") => skip("unshare is not installed"),
-            Err(e) => panic!("interop test did not finish: {e}"),
-        }
+fn demo_recording_over_dds_matches_replay() {
+    const NAME: &str = "demo_recording_over_dds_matches_replay";
+    if !enter_netns(NAME) {
         return;
     }
+    let rec = manifest().join("recordings/demo.mcap");
+    let design = manifest().join("recordings/demo_design.stl");
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let run = run_peer_and_node(&rec, &design, tmp.path(), &["-p", "use_sim_time:=true"], true, Duration::from_secs(90));
+    let expected = expected_messages(&rec, &design, tmp.path(), &shipped_config());
+    compare_scans(&run.doc, &expected);
+    assert!(run.node_log.contains("filaments published"), "node log:\n{}", run.node_log);
 
-    // Inside the namespace: the node in this process, the peer as a child.
-    let (_, ros) =
-        split_ros_args(&["--ros-args".to_string(), "-p".into(), "worker.queue_length:=2".into()]).expect("ros args");
-    let setup = NodeSetup::new(ros, None, None).expect("setup");
-    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-    let node_thread = std::thread::spawn(move || {
-        let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().expect("runtime");
-        runtime.block_on(node::run(&setup, Arc::new(SyntheticProcessor), async {
-            let _ = stop_rx.await;
-        }))
-    });
-    let mut peer = Command::new(python());
-    peer.arg(peer_script());
-    let outcome = run_with_deadline(peer, PEER_TIMEOUT);
-    let _ = stop_tx.send(());
-    let summary = node_thread.join().expect("node thread").expect("node ran");
-    let out = outcome.expect("peer finished");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    println!("{stdout}");
-    eprintln!("{}", String::from_utf8_lossy(&out.stderr));
-    assert!(out.status.success(), "peer failed: {}", String::from_utf8_lossy(&out.stderr));
-    assert!(summary.counters.scans_received >= 2, "{:?}", summary.counters);
-    assert!(summary.counters.scans_processed >= 2, "{:?}", summary.counters);
-    assert!(summary.counters.paths_received >= 1, "{:?}", summary.counters);
+    // use_sim_time: the node's report of the scan is stamped with the peer's /clock.
+    let rosout = run.doc["rosout"].as_array().expect("rosout");
+    let published: Vec<_> =
+        rosout.iter().filter(|l| l["msg"].as_str().is_some_and(|m| m.contains("filaments published"))).collect();
+    assert!(!published.is_empty(), "no rosout report of the scan: {rosout:?}");
+    for l in published {
+        assert_eq!((l["stamp"]["sec"].as_i64(), l["stamp"]["nanosec"].as_i64()), (Some(4242), Some(500_000_000)), "{l}");
+    }
+    for (i, s) in run.doc["scans"].as_array().expect("scans").iter().enumerate() {
+        println!("demo scan {i}: publish-to-result latency {:.3} s", s["latency_s"].as_f64().unwrap_or(f64::NAN));
+    }
+}
+
+/// The paper-size wall (about a million points, ~16 MB of PointCloud2) through DDS: processed,
+/// answered, equal to the replay; the publish-to-result latency is printed (BENCHMARKS.md).
+#[test]
+fn million_point_scan_over_dds() {
+    const NAME: &str = "million_point_scan_over_dds";
+    if !enter_netns(NAME) {
+        return;
+    }
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (rec, design) = write_paper_case(tmp.path());
+    let run = run_peer_and_node(&rec, &design, tmp.path(), &[], false, Duration::from_secs(150));
+    let expected = expected_messages(&rec, &design, tmp.path(), &shipped_config());
+    compare_scans(&run.doc, &expected);
+    let scan = &run.doc["scans"][0];
+    let bytes = scan["points_bytes"].as_u64().unwrap_or(0);
+    assert!(bytes > 12_000_000, "paper scan is only {bytes} bytes");
+    println!(
+        "paper scan ({bytes} bytes): publish-to-result latency {:.3} s (write call {:.3} s)",
+        scan["latency_s"].as_f64().unwrap_or(f64::NAN),
+        scan["write_s"].as_f64().unwrap_or(f64::NAN)
+    );
+}
+
+fn write_paper_case(dir: &Path) -> (PathBuf, PathBuf) {
+    let case = sim::simulate(&WallSpec::paper(), 1).expect("simulate paper wall");
+    let points: usize = case.scans.iter().map(|s| s.points.len()).sum();
+    assert!(points >= 900_000, "paper preset has {points} points");
+    let bytes = sim::recording::case_recording(&case, &Config::default().topics).expect("recording");
+    let (vertices, triangles) = case.design_mesh();
+    let rec = dir.join("paper.mcap");
+    let design = dir.join("paper_design.stl");
+    std::fs::write(&rec, bytes).expect("write recording");
+    std::fs::write(&design, filament_qc::design::to_binary_stl(&vertices, &triangles)).expect("write design");
+    (rec, design)
 }

@@ -3,6 +3,7 @@
 //! lives in pure submodules; `node` wires them to DDS.
 
 pub mod args;
+pub mod clock;
 pub mod error;
 pub mod names;
 pub mod params;

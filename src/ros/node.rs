@@ -28,9 +28,6 @@ use std::time::Instant;
 
 pub const DEFAULT_NODE_NAME: &str = "filament_qc";
 
-/// How often the sim-time stamp of logs and diagnostics is refreshed from ros2-client's clock.
-const CLOCK_POLL: std::time::Duration = std::time::Duration::from_millis(20);
-
 /// Everything decided before DDS starts.
 #[derive(Clone, Debug)]
 pub struct NodeSetup {
@@ -105,6 +102,12 @@ impl Logger {
     }
 
     pub fn log(&self, level: LogLevel, msg: &str) {
+        match level {
+            LogLevel::Error | LogLevel::Fatal => tracing::error!("{msg}"),
+            LogLevel::Warn => tracing::warn!("{msg}"),
+            LogLevel::Debug => tracing::debug!("{msg}"),
+            _ => tracing::info!("{msg}"),
+        }
         self.handle.rosout_raw(self.stamp(), level, &self.name, msg, file!(), "filament_qc", line!());
     }
     pub fn info(&self, msg: &str) {
@@ -315,9 +318,14 @@ pub async fn run(
     let mut paths = Box::pin(path_sub.async_stream());
     let mut tfs = Box::pin(tfs_sub.async_stream());
     let mut tf = Box::pin(tf_sub.async_stream());
-    // ros2-client's spinner reads /clock itself (a second /clock topic of ours would clash with
-    // its type); the logger's stamp follows node.time_now(), which honours use_sim_time.
-    let mut clock_tick = tokio::time::interval(CLOCK_POLL);
+    // See super::clock for why /clock has a participant of its own.
+    let (_sim_clock, mut clock) = match &sim_ns {
+        Some(_) => {
+            let (keep, stream) = super::clock::subscribe(setup.domain_id)?;
+            (Some(keep), stream.boxed())
+        }
+        None => (None, futures::stream::pending().boxed()),
+    };
     let mut shutdown = std::pin::pin!(shutdown);
     loop {
         tokio::select! {
@@ -356,8 +364,8 @@ pub async fn run(
                 lock(&shared.counters).transforms_received += msg.transforms.len() as u64;
                 lock(&shared.tf).insert(&msg, false);
             },
-            _ = clock_tick.tick(), if sim_ns.is_some() => if let Some(ns) = &sim_ns {
-                ns.store(node.time_now().to_nanos(), Ordering::Relaxed);
+            Some(t) = clock.next() => if let Some(ns) = &sim_ns {
+                ns.store(t, Ordering::Relaxed);
             },
         }
     }

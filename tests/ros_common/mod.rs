@@ -1,0 +1,319 @@
+//! Shared harness of the DDS interop tests: private network namespace, the Cyclone DDS peer and
+//! the node binary as child processes, and the offline replay's messages to compare with.
+#![allow(dead_code)]
+
+use filament_qc::config::Config;
+use filament_qc::msgs::builtin_interfaces::Time;
+use filament_qc::msgs::std_msgs::Header;
+use filament_qc::plan::PrintPlan;
+use filament_qc::replay::{self, recording, ReplayOptions};
+use filament_qc::ros::outputs::{self, ScanOutcome};
+use serde_json::Value;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+pub const IN_NETNS: &str = "FQC_IN_NETNS";
+/// Boundary points, heights and deviations: the live node must reproduce the replay to this.
+pub const TOLERANCE: f64 = 1e-6;
+
+pub fn required() -> bool {
+    std::env::var("FQC_REQUIRE_INTEROP").is_ok_and(|v| v == "1")
+}
+
+pub fn skip(why: &str) {
+    assert!(!required(), "interop test required (FQC_REQUIRE_INTEROP=1) but {why}");
+    eprintln!("note: skipping the Cyclone DDS interop test: {why}");
+}
+
+pub fn python() -> String {
+    std::env::var("FQC_PYTHON").unwrap_or_else(|_| "python3".into())
+}
+
+pub fn manifest() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn shipped_params() -> PathBuf {
+    manifest().join("launch-config/filament_qc.yaml")
+}
+
+pub fn shipped_config() -> Config {
+    let path = shipped_params();
+    let text = std::fs::read_to_string(&path).expect("params file");
+    Config::from_ros_params_yaml(&text, &path.display().to_string(), "filament_qc").expect("params")
+}
+
+/// True inside the namespace (go on with the test). Outside, re-runs test `name` in a fresh
+/// network namespace with only loopback up, checks it passed and returns false.
+pub fn enter_netns(name: &str) -> bool {
+    if std::env::var(IN_NETNS).is_ok() {
+        return true;
+    }
+    let probe = Command::new(python()).args(["-c", "import cyclonedds, numpy, mcap, mcap_ros2"]).output();
+    if !probe.as_ref().is_ok_and(|o| o.status.success()) {
+        skip(&format!("{} cannot import cyclonedds, numpy, mcap and mcap_ros2 (tests/python/requirements.txt)", python()));
+        return false;
+    }
+    let exe = std::env::current_exe().expect("test binary");
+    let mut cmd = Command::new("unshare");
+    cmd.args(["-n", "--", "sh", "-c", "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\""])
+        .arg(exe)
+        .args(["--exact", name, "--nocapture", "--test-threads=1"])
+        .env(IN_NETNS, "1");
+    match run_with_deadline(cmd, Duration::from_secs(300)) {
+        Ok(out) => {
+            let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+            if !out.status.success() && (text.contains("unshare failed") || text.contains("Operation not permitted")) {
+                skip("unshare -n is not permitted here (needs root)");
+                return false;
+            }
+            println!("{text}");
+            assert!(out.status.success(), "{name} in the network namespace failed:\n{text}");
+            assert!(text.contains("PEER OK"), "peer did not report success:\n{text}");
+        }
+        Err(e) if e.contains("No such file") => skip("unshare is not installed"),
+        Err(e) => panic!("{name} did not finish: {e}"),
+    }
+    false
+}
+
+/// Runs `cmd` with a deadline; kills it when the deadline passes.
+pub fn run_with_deadline(mut cmd: Command, deadline: Duration) -> Result<std::process::Output, String> {
+    let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().map_err(|e| e.to_string())?;
+    let start = Instant::now();
+    loop {
+        match child.try_wait() {
+            Ok(Some(_)) => return child.wait_with_output().map_err(|e| e.to_string()),
+            Ok(None) if start.elapsed() > deadline => {
+                let _ = child.kill();
+                let out = child.wait_with_output().map_err(|e| e.to_string())?;
+                return Err(format!(
+                    "timed out after {deadline:?}\nstdout:\n{}\nstderr:\n{}",
+                    String::from_utf8_lossy(&out.stdout),
+                    String::from_utf8_lossy(&out.stderr)
+                ));
+            }
+            Ok(None) => std::thread::sleep(Duration::from_millis(50)),
+            Err(e) => return Err(e.to_string()),
+        }
+    }
+}
+
+/// Lines of a child's pipe, read on a thread so waits can have deadlines.
+fn lines(pipe: impl std::io::Read + Send + 'static) -> mpsc::Receiver<String> {
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(pipe).lines().map_while(Result::ok) {
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    rx
+}
+
+fn drain(rx: &mpsc::Receiver<String>, into: &mut String) {
+    while let Ok(l) = rx.try_recv() {
+        into.push_str(&l);
+        into.push('\n');
+    }
+}
+
+fn stop(child: &mut Child) {
+    // SIGTERM by pid, the way a launch system stops the node; SIGKILL if it does not stop.
+    let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(10) {
+        if let Ok(Some(_)) = child.try_wait() {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+}
+
+pub struct PeerRun {
+    /// The peer's JSON: `scans[i].{filaments, quality, markers, diagnostics, latency_s}`.
+    pub doc: Value,
+    pub peer_log: String,
+    pub node_log: String,
+}
+
+/// The peer publishes the path and transform, prints READY; only then the node binary starts
+/// (shipped params, `extra` ROS arguments); the peer publishes the scans and collects results.
+pub fn run_peer_and_node(
+    rec: &Path,
+    design: &Path,
+    dir: &Path,
+    extra: &[&str],
+    clock: bool,
+    deadline: Duration,
+) -> PeerRun {
+    let out = dir.join("peer.json");
+    let mut peer_cmd = Command::new(python());
+    peer_cmd
+        .arg(manifest().join("tests/python/ros_peer.py"))
+        .arg("--recording")
+        .arg(rec)
+        .arg("--out")
+        .arg(&out)
+        .args(["--timeout", &deadline.as_secs().to_string()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    if clock {
+        peer_cmd.arg("--clock");
+    }
+    let mut peer = peer_cmd.spawn().expect("start the peer");
+    let peer_out = lines(peer.stdout.take().expect("peer stdout"));
+    let peer_err = lines(peer.stderr.take().expect("peer stderr"));
+    let mut peer_log = String::new();
+    let start = Instant::now();
+    while !peer_log.contains("READY") {
+        assert!(start.elapsed() < Duration::from_secs(60), "peer never got ready:\n{peer_log}");
+        if let Ok(l) = peer_out.recv_timeout(Duration::from_millis(100)) {
+            peer_log.push_str(&l);
+            peer_log.push('\n');
+        }
+        drain(&peer_err, &mut peer_log);
+        if let Ok(Some(status)) = peer.try_wait() {
+            drain(&peer_out, &mut peer_log);
+            panic!("peer exited ({status}) before READY:\n{peer_log}");
+        }
+    }
+
+    let mut node = Command::new(env!("CARGO_BIN_EXE_filament-qc"))
+        .current_dir(manifest())
+        .arg("node")
+        .arg("--design")
+        .arg(design)
+        .arg("--params")
+        .arg(shipped_params())
+        .arg("--ros-args")
+        .args(extra)
+        .env("RUST_LOG", "info,rustdds=error")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start filament-qc node");
+    let node_out = lines(node.stdout.take().expect("node stdout"));
+    let node_err = lines(node.stderr.take().expect("node stderr"));
+    let mut node_log = String::new();
+    let status = loop {
+        drain(&peer_out, &mut peer_log);
+        drain(&peer_err, &mut peer_log);
+        drain(&node_out, &mut node_log);
+        drain(&node_err, &mut node_log);
+        if let Ok(Some(status)) = peer.try_wait() {
+            break status;
+        }
+        if let Ok(Some(s)) = node.try_wait() {
+            let _ = peer.kill();
+            panic!("node exited early ({s}):\n{node_log}\npeer:\n{peer_log}");
+        }
+        if start.elapsed() > deadline + Duration::from_secs(60) {
+            let _ = peer.kill();
+            stop(&mut node);
+            panic!("peer did not finish:\n{peer_log}\nnode:\n{node_log}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    stop(&mut node);
+    std::thread::sleep(Duration::from_millis(100));
+    drain(&peer_out, &mut peer_log);
+    drain(&peer_err, &mut peer_log);
+    drain(&node_out, &mut node_log);
+    drain(&node_err, &mut node_log);
+    println!("peer:\n{peer_log}");
+    assert!(status.success(), "peer failed:\n{peer_log}\nnode:\n{node_log}");
+    assert!(peer_log.contains("PEER OK"), "{peer_log}");
+    assert!(!node_log.contains("Inconsistent topic"), "node log:\n{node_log}");
+    let text = std::fs::read_to_string(&out).expect("peer JSON");
+    PeerRun { doc: serde_json::from_str(&text).expect("peer JSON parses"), peer_log, node_log }
+}
+
+/// What the node should publish for each scan of `rec`: the replay's results turned into
+/// messages by the node's own message builders, as JSON like the peer's.
+pub fn expected_messages(rec: &Path, design: &Path, dir: &Path, config: &Config) -> Vec<Value> {
+    let options = ReplayOptions {
+        recording: rec.to_path_buf(),
+        design: Some(design.to_path_buf()),
+        out: dir.join("replay"),
+        config: config.clone(),
+    };
+    let report = replay::run(&options).expect("replay");
+    let bytes = std::fs::read(rec).expect("recording");
+    let summary = recording::summarize(&bytes, &config.topics).expect("summary");
+    let heights: Vec<f64> = summary.path.expect("path").poses.iter().map(|p| p.pose.position.z).collect();
+    let plan = PrintPlan::from_path_heights(&heights, config.plan.layer_z_tolerance).expect("plan");
+    report
+        .results
+        .into_iter()
+        .map(|(stamp_ns, result)| {
+            let stamp = Time { sec: stamp_ns.div_euclid(1_000_000_000) as i32, nanosec: stamp_ns.rem_euclid(1_000_000_000) as u32 };
+            let header = Header::new(stamp, config.frames.design.clone());
+            let outcome = ScanOutcome::from(result);
+            let quality = outputs::quality_report(&outcome, &plan, &config.quality, &header);
+            let markers = outputs::markers(&outcome, Some(&quality), &header);
+            let filaments = outputs::filament_array(&outcome, &header);
+            serde_json::json!({
+                "filaments": serde_json::to_value(&filaments).expect("json"),
+                "quality": serde_json::to_value(&quality).expect("json"),
+                "markers": serde_json::to_value(&markers).expect("json"),
+                "points_kept": outcome.points_kept,
+            })
+        })
+        .collect()
+}
+
+pub fn compare_scans(doc: &Value, expected: &[Value]) {
+    let got = doc["scans"].as_array().expect("scans");
+    assert_eq!(got.len(), expected.len(), "scans answered vs replayed");
+    assert!(!expected.is_empty());
+    for (g, e) in got.iter().zip(expected) {
+        let n = e["filaments"]["filaments"].as_array().map_or(0, Vec::len);
+        assert!(n > 0, "the replay found no filaments");
+        for part in ["filaments", "quality", "markers"] {
+            let mut diffs = Vec::new();
+            diff(part, &g[part], &e[part], &mut diffs);
+            assert!(diffs.is_empty(), "{part} differ from the replay ({} differences):\n{}", diffs.len(), diffs[..diffs.len().min(20)].join("\n"));
+        }
+        let status = &g["diagnostics"]["status"][0];
+        let kept = status["values"].as_array().and_then(|v| v.iter().find(|kv| kv["key"] == "points_kept"));
+        assert_eq!(kept.and_then(|kv| kv["value"].as_str()), Some(e["points_kept"].to_string().as_str()), "{status}");
+    }
+}
+
+/// Collects the differences between two JSON trees; numbers match within [`TOLERANCE`].
+pub fn diff(path: &str, got: &Value, want: &Value, out: &mut Vec<String>) {
+    match (got, want) {
+        (Value::Number(a), Value::Number(b)) => {
+            let (a, b) = (a.as_f64().unwrap_or(f64::NAN), b.as_f64().unwrap_or(f64::NAN));
+            if !((a - b).abs() <= TOLERANCE || (a.is_nan() && b.is_nan())) {
+                out.push(format!("{path}: {a} != {b}"));
+            }
+        }
+        (Value::Array(a), Value::Array(b)) => {
+            if a.len() != b.len() {
+                out.push(format!("{path}: {} items != {}", a.len(), b.len()));
+                return;
+            }
+            for (i, (x, y)) in a.iter().zip(b).enumerate() {
+                diff(&format!("{path}[{i}]"), x, y, out);
+            }
+        }
+        (Value::Object(a), Value::Object(b)) => {
+            for (k, y) in b {
+                match a.get(k) {
+                    Some(x) => diff(&format!("{path}.{k}"), x, y, out),
+                    None => out.push(format!("{path}.{k}: missing")),
+                }
+            }
+        }
+        (a, b) if a == b => {}
+        (a, b) => out.push(format!("{path}: {a} != {b}")),
+    }
+}
