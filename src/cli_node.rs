@@ -21,10 +21,6 @@ pub struct NodeArgs {
 
 pub fn run(args: &NodeArgs) -> anyhow::Result<()> {
     let params = args.params.clone().or_else(|| Some(PathBuf::from(DEFAULT_PARAMS)).filter(|p| p.exists()));
-    let options = LaunchOptions {
-        design: args.design.clone(),
-        params,
-        ros_args: args.ros_args.clone(),
-    };
+    let options = LaunchOptions { design: args.design.clone(), params, ros_args: args.ros_args.clone() };
     launch::run(&options)
 }

@@ -26,7 +26,8 @@ fn demo_recording_over_dds_matches_replay() {
     let rec = manifest().join("recordings/demo.mcap");
     let design = manifest().join("recordings/demo_design.stl");
     let tmp = tempfile::tempdir().expect("tempdir");
-    let run = run_peer_and_node(&rec, &design, tmp.path(), &["-p", "use_sim_time:=true"], true, Duration::from_secs(90));
+    let run =
+        run_peer_and_node(&rec, &design, tmp.path(), &["-p", "use_sim_time:=true"], true, Duration::from_secs(90));
     let expected = expected_messages(&rec, &design, tmp.path(), &shipped_config());
     compare_scans(&run.doc, &expected);
     assert!(run.node_log.contains("filaments published"), "node log:\n{}", run.node_log);
@@ -37,7 +38,11 @@ fn demo_recording_over_dds_matches_replay() {
         rosout.iter().filter(|l| l["msg"].as_str().is_some_and(|m| m.contains("filaments published"))).collect();
     assert!(!published.is_empty(), "no rosout report of the scan: {rosout:?}");
     for l in published {
-        assert_eq!((l["stamp"]["sec"].as_i64(), l["stamp"]["nanosec"].as_i64()), (Some(4242), Some(500_000_000)), "{l}");
+        assert_eq!(
+            (l["stamp"]["sec"].as_i64(), l["stamp"]["nanosec"].as_i64()),
+            (Some(4242), Some(500_000_000)),
+            "{l}"
+        );
     }
     for (i, s) in run.doc["scans"].as_array().expect("scans").iter().enumerate() {
         println!("demo scan {i}: publish-to-result latency {:.3} s", s["latency_s"].as_f64().unwrap_or(f64::NAN));
@@ -71,6 +76,7 @@ fn write_paper_case(dir: &Path) -> (PathBuf, PathBuf) {
     let case = sim::simulate(&WallSpec::paper(), 1).expect("simulate paper wall");
     let points: usize = case.scans.iter().map(|s| s.points.len()).sum();
     assert!(points >= 900_000, "paper preset has {points} points");
+    println!("paper wall: {points} points");
     let bytes = sim::recording::case_recording(&case, &Config::default().topics).expect("recording");
     let (vertices, triangles) = case.design_mesh();
     let rec = dir.join("paper.mcap");

@@ -37,12 +37,14 @@ pub fn subscribe(domain_id: u16) -> Result<(SimClock, impl Stream<Item = i64> + 
         .durability(policy::Durability::Volatile)
         .history(policy::History::KeepLast { depth: 1 })
         .build();
-    let topic =
-        participant.create_topic("rt/clock".into(), CLOCK_TYPE.into(), &qos, TopicKind::NoKey).map_err(dds("/clock topic"))?;
+    let topic = participant
+        .create_topic("rt/clock".into(), CLOCK_TYPE.into(), &qos, TopicKind::NoKey)
+        .map_err(dds("/clock topic"))?;
     let subscriber = participant.create_subscriber(&qos).map_err(dds("/clock subscriber"))?;
     let reader = subscriber
         .create_datareader_no_key::<Clock, CDRDeserializerAdapter<Clock>>(&topic, Some(qos))
         .map_err(dds("/clock reader"))?;
-    let stream = reader.async_sample_stream().filter_map(|s| async move { s.ok().map(|s| s.into_value().clock.to_ns()) });
+    let stream =
+        reader.async_sample_stream().filter_map(|s| async move { s.ok().map(|s| s.into_value().clock.to_ns()) });
     Ok((SimClock { _participant: participant }, Box::pin(stream)))
 }

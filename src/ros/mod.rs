@@ -9,6 +9,7 @@ pub mod names;
 pub mod params;
 pub mod queue;
 pub mod tf;
+pub mod topics;
 
 pub use error::RosError;
 pub mod launch;

@@ -6,9 +6,10 @@ use super::error::RosError;
 use super::names;
 use super::padded::Padded;
 use super::params::{self, ParamsSource};
-use crate::config::Config;
 use super::queue::LatestQueue;
+use super::topics::{DEVIATION_MAP, DIAGNOSTICS, FILAMENTS, MARKERS, QUALITY};
 use super::worker::{self, lock, Event, Job, Processor, Shared, WorkerSettings};
+use crate::config::Config;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::filament_qc::{FilamentArray, QualityReport, PACKAGE};
 use crate::msgs::nav_msgs::Path;
@@ -227,7 +228,7 @@ pub async fn run(
     let t_tf = setup.resolve(&topics.tf)?;
     let out = |t: &str| setup.resolve(t);
     let (t_fil, t_q, t_m, t_img, t_diag) =
-        (out("~/filaments")?, out("~/quality")?, out("~/markers")?, out("~/deviation_map")?, out("/diagnostics")?);
+        (out(FILAMENTS)?, out(QUALITY)?, out(MARKERS)?, out(DEVIATION_MAP)?, out(DIAGNOSTICS)?);
 
     let scan_qos = {
         let q = reliable(eff.qos.scan.depth as usize);

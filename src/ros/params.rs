@@ -11,7 +11,10 @@ use serde_norway::{Mapping, Value};
 /// [`Config::validate`]).
 pub fn validate_node(c: &Config) -> Result<(), RosError> {
     if !matches!(c.qos.scan.reliability.as_str(), "reliable" | "best_effort") {
-        return Err(bad("qos.scan.reliability", format!("{:?}: must be reliable or best_effort", c.qos.scan.reliability)));
+        return Err(bad(
+            "qos.scan.reliability",
+            format!("{:?}: must be reliable or best_effort", c.qos.scan.reliability),
+        ));
     }
     if c.qos.scan.depth == 0 {
         return Err(bad("qos.scan.depth", "must be >= 1"));
@@ -49,7 +52,12 @@ pub struct ParamsSource<'a> {
 
 /// Merges the files' sections for this node (wildcard first, then the bare and the fully
 /// qualified node name), then the `-p` overrides, and validates the result.
-pub fn load(files: &[ParamsSource<'_>], overrides: &[(String, String)], node: &str, fqn: &str) -> Result<Config, RosError> {
+pub fn load(
+    files: &[ParamsSource<'_>],
+    overrides: &[(String, String)],
+    node: &str,
+    fqn: &str,
+) -> Result<Config, RosError> {
     let mut merged = Value::Mapping(Mapping::new());
     for file in files {
         let doc: Value =

@@ -54,15 +54,24 @@ pub fn enter_netns(name: &str) -> bool {
     }
     let probe = Command::new(python()).args(["-c", "import cyclonedds, numpy, mcap, mcap_ros2"]).output();
     if !probe.as_ref().is_ok_and(|o| o.status.success()) {
-        skip(&format!("{} cannot import cyclonedds, numpy, mcap and mcap_ros2 (tests/python/requirements.txt)", python()));
+        skip(&format!(
+            "{} cannot import cyclonedds, numpy, mcap and mcap_ros2 (tests/python/requirements.txt)",
+            python()
+        ));
         return false;
     }
     let exe = std::env::current_exe().expect("test binary");
     let mut cmd = Command::new("unshare");
-    cmd.args(["-n", "--", "sh", "-c", "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\""])
-        .arg(exe)
-        .args(["--exact", name, "--nocapture", "--test-threads=1"])
-        .env(IN_NETNS, "1");
+    cmd.args([
+        "-n",
+        "--",
+        "sh",
+        "-c",
+        "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\"",
+    ])
+    .arg(exe)
+    .args(["--exact", name, "--nocapture", "--test-threads=1"])
+    .env(IN_NETNS, "1");
     match run_with_deadline(cmd, Duration::from_secs(300)) {
         Ok(out) => {
             let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
@@ -253,7 +262,10 @@ pub fn expected_messages(rec: &Path, design: &Path, dir: &Path, config: &Config)
         .results
         .into_iter()
         .map(|(stamp_ns, result)| {
-            let stamp = Time { sec: stamp_ns.div_euclid(1_000_000_000) as i32, nanosec: stamp_ns.rem_euclid(1_000_000_000) as u32 };
+            let stamp = Time {
+                sec: stamp_ns.div_euclid(1_000_000_000) as i32,
+                nanosec: stamp_ns.rem_euclid(1_000_000_000) as u32,
+            };
             let header = Header::new(stamp, config.frames.design.clone());
             let outcome = ScanOutcome::from(result);
             let quality = outputs::quality_report(&outcome, &plan, &config.quality, &header);
@@ -279,7 +291,12 @@ pub fn compare_scans(doc: &Value, expected: &[Value]) {
         for part in ["filaments", "quality", "markers"] {
             let mut diffs = Vec::new();
             diff(part, &g[part], &e[part], &mut diffs);
-            assert!(diffs.is_empty(), "{part} differ from the replay ({} differences):\n{}", diffs.len(), diffs[..diffs.len().min(20)].join("\n"));
+            assert!(
+                diffs.is_empty(),
+                "{part} differ from the replay ({} differences):\n{}",
+                diffs.len(),
+                diffs[..diffs.len().min(20)].join("\n")
+            );
         }
         let status = &g["diagnostics"]["status"][0];
         let kept = status["values"].as_array().and_then(|v| v.iter().find(|kv| kv["key"] == "points_kept"));
