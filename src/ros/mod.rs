@@ -3,16 +3,19 @@
 //! lives in pure submodules; `node` wires them to DDS.
 
 pub mod args;
+pub mod clock;
 pub mod error;
 pub mod names;
 pub mod params;
 pub mod queue;
 pub mod tf;
+pub mod topics;
 
 pub use error::RosError;
 pub mod launch;
 pub mod node;
 pub mod outputs;
 pub mod padded;
+#[cfg(test)]
 pub mod synthetic;
 pub mod worker;
