@@ -381,6 +381,29 @@ impl Config {
     /// Rejects values that would make a stage meaningless, naming the parameter.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let c = self;
+        check(
+            matches!(c.qos.scan.reliability.as_str(), "reliable" | "best_effort"),
+            "qos.scan.reliability",
+            &c.qos.scan.reliability,
+            "must be reliable or best_effort",
+        )?;
+        check(c.qos.scan.depth >= 1, "qos.scan.depth", c.qos.scan.depth, "must be >= 1")?;
+        check(c.worker.queue_length >= 1, "worker.queue_length", c.worker.queue_length, "must be >= 1")?;
+        for (name, v) in [
+            ("plan.layer_z_tolerance", c.plan.layer_z_tolerance),
+            ("quality.thickness_tolerance", c.quality.thickness_tolerance),
+            ("quality.height_tolerance", c.quality.height_tolerance),
+            ("quality.deviation_tolerance", c.quality.deviation_tolerance),
+            ("diagnostics.max_processing_time", c.diagnostics.max_processing_time),
+        ] {
+            check(v > 0.0 && v.is_finite(), name, v, "must be > 0")?;
+        }
+        check(
+            (0.0..=1.0).contains(&c.quality.min_coverage),
+            "quality.min_coverage",
+            c.quality.min_coverage,
+            "must be in [0, 1]",
+        )?;
         let r = &c.registration;
         check(r.bed_band > 0.0, "registration.bed_band", r.bed_band, "must be > 0")?;
         check(r.bed_radius > r.bed_margin, "registration.bed_radius", r.bed_radius, "must exceed bed_margin")?;
@@ -436,21 +459,33 @@ impl Config {
     /// Reads a ROS 2 params file: the section of `node` (also `/node` or `/**`), its
     /// `ros__parameters`, nested as this struct. Unknown keys are errors, so typos surface.
     pub fn from_ros_params_yaml(text: &str, path: &str, node: &str) -> Result<Self, ConfigError> {
-        let parse_err = |e: serde_norway::Error| ConfigError::Parse { path: path.to_string(), reason: e.to_string() };
-        let doc: serde_norway::Value = serde_norway::from_str(text).map_err(parse_err)?;
+        Self::from_ros_params_files(&[(path, text)], node, &format!("/{node}"))
+    }
+
+    /// Merges params files in order, each by its `/**`, `node` and fully qualified `fqn`
+    /// sections (later sections override earlier ones), then validates the result. Every file
+    /// must have one of these sections.
+    pub fn from_ros_params_files(files: &[(&str, &str)], node: &str, fqn: &str) -> Result<Self, ConfigError> {
         let mut merged = serde_norway::Value::Mapping(Default::default());
-        let mut found = false;
-        // Wildcard sections first, so that a node's own section overrides them.
-        for key in ["/**".to_string(), node.to_string(), format!("/{node}")] {
-            if let Some(params) = doc.get(key.as_str()).and_then(|s| s.get("ros__parameters")) {
-                merge(&mut merged, params.clone());
-                found = true;
+        for (path, text) in files {
+            let parse_err =
+                |e: serde_norway::Error| ConfigError::Parse { path: path.to_string(), reason: e.to_string() };
+            let doc: serde_norway::Value = serde_norway::from_str(text).map_err(parse_err)?;
+            let mut found = false;
+            // Wildcard sections first, so that a node's own section overrides them.
+            for key in ["/**", node, fqn] {
+                if let Some(params) = doc.get(key).and_then(|s| s.get("ros__parameters")) {
+                    merge(&mut merged, params.clone());
+                    found = true;
+                }
+            }
+            if !found {
+                return Err(ConfigError::NoNodeSection { path: path.to_string(), node: node.to_string() });
             }
         }
-        if !found {
-            return Err(ConfigError::NoNodeSection { path: path.to_string(), node: node.to_string() });
-        }
-        let config: Config = serde_norway::from_value(merged).map_err(parse_err)?;
+        let path = files.iter().map(|f| f.0).collect::<Vec<_>>().join(", ");
+        let config: Config =
+            serde_norway::from_value(merged).map_err(|e| ConfigError::Parse { path, reason: e.to_string() })?;
         config.validate()?;
         Ok(config)
     }

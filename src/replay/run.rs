@@ -13,9 +13,6 @@ use crate::report::{FilamentsDocument, ScanFilaments};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Path poses closer than this in z belong to one layer.
-pub const LAYER_Z_TOLERANCE: f64 = 0.005;
-
 #[derive(Clone, Debug)]
 pub struct ReplayOptions {
     pub recording: PathBuf,

@@ -5,44 +5,7 @@
 use super::error::RosError;
 use crate::config::Config;
 use ros2_client::parameters::ParameterValue;
-use serde_norway::{Mapping, Value};
-
-/// Validation of the node-only sections of [`Config`] (the shared sections validate in
-/// [`Config::validate`]).
-pub fn validate_node(c: &Config) -> Result<(), RosError> {
-    if !matches!(c.qos.scan.reliability.as_str(), "reliable" | "best_effort") {
-        return Err(bad(
-            "qos.scan.reliability",
-            format!("{:?}: must be reliable or best_effort", c.qos.scan.reliability),
-        ));
-    }
-    if c.qos.scan.depth == 0 {
-        return Err(bad("qos.scan.depth", "must be >= 1"));
-    }
-    if c.worker.queue_length == 0 {
-        return Err(bad("worker.queue_length", "must be >= 1"));
-    }
-    let positive = [
-        ("plan.layer_z_tolerance", c.plan.layer_z_tolerance),
-        ("quality.thickness_tolerance", c.quality.thickness_tolerance),
-        ("quality.height_tolerance", c.quality.height_tolerance),
-        ("quality.deviation_tolerance", c.quality.deviation_tolerance),
-        ("diagnostics.max_processing_time", c.diagnostics.max_processing_time),
-    ];
-    for (name, v) in positive {
-        if !(v > 0.0 && v.is_finite()) {
-            return Err(bad(name, format!("{v}: must be > 0")));
-        }
-    }
-    if !(0.0..=1.0).contains(&c.quality.min_coverage) {
-        return Err(bad("quality.min_coverage", format!("{}: must be in [0, 1]", c.quality.min_coverage)));
-    }
-    Ok(())
-}
-
-fn bad(name: &str, reason: impl ToString) -> RosError {
-    RosError::BadParameter { name: name.to_string(), reason: reason.to_string() }
-}
+use serde_norway::Value;
 
 /// One params file's text and where it came from (for error messages).
 pub struct ParamsSource<'a> {
@@ -58,45 +21,13 @@ pub fn load(
     node: &str,
     fqn: &str,
 ) -> Result<Config, RosError> {
-    let mut merged = Value::Mapping(Mapping::new());
-    for file in files {
-        let doc: Value =
-            serde_norway::from_str(file.text).map_err(|e| bad(file.path, format!("not valid YAML: {e}")))?;
-        let mut found = false;
-        for key in ["/**", node, fqn] {
-            if let Some(params) = doc.get(key).and_then(|s| s.get("ros__parameters")) {
-                merge(&mut merged, params.clone());
-                found = true;
-            }
-        }
-        if !found {
-            return Err(bad(file.path, format!("no `{node}:`, `{fqn}:` or `/**:` section with ros__parameters")));
-        }
+    let files: Vec<(&str, &str)> = files.iter().map(|f| (f.path, f.text)).collect();
+    let config = if files.is_empty() { Config::default() } else { Config::from_ros_params_files(&files, node, fqn)? };
+    if overrides.is_empty() {
+        return Ok(config);
     }
-    let mut config: Config = serde_norway::from_value(merged).map_err(|e| bad("<params files>", e))?;
-    config.validate()?;
-    if !overrides.is_empty() {
-        let items: Vec<String> = overrides.iter().map(|(n, v)| format!("{n}:={v}")).collect();
-        config = config.with_overrides(&items)?;
-    }
-    validate_node(&config)?;
-    Ok(config)
-}
-
-fn merge(into: &mut Value, from: Value) {
-    match (into, from) {
-        (Value::Mapping(a), Value::Mapping(b)) => {
-            for (k, v) in b {
-                match a.get_mut(&k) {
-                    Some(existing) => merge(existing, v),
-                    None => {
-                        a.insert(k, v);
-                    }
-                }
-            }
-        }
-        (slot, v) => *slot = v,
-    }
+    let items: Vec<String> = overrides.iter().map(|(n, v)| format!("{n}:={v}")).collect();
+    Ok(config.with_overrides(&items)?)
 }
 
 /// Every parameter of `config` as a ROS parameter (dotted name), sorted by name.
