@@ -102,11 +102,14 @@ filament_qc:
       layer_z_tolerance: 0.005
     quality:
       # A layer is flagged when |measured - planned| thickness, interlayer height or mean
-      # deviation from the design exceeds these, or when less than min_coverage is measured.
+      # deviation from the design exceeds these, or when it is measured less than min_coverage
+      # times as densely as the whole deviation map.
       thickness_tolerance: 0.005
       height_tolerance: 0.005
       deviation_tolerance: 0.01
       min_coverage: 0.5
+      # Flagged as bulging when the 95th percentile of its deviation exceeds this.
+      bulge_tolerance: 0.015
     diagnostics:
       # Receive-to-publish time (s) above which /diagnostics warns.
       max_processing_time: 1.0

@@ -321,8 +321,10 @@ pub struct QualityConfig {
     pub height_tolerance: f64,
     /// |mean deviation| from the design above which a layer is flagged.
     pub deviation_tolerance: f64,
-    /// Measured fraction below which a layer is flagged.
+    /// A layer is flagged when measured less than this fraction as densely as the whole map.
     pub min_coverage: f64,
+    /// 95th-percentile deviation (material proud of the design) above which a layer bulges.
+    pub bulge_tolerance: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -358,7 +360,13 @@ impl Default for PlanConfig {
 
 impl Default for QualityConfig {
     fn default() -> Self {
-        Self { thickness_tolerance: 0.005, height_tolerance: 0.005, deviation_tolerance: 0.01, min_coverage: 0.5 }
+        Self {
+            thickness_tolerance: 0.005,
+            height_tolerance: 0.005,
+            deviation_tolerance: 0.01,
+            min_coverage: 0.5,
+            bulge_tolerance: 0.015,
+        }
     }
 }
 

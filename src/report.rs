@@ -19,6 +19,9 @@ pub struct ScanFilaments {
     pub frame_id: String,
     pub face: FaceFrame,
     pub filaments: Vec<FilamentRecord>,
+    /// Planned layers below the material top for which no filament was found.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub missing_layers: Vec<u32>,
 }
 
 /// Places face coordinates in the design frame: (u, v) -> origin + u * u_axis + v * v_axis.
@@ -50,6 +53,9 @@ pub struct FilamentRecord {
     /// How much of the filament's two edges was seen rather than bridged (0..1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub confidence: Option<f64>,
+    /// 1-based planned layer this filament was matched to.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planned_layer: Option<u32>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub flags: Vec<FilamentFlag>,
 }
@@ -69,6 +75,16 @@ pub enum FilamentFlag {
     /// The interlayer groove on this edge was not visible over these spans [u0, u1]; the edge
     /// was bridged there, not measured (a discontinuous filament).
     Discontinuous { edge: Edge, spans: Vec<[f64; 2]> },
+    /// Mean thickness off the planned layer height by more than `quality.thickness_tolerance`.
+    OffPlanThickness { planned: f64, measured: f64 },
+    /// Mean top (interlayer) off the planned height by more than `quality.height_tolerance`.
+    OffPlanHeight { planned_top: f64, measured_top: f64 },
+    /// Mean deviation from the design beyond `quality.deviation_tolerance`.
+    Deviation { mean: f64 },
+    /// 95th percentile of the deviation beyond `quality.bulge_tolerance`: material bulges out.
+    Bulging { p95: f64 },
+    /// Less than `quality.min_coverage` of the filament was measured (the rest hole-filled).
+    LowCoverage { coverage: f64 },
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -83,6 +99,9 @@ pub struct FilamentMeasures {
     pub deviation_mean: f64,
     pub deviation_min: f64,
     pub deviation_max: f64,
+    /// 95th percentile of the deviation: bulging that a few stray pixels cannot fake.
+    #[serde(default)]
+    pub deviation_p95: f64,
     /// Fraction of the filament's pixels that were measured (not hole-filled).
     pub coverage: f64,
 }
@@ -94,6 +113,11 @@ impl FilamentsDocument {
 }
 
 impl FilamentRecord {
+    /// A filament with geometry only (labels, evaluation).
+    pub fn geometry(index: u32, lower: Vec<[f64; 2]>, upper: Vec<[f64; 2]>) -> Self {
+        Self { index, lower, upper, measures: None, confidence: None, planned_layer: None, flags: Vec::new() }
+    }
+
     pub fn from_filament(f: &crate::pipeline::Filament) -> Self {
         Self {
             index: f.index,
@@ -101,6 +125,7 @@ impl FilamentRecord {
             upper: f.upper.clone(),
             measures: Some(f.measures.clone()),
             confidence: Some(f.confidence),
+            planned_layer: Some(f.planned_layer),
             flags: f.flags.clone(),
         }
     }
@@ -114,6 +139,7 @@ impl ScanFilaments {
             frame_id: frame_id.to_string(),
             face: FaceFrame::from(&result.face),
             filaments: result.filaments.iter().map(FilamentRecord::from_filament).collect(),
+            missing_layers: result.quality.missing_layers(),
         }
     }
 }

@@ -6,6 +6,10 @@ uint16 FLAG_THICKNESS = 2
 uint16 FLAG_HEIGHT = 4
 uint16 FLAG_DEVIATION = 8
 uint16 FLAG_LOW_COVERAGE = 16
+# An edge was bridged where its interlayer groove was not visible (discontinuous filament).
+uint16 FLAG_DISCONTINUOUS = 32
+# The 95th percentile of the deviation exceeds the bulge tolerance (material bulging out).
+uint16 FLAG_BULGING = 64
 
 # 1-based, bottom first (= Filament.index).
 uint32 layer

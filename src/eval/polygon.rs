@@ -81,14 +81,7 @@ impl FilamentPolygon {
             ka.partial_cmp(&kb).unwrap_or(std::cmp::Ordering::Equal)
         });
         let (Some(left), Some(right)) = (left, right) else {
-            return FilamentRecord {
-                index: self.index,
-                lower: Vec::new(),
-                upper: Vec::new(),
-                measures: None,
-                confidence: None,
-                flags: Vec::new(),
-            };
+            return FilamentRecord::geometry(self.index, Vec::new(), Vec::new());
         };
         let walk = |from: usize, to: usize| {
             let len = (to + n - from) % n + 1;
@@ -100,7 +93,7 @@ impl FilamentPolygon {
         let back = trim_vertical_ends(back);
         let mean = |c: &[[f64; 2]]| c.iter().map(|p| p[1]).sum::<f64>() / c.len().max(1) as f64;
         let (lower, upper) = if mean(&forward) <= mean(&back) { (forward, back) } else { (back, forward) };
-        FilamentRecord { index: self.index, lower, upper, measures: None, confidence: None, flags: Vec::new() }
+        FilamentRecord::geometry(self.index, lower, upper)
     }
 }
 
@@ -122,14 +115,11 @@ mod tests {
     use super::*;
 
     fn record() -> FilamentRecord {
-        FilamentRecord {
-            index: 2,
-            lower: vec![[0.0, 0.1], [0.2, 0.11], [0.4, 0.1]],
-            upper: vec![[0.0, 0.16], [0.2, 0.17], [0.4, 0.16]],
-            measures: None,
-            confidence: None,
-            flags: Vec::new(),
-        }
+        FilamentRecord::geometry(
+            2,
+            vec![[0.0, 0.1], [0.2, 0.11], [0.4, 0.1]],
+            vec![[0.0, 0.16], [0.2, 0.17], [0.4, 0.16]],
+        )
     }
 
     #[test]

@@ -8,20 +8,17 @@ const WIDTH: f64 = 0.43;
 
 fn scan(filaments: Vec<FilamentRecord>, size: Option<[f64; 2]>) -> ScanFilaments {
     let face = FaceFrame { origin: [0.0; 3], u_axis: [1.0, 0.0, 0.0], v_axis: [0.0, 0.0, 1.0], size };
-    ScanFilaments { stamp_ns: 0, frame_id: "wall".into(), face, filaments }
+    ScanFilaments { stamp_ns: 0, frame_id: "wall".into(), face, filaments, missing_layers: Vec::new() }
 }
 
 /// Filament between two edges v = f(u), sampled every 10 mm.
 fn filament(index: u32, lower: impl Fn(f64) -> f64, upper: impl Fn(f64) -> f64) -> FilamentRecord {
     let us: Vec<f64> = (0..=43).map(|k| f64::from(k) * 0.01).collect();
-    FilamentRecord {
+    FilamentRecord::geometry(
         index,
-        lower: us.iter().map(|&u| [u, lower(u)]).collect(),
-        upper: us.iter().map(|&u| [u, upper(u)]).collect(),
-        measures: None,
-        confidence: None,
-        flags: Vec::new(),
-    }
+        us.iter().map(|&u| [u, lower(u)]).collect(),
+        us.iter().map(|&u| [u, upper(u)]).collect(),
+    )
 }
 
 /// Flat layers k = 1..=n of LAYER thickness from the bed, raised by `shift`.

@@ -60,6 +60,8 @@ impl LayerQuality {
     pub const FLAG_HEIGHT: u16 = 4;
     pub const FLAG_DEVIATION: u16 = 8;
     pub const FLAG_LOW_COVERAGE: u16 = 16;
+    pub const FLAG_DISCONTINUOUS: u16 = 32;
+    pub const FLAG_BULGING: u16 = 64;
 }
 
 /// `filament_qc_msgs/msg/QualityReport`.

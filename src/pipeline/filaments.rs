@@ -16,6 +16,8 @@ pub struct Filament {
     /// The lower of its two edges' confidences (the bed and the material top are measured
     /// directly and count as 1).
     pub confidence: f64,
+    /// 1-based planned layer (set by the quality stage).
+    pub planned_layer: u32,
     pub flags: Vec<FilamentFlag>,
 }
 
@@ -54,7 +56,7 @@ pub fn between_lines(lines: &[InterlayerLine], map: &DeviationMap, material_top:
                 }
             }
             let confidence = pair[0].confidence.min(pair[1].confidence);
-            Filament { index: i as u32 + 1, lower, upper, measures, confidence, flags }
+            Filament { index: i as u32 + 1, lower, upper, measures, confidence, planned_layer: 0, flags }
         })
         .collect()
 }
@@ -97,7 +99,7 @@ fn measure(map: &DeviationMap, lower: &[[f64; 2]], upper: &[[f64; 2]]) -> Filame
     let (w, _) = map.image.dimensions();
     let mut thickness = Vec::with_capacity(w as usize);
     let mut centre_sum = 0.0;
-    let (mut dev_sum, mut dev_n, mut dev_min, mut dev_max) = (0.0, 0usize, f64::INFINITY, f64::NEG_INFINITY);
+    let mut deviations: Vec<f32> = Vec::new();
     let (mut pixels, mut measured) = (0usize, 0usize);
     for x in 0..w {
         let u = map.u_of(x as f64);
@@ -112,25 +114,34 @@ fn measure(map: &DeviationMap, lower: &[[f64; 2]], upper: &[[f64; 2]]) -> Filame
             if map.measured.get_pixel(x, y).0[0] != 0 {
                 measured += 1;
             }
-            let d = map.image.get_pixel(x, y).0[0] as f64;
+            let d = map.image.get_pixel(x, y).0[0];
             if d.is_finite() {
-                dev_sum += d;
-                dev_n += 1;
-                dev_min = dev_min.min(d);
-                dev_max = dev_max.max(d);
+                deviations.push(d);
             }
         }
     }
     let n = thickness.len().max(1) as f64;
     let finite_or_zero = |x: f64| if x.is_finite() { x } else { 0.0 };
+    let (mean, min, max, p95) = if deviations.is_empty() {
+        (0.0, 0.0, 0.0, 0.0)
+    } else {
+        let mean = deviations.iter().map(|&d| d as f64).sum::<f64>() / deviations.len() as f64;
+        let k = (deviations.len() * 95 / 100).min(deviations.len() - 1);
+        let (_, p95, _) = deviations.select_nth_unstable_by(k, f32::total_cmp);
+        let p95 = *p95 as f64;
+        let min = deviations.iter().copied().fold(f32::INFINITY, f32::min) as f64;
+        let max = deviations.iter().copied().fold(f32::NEG_INFINITY, f32::max) as f64;
+        (mean, min, max, p95)
+    };
     FilamentMeasures {
         mean_height: centre_sum / n,
         mean_thickness: thickness.iter().sum::<f64>() / n,
         min_thickness: finite_or_zero(thickness.iter().copied().fold(f64::INFINITY, f64::min)),
         max_thickness: finite_or_zero(thickness.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
-        deviation_mean: if dev_n > 0 { dev_sum / dev_n as f64 } else { 0.0 },
-        deviation_min: finite_or_zero(dev_min),
-        deviation_max: finite_or_zero(dev_max),
+        deviation_mean: mean,
+        deviation_min: min,
+        deviation_max: max,
+        deviation_p95: p95,
         coverage: if pixels > 0 { measured as f64 / pixels as f64 } else { 0.0 },
     }
 }

@@ -9,6 +9,7 @@ pub mod filaments;
 pub mod lines;
 pub mod msac;
 pub mod profile;
+pub mod quality;
 pub mod raster;
 pub mod register;
 
@@ -45,6 +46,8 @@ pub struct ScanResult {
     pub edges: Option<image::GrayImage>,
     pub lines: Vec<InterlayerLine>,
     pub filaments: Vec<Filament>,
+    /// Each planned layer against what was measured, for path planning.
+    pub quality: quality::QualityReport,
     /// Top of the printed material on the face (v, metres).
     pub material_top: f64,
     /// Wall-clock time per stage: diagnostics only, never part of results.
@@ -125,8 +128,41 @@ pub fn process_scan(
     };
     lap("lines", &mut timings);
 
-    let filaments = filaments::between_lines(&lines, &map, material_top, face.width);
+    let mut filaments = filaments::between_lines(&lines, &map, material_top, face.width);
     lap("filaments", &mut timings);
 
-    Ok(ScanResult { face, pose, bed, c2m, map, smoothed, edges, lines, filaments, material_top, timings, warnings })
+    let quality = quality::assess(
+        &filaments,
+        &lines,
+        plan,
+        material_top,
+        face.width,
+        map.sampling.measured_fraction,
+        &config.quality,
+    );
+    for (i, filament) in filaments.iter_mut().enumerate() {
+        let k = quality::planned_layer_of(&lines, i);
+        filament.planned_layer = k as u32 + 1;
+        if let Some(layer) = quality.layers.get(k) {
+            let extra = quality::filament_flags(layer, filament);
+            filament.flags.extend(extra);
+        }
+    }
+    lap("quality", &mut timings);
+
+    Ok(ScanResult {
+        face,
+        pose,
+        bed,
+        c2m,
+        map,
+        smoothed,
+        edges,
+        lines,
+        filaments,
+        quality,
+        material_top,
+        timings,
+        warnings,
+    })
 }

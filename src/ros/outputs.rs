@@ -3,13 +3,14 @@
 //! the scan's stamp.
 
 use crate::config::QualityConfig;
-use crate::geometry::{polyline_at, Face};
+use crate::geometry::Face;
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::filament_qc::{Filament as FilamentMsg, FilamentArray, LayerQuality, QualityReport};
 use crate::msgs::geometry_msgs::{Point, Pose, Quaternion, Vector3};
 use crate::msgs::sensor_msgs::Image;
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::{ColorRGBA, Marker, MarkerArray};
+use crate::pipeline::quality;
 use crate::pipeline::{DeviationImage, Filament, InterlayerLine, ScanResult};
 use crate::plan::PrintPlan;
 use std::time::Duration;
@@ -25,6 +26,8 @@ pub struct ScanOutcome {
     pub timings: Vec<(&'static str, Duration)>,
     pub warnings: Vec<String>,
     pub points_kept: usize,
+    /// Measured fraction of the deviation map (the quality stage's coverage reference).
+    pub measured_fraction: f64,
 }
 
 impl From<ScanResult> for ScanOutcome {
@@ -38,6 +41,7 @@ impl From<ScanResult> for ScanOutcome {
             timings: r.timings,
             warnings: r.warnings,
             points_kept: r.c2m.kept,
+            measured_fraction: r.map.sampling.measured_fraction,
         }
     }
 }
@@ -84,87 +88,39 @@ pub fn filament_array(o: &ScanOutcome, header: &Header) -> FilamentArray {
 }
 
 /// Mean v of a polyline over the face width (sampled, so uneven vertex spacing does not bias it).
-fn mean_v(polyline: &[[f64; 2]], width: f64) -> f64 {
-    const SAMPLES: usize = 64;
-    let sum: f64 = (0..SAMPLES).map(|i| polyline_at(polyline, (i as f64 + 0.5) / SAMPLES as f64 * width)).sum();
-    sum / SAMPLES as f64
-}
-
-/// Planned layer (0-based) of each filament: the planned interlayer whose window found its upper
-/// line; the top filament (under the material top) is the layer above the last line.
-fn planned_layer_of(o: &ScanOutcome, filament: usize) -> usize {
-    match o.lines.get(filament) {
-        Some(line) => line.planned,
-        None => o.lines.last().map_or(0, |l| l.planned + 1),
-    }
-}
-
+/// The planner's report: the core's per-layer assessment, as our message.
 pub fn quality_report(o: &ScanOutcome, plan: &PrintPlan, tol: &QualityConfig, header: &Header) -> QualityReport {
-    let nan = f64::NAN;
-    let mut layers: Vec<LayerQuality> = (0..plan.layer_count())
-        .map(|k| LayerQuality {
-            layer: k as u32 + 1,
-            planned_top: plan.layer_tops[k],
-            planned_thickness: plan.layer_height(k),
-            measured_top: nan,
-            top_error: nan,
-            measured_thickness: nan,
-            thickness_error: nan,
-            min_thickness: nan,
-            max_thickness: nan,
-            deviation_mean: nan,
-            deviation_min: nan,
-            deviation_max: nan,
-            coverage: 0.0,
-            flags: LayerQuality::FLAG_NOT_FOUND,
+    let q = quality::assess(&o.filaments, &o.lines, plan, o.material_top, o.face.width, o.measured_fraction, tol);
+    let layers = q
+        .layers
+        .iter()
+        .map(|l| LayerQuality {
+            layer: l.layer,
+            planned_top: l.planned_top,
+            measured_top: l.measured_top,
+            top_error: l.top_error,
+            planned_thickness: l.planned_thickness,
+            measured_thickness: l.measured_thickness,
+            thickness_error: l.thickness_error,
+            min_thickness: l.min_thickness,
+            max_thickness: l.max_thickness,
+            deviation_mean: l.deviation_mean,
+            deviation_min: l.deviation_min,
+            deviation_max: l.deviation_max,
+            coverage: l.coverage,
+            flags: l.flags,
         })
         .collect();
-    let mut measured = 0;
-    for (i, fil) in o.filaments.iter().enumerate() {
-        let Some(q) = layers.get_mut(planned_layer_of(o, i)) else { continue };
-        measured += 1;
-        let m = &fil.measures;
-        q.measured_top = mean_v(&fil.upper, o.face.width);
-        q.top_error = q.measured_top - q.planned_top;
-        q.measured_thickness = m.mean_thickness;
-        q.thickness_error = m.mean_thickness - q.planned_thickness;
-        q.min_thickness = m.min_thickness;
-        q.max_thickness = m.max_thickness;
-        q.deviation_mean = m.deviation_mean;
-        q.deviation_min = m.deviation_min;
-        q.deviation_max = m.deviation_max;
-        q.coverage = m.coverage;
-        let mut flags = 0;
-        if q.thickness_error.abs() > tol.thickness_tolerance {
-            flags |= LayerQuality::FLAG_THICKNESS;
-        }
-        if q.top_error.abs() > tol.height_tolerance {
-            flags |= LayerQuality::FLAG_HEIGHT;
-        }
-        if q.deviation_mean.abs() > tol.deviation_tolerance {
-            flags |= LayerQuality::FLAG_DEVIATION;
-        }
-        if q.coverage < tol.min_coverage {
-            flags |= LayerQuality::FLAG_LOW_COVERAGE;
-        }
-        q.flags = flags;
-    }
-    // Layers above the material are not printed yet: not a defect, so no flag.
-    for q in layers.iter_mut() {
-        if q.flags == LayerQuality::FLAG_NOT_FOUND && q.planned_top - q.planned_thickness >= o.material_top {
-            q.flags = 0;
-        }
-    }
     QualityReport {
         header: header.clone(),
-        planned_layers: plan.layer_count() as u32,
-        measured_layers: measured,
-        material_top: o.material_top,
+        planned_layers: q.planned_layers,
+        measured_layers: q.measured_layers,
+        material_top: q.material_top,
         thickness_tolerance: tol.thickness_tolerance,
         height_tolerance: tol.height_tolerance,
         deviation_tolerance: tol.deviation_tolerance,
         min_coverage: tol.min_coverage,
-        flags: layers.iter().fold(0, |acc, l| acc | l.flags),
+        flags: q.flags,
         layers,
         warnings: o.warnings.clone(),
     }
@@ -197,7 +153,7 @@ pub fn markers(o: &ScanOutcome, quality: Option<&QualityReport>, header: &Header
     for (i, fil) in o.filaments.iter().enumerate() {
         let m = &fil.measures;
         let flagged = quality
-            .and_then(|q| q.layers.get(planned_layer_of(o, i)))
+            .and_then(|q| q.layers.get(quality::planned_layer_of(&o.lines, i)))
             .is_some_and(|l| l.flags & !LayerQuality::FLAG_NOT_FOUND != 0);
         let mut label = base("labels", fil.index as i32, Marker::TEXT_VIEW_FACING);
         let p = o.face.to_design(o.face.width + 0.03, m.mean_height);

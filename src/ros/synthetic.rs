@@ -64,9 +64,11 @@ pub fn outcome(points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> ScanOutcom
                     deviation_mean: dev,
                     deviation_min: dev,
                     deviation_max: dev,
+                    deviation_p95: dev,
                     coverage: if count[k] > 0 { 1.0 } else { 0.0 },
                 },
                 confidence: 1.0,
+                planned_layer: k as u32 + 1,
                 flags: Vec::new(),
             }
         })
@@ -81,5 +83,6 @@ pub fn outcome(points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> ScanOutcom
         timings: vec![("synthetic", std::time::Duration::from_micros(10))],
         warnings: Vec::new(),
         points_kept: points.len(),
+        measured_fraction: 1.0,
     }
 }

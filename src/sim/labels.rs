@@ -17,16 +17,7 @@ pub fn scan_labels(boundaries: &Boundaries, printed: usize, stamp_ns: i64) -> Sc
     let length = boundaries.length();
     let us = label_us(length);
     let line = |k: usize| -> Vec<[f64; 2]> { us.iter().map(|&u| [u, boundaries.at(k, u)]).collect() };
-    let filaments = (1..=printed)
-        .map(|k| FilamentRecord {
-            index: k as u32,
-            lower: line(k - 1),
-            upper: line(k),
-            measures: None,
-            confidence: None,
-            flags: Vec::new(),
-        })
-        .collect();
+    let filaments = (1..=printed).map(|k| FilamentRecord::geometry(k as u32, line(k - 1), line(k))).collect();
     ScanFilaments {
         stamp_ns,
         frame_id: "wall".to_string(),
@@ -37,6 +28,7 @@ pub fn scan_labels(boundaries: &Boundaries, printed: usize, stamp_ns: i64) -> Sc
             size: Some([length, boundaries.design_height()]),
         },
         filaments,
+        missing_layers: Vec::new(),
     }
 }
 
