@@ -1,4 +1,4 @@
-//! docs/node.md stays true: its parameter table lists exactly `Config::default().flatten()`
+//! The README stays true: its parameter table lists exactly `Config::default().flatten()`
 //! (names and defaults, which tests/params_file.rs ties to the shipped params file), and its
 //! topic table exactly the node's topics (`ros::topics::topics`, with use_sim_time on so /clock
 //! is included), names, types and directions.
@@ -7,7 +7,7 @@ use filament_qc::config::Config;
 use filament_qc::ros::topics::{topics, Direction};
 
 fn doc() -> String {
-    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/node.md")).expect("docs/node.md")
+    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).expect("README.md")
 }
 
 /// Rows of the markdown table that follows the line `heading`, as trimmed cells.
@@ -52,7 +52,7 @@ fn params_table_matches_config_defaults() {
     let got: Vec<(String, String)> = rows.iter().map(|r| (code(&r[0]), code(&r[1]))).collect();
     let want: Vec<(String, String)> = Config::default().flatten().into_iter().map(|(n, v)| (n, flow(&v))).collect();
     let expected_rows: Vec<String> = want.iter().map(|(n, v)| format!("| `{n}` | `{v}` | |")).collect();
-    assert_eq!(got, want, "docs/node.md parameter table drifted; expected rows:\n{}", expected_rows.join("\n"));
+    assert_eq!(got, want, "README parameter table drifted; expected rows:\n{}", expected_rows.join("\n"));
 }
 
 #[test]
@@ -76,5 +76,5 @@ fn topic_table_matches_the_node() {
         .zip(&want)
         .map(|(t, w)| format!("| `{}` | `{}` | {} | {} | |", w.0, w.1, w.2, t.qos))
         .collect();
-    assert_eq!(got, want, "docs/node.md topic table drifted; expected rows:\n{}", expected.join("\n"));
+    assert_eq!(got, want, "README topic table drifted; expected rows:\n{}", expected.join("\n"));
 }
