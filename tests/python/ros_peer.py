@@ -198,7 +198,12 @@ def main():
     doc = {"scans": results}
     if "rosout" in inboxes:
         time.sleep(0.3)
-        inboxes["rosout"].poll()
+        # take() returns at most 50 samples: drain until nothing is left.
+        while True:
+            before = len(inboxes["rosout"].items)
+            inboxes["rosout"].poll()
+            if len(inboxes["rosout"].items) == before:
+                break
         doc["rosout"] = [to_plain(s) for _, s in inboxes["rosout"].items]
     with open(args.out, "w") as f:
         json.dump(doc, f)
