@@ -412,7 +412,31 @@ impl Config {
             c.quality.min_coverage,
             "must be in [0, 1]",
         )?;
+        let p = &c.profile;
+        check(p.band_width > 0.0 && p.band_width.is_finite(), "profile.band_width", p.band_width, "must be > 0")?;
+        check(
+            !p.groove_scales.is_empty() && p.groove_scales.iter().all(|s| *s > 0.0 && s.is_finite()),
+            "profile.groove_scales",
+            format!("{:?}", p.groove_scales),
+            "must be a non-empty list of lengths > 0",
+        )?;
+        check(p.search > 0.0 && p.search < 1.0, "profile.search", p.search, "must be in (0, 1)")?;
+        check(p.prior_sigma > 0.0 && p.prior_sigma.is_finite(), "profile.prior_sigma", p.prior_sigma, "must be > 0")?;
+        check(
+            p.track > 0.0 && p.track < 0.5,
+            "profile.track",
+            p.track,
+            "must be in (0, 0.5): windows must not reach the neighbours",
+        )?;
+        check(p.smoothness >= 0.0 && p.smoothness.is_finite(), "profile.smoothness", p.smoothness, "must be >= 0")?;
+        check((0.0..=1.0).contains(&p.fade_fraction), "profile.fade_fraction", p.fade_fraction, "must be in [0, 1]")?;
+        check(p.min_fade_length >= 0.0, "profile.min_fade_length", p.min_fade_length, "must be >= 0")?;
+        check(p.end_margin >= 0.0, "profile.end_margin", p.end_margin, "must be >= 0")?;
+        check(p.min_strength >= 0.0, "profile.min_strength", p.min_strength, "must be >= 0")?;
+        check(c.lines.min_gap_length > 0.0, "lines.min_gap_length", c.lines.min_gap_length, "must be > 0")?;
+        check(c.quality.bulge_tolerance > 0.0, "quality.bulge_tolerance", c.quality.bulge_tolerance, "must be > 0")?;
         let r = &c.registration;
+        check(r.bed_min_points >= 3, "registration.bed_min_points", r.bed_min_points, "must be >= 3")?;
         check(r.bed_band > 0.0, "registration.bed_band", r.bed_band, "must be > 0")?;
         check(r.bed_radius > r.bed_margin, "registration.bed_radius", r.bed_radius, "must exceed bed_margin")?;
         check(r.max_tilt_deg >= 0.0, "registration.max_tilt_deg", r.max_tilt_deg, "must be >= 0")?;
@@ -608,6 +632,11 @@ mod tests {
         assert_eq!(c.raster.pixel_size, 0.0015);
         assert!(Config::default().with_overrides(&["raster.pixel_size:=-1".into()]).is_err());
         assert!(Config::default().with_overrides(&["raster.nope:=1".into()]).is_err());
+        for bad in ["profile.track:=1e30", "profile.search:=1.5", "profile.prior_sigma:=0", "profile.groove_scales:=[]"]
+        {
+            let err = Config::default().with_overrides(&[bad.into()]).expect_err(bad);
+            assert!(err.to_string().contains(bad.split(':').next().unwrap_or_default()), "{err}");
+        }
         assert!(Config::default().with_overrides(&["raster.pixel_size=1".into()]).is_err());
     }
 

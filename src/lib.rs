@@ -20,6 +20,7 @@ pub mod replay;
 pub mod report;
 pub mod ros;
 pub mod sim;
+pub mod tf;
 
 pub use config::Config;
 pub use design::DesignModel;

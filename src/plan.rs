@@ -37,6 +37,14 @@ impl PrintPlan {
         Ok(Self { layer_tops })
     }
 
+    /// The plan in face coordinates: heights measured from the face's bottom edge (v = 0) along
+    /// its up axis, so a design whose bed is not at z = 0 (or a leaning face) still lines up.
+    pub fn on_face(&self, face: &crate::geometry::Face) -> Self {
+        let up = face.v_axis[2];
+        let scale = if up.abs() > 1e-6 { 1.0 / up } else { 1.0 };
+        Self { layer_tops: self.layer_tops.iter().map(|z| (z - face.origin[2]) * scale).collect() }
+    }
+
     /// Planned thickness of layer `k` (0-based): its top minus the one below (the bed for k = 0).
     pub fn layer_height(&self, k: usize) -> f64 {
         let below = if k == 0 { 0.0 } else { self.layer_tops[k - 1] };
@@ -67,6 +75,21 @@ mod tests {
         assert!((plan.layer_tops[1] - 0.11625).abs() < 1e-9);
         assert!((plan.layer_height(0) - 0.058).abs() < 1e-9);
         assert!((plan.nominal_layer_height() - 0.05825).abs() < 1e-9);
+    }
+
+    #[test]
+    fn plan_moves_onto_a_face_whose_bed_is_not_at_zero() {
+        let plan = PrintPlan { layer_tops: vec![0.56, 0.62] };
+        let face = crate::geometry::Face {
+            origin: [0.0, 0.0, 0.5],
+            u_axis: [1.0, 0.0, 0.0],
+            v_axis: [0.0, 0.0, 1.0],
+            normal: [0.0, -1.0, 0.0],
+            width: 0.43,
+            height: 0.12,
+        };
+        let on = plan.on_face(&face);
+        assert!((on.layer_tops[0] - 0.06).abs() < 1e-12 && (on.layer_tops[1] - 0.12).abs() < 1e-12);
     }
 
     #[test]

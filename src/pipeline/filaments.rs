@@ -40,14 +40,18 @@ pub fn between_lines(lines: &[InterlayerLine], map: &DeviationMap, material_top:
         bridged: l.bridged.clone(),
     }));
     boundaries.push(measured(material_top_polyline(map, material_top, width)));
+    // Boundaries never dip below the one beneath them, so filaments neither overlap nor invert;
+    // each is raised once, and filament k's upper edge is exactly filament k+1's lower edge.
+    for i in 1..boundaries.len() {
+        let raised = at_least(&boundaries[i].polyline, &boundaries[i - 1].polyline);
+        boundaries[i].polyline = raised;
+    }
     boundaries
         .windows(2)
         .enumerate()
         .map(|(i, pair)| {
             let lower = pair[0].polyline.clone();
-            // A boundary never dips below the one beneath it: filaments do not overlap.
-            let upper: Vec<[f64; 2]> =
-                pair[1].polyline.iter().map(|&[u, v]| [u, v.max(polyline_at(&lower, u))]).collect();
+            let upper = pair[1].polyline.clone();
             let measures = measure(map, &lower, &upper);
             let mut flags = Vec::new();
             for (edge, spans) in [(Edge::Lower, &pair[0].bridged), (Edge::Upper, &pair[1].bridged)] {
@@ -59,6 +63,15 @@ pub fn between_lines(lines: &[InterlayerLine], map: &DeviationMap, material_top:
             Filament { index: i as u32 + 1, lower, upper, measures, confidence, planned_layer: 0, flags }
         })
         .collect()
+}
+
+/// `upper` raised to at least `lower`, sampled at the vertices of both so that it holds between
+/// vertices too.
+fn at_least(upper: &[[f64; 2]], lower: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut us: Vec<f64> = upper.iter().chain(lower).map(|p| p[0]).collect();
+    us.sort_by(f64::total_cmp);
+    us.dedup();
+    us.into_iter().map(|u| [u, polyline_at(upper, u).max(polyline_at(lower, u))]).collect()
 }
 
 /// The top of the material per bin of u: the v of the top edge of the highest known pixel,
@@ -143,5 +156,23 @@ fn measure(map: &DeviationMap, lower: &[[f64; 2]], upper: &[[f64; 2]]) -> Filame
         deviation_max: max,
         deviation_p95: p95,
         coverage: if pixels > 0 { measured as f64 / pixels as f64 } else { 0.0 },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn raised_boundary_holds_between_vertices() {
+        let lower = [[0.0, 0.03], [0.43, 0.03]];
+        let upper = [[0.0, 0.02], [0.43, 0.06]];
+        let raised = at_least(&upper, &lower);
+        for k in 0..=43 {
+            let u = k as f64 * 0.01;
+            let want = polyline_at(&upper, u).max(0.03);
+            assert!(polyline_at(&raised, u) >= 0.03 - 1e-12, "u {u}");
+            assert!((polyline_at(&raised, u) - want).abs() < 0.011, "u {u}");
+        }
     }
 }

@@ -87,6 +87,8 @@ pub fn process_scan(
         total: scan.points.len(),
         max_distance_mm: config.c2m.max_distance * 1e3,
     })?;
+    let face_plan = plan.on_face(&face);
+    let plan = &face_plan;
     let (points, c2m) = c2m::face_points(scan.points, &pose, design, &face, &config.c2m)?;
     lap("c2m", &mut timings);
 

@@ -145,9 +145,10 @@ pub fn assess(
         q.coverage = m.coverage;
         q.flags = layer_flags(q, fil, tol, typical_coverage);
     }
-    // Layers above the material are not printed yet: not a defect, so no flag.
-    for q in layers.iter_mut() {
-        if q.flags == flags::NOT_FOUND && q.planned_top - q.planned_thickness >= material_top {
+    // Layers above the top filament's are not printed yet: not a defect, so no flag.
+    let top_layer = filaments.len().checked_sub(1).map(|i| planned_layer_of(lines, i));
+    for (k, q) in layers.iter_mut().enumerate() {
+        if q.flags == flags::NOT_FOUND && top_layer.is_none_or(|top| k > top) {
             q.flags = 0;
         }
     }

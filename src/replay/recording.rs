@@ -6,7 +6,6 @@
 
 use crate::config::TopicsConfig;
 use crate::error::RecordingError;
-use crate::geometry::Pose;
 use crate::msgs::geometry_msgs::TransformStamped;
 use crate::msgs::nav_msgs::Path;
 use crate::msgs::schemas::{MESSAGE_ENCODING, PATH, POINT_CLOUD2, TF_MESSAGE};
@@ -122,22 +121,6 @@ impl Iterator for Scans<'_> {
             );
         }
     }
-}
-
-/// The latest transform from `child` to `parent` (p_parent = T * p_child), given directly or
-/// as its inverse. Frame ids compare without a leading `/`.
-pub fn find_transform(transforms: &[TransformStamped], parent: &str, child: &str) -> Option<Pose> {
-    let same = |a: &str, b: &str| a.trim_start_matches('/') == b.trim_start_matches('/');
-    transforms.iter().rev().find_map(|t| {
-        let (p, c) = (t.header.frame_id.as_str(), t.child_frame_id.as_str());
-        if same(p, parent) && same(c, child) {
-            Some(t.transform.to_pose())
-        } else if same(p, child) && same(c, parent) {
-            Some(t.transform.to_pose().inverse())
-        } else {
-            None
-        }
-    })
 }
 
 /// The frames that transforms connect, sorted, for error messages.

@@ -6,10 +6,12 @@ use crate::config::Config;
 use crate::design::{DesignModel, MeshFormat};
 use crate::error::{DesignError, RecordingError, ReplayError};
 use crate::geometry::{pose_from_tf, Pose};
+use crate::msgs::tf2_msgs::TFMessage;
 use crate::pipeline::{process_scan, ScanInput, ScanResult};
 use crate::plan::PrintPlan;
 use crate::replay::recording::{self, SkippedMessage};
 use crate::report::{FilamentsDocument, ScanFilaments};
+use crate::tf::TfBuffer;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -51,8 +53,15 @@ fn scanner_pose(
     summary: &recording::RecordingSummary,
     config: &Config,
     scanner_frame: &str,
+    stamp_ns: i64,
 ) -> Result<Pose, RecordingError> {
-    if let Some(pose) = recording::find_transform(&summary.transforms, &config.frames.design, scanner_frame) {
+    // The transforms known at the scan's stamp (latest per frame wins), through chains of
+    // frames as tf does; all of them if none is that old.
+    let mut tf = TfBuffer::default();
+    let known: Vec<_> = summary.transforms.iter().filter(|t| t.header.stamp.to_ns() <= stamp_ns).cloned().collect();
+    let transforms = if known.is_empty() { summary.transforms.clone() } else { known };
+    tf.insert(&TFMessage { transforms }, true);
+    if let Some(pose) = tf.lookup(&config.frames.design, scanner_frame) {
         return Ok(pose);
     }
     if let [x, y, z, qx, qy, qz, qw] = config.frames.static_scanner_pose[..] {
@@ -125,7 +134,8 @@ pub fn run(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         let started = Instant::now();
         let stamp_ns = scan.cloud.header.stamp.to_ns();
         let outcome = decode_xyz(&scan.cloud).map_err(|e| e.to_string()).and_then(|cloud| {
-            let pose = scanner_pose(&summary, config, &scan.cloud.header.frame_id).map_err(|e| e.to_string())?;
+            let pose =
+                scanner_pose(&summary, config, &scan.cloud.header.frame_id, stamp_ns).map_err(|e| e.to_string())?;
             let input = ScanInput { points: &cloud.points, scanner_to_design: pose };
             process_scan(input, &design, &plan, config).map_err(|e| e.to_string())
         });
@@ -143,7 +153,11 @@ pub fn run(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
                     result.filaments.len(),
                     started.elapsed().as_secs_f64() * 1e3
                 );
-                let png = options.out.join(format!("deviation_{stamp_ns}.png"));
+                // Scans sharing a stamp (a driver that leaves it at 0) must not overwrite each other.
+                let mut png = options.out.join(format!("deviation_{stamp_ns}.png"));
+                if report.written.contains(&png) {
+                    png = options.out.join(format!("deviation_{stamp_ns}_{n}.png"));
+                }
                 super::outputs::write_deviation_png(&png, &result)?;
                 report.written.push(png);
                 let scan_doc = ScanFilaments::from_result(stamp_ns, &config.frames.design, &result);

@@ -8,7 +8,7 @@ pub mod error;
 pub mod names;
 pub mod params;
 pub mod queue;
-pub mod tf;
+
 pub mod topics;
 
 pub use error::RosError;

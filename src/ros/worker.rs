@@ -4,7 +4,6 @@
 
 use super::outputs::{self, ScanOutcome};
 use super::queue::LatestQueue;
-use super::tf::TfBuffer;
 use crate::cloud::decode_xyz;
 use crate::config::Config;
 use crate::design::DesignModel;
@@ -15,6 +14,7 @@ use crate::msgs::sensor_msgs::{Image, PointCloud2};
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::MarkerArray;
 use crate::plan::PrintPlan;
+use crate::tf::TfBuffer;
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 

@@ -113,6 +113,13 @@ fn channels_carry_rosbag2_metadata() {
     assert!(matches!(header, mcap::records::Record::Header(h) if h.profile == "ros2"));
 }
 
+/// The recorded transforms as the replay looks them up.
+fn find_transform(transforms: &[TransformStamped], target: &str, source: &str) -> Option<crate::geometry::Pose> {
+    let mut tf = crate::tf::TfBuffer::default();
+    tf.insert(&crate::msgs::tf2_msgs::TFMessage { transforms: transforms.to_vec() }, true);
+    tf.lookup(target, source)
+}
+
 #[test]
 fn transforms_are_found_directly_and_inverted() {
     let (bytes, _) = recording(2, 5, 1 << 20);
