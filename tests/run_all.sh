@@ -19,5 +19,7 @@ fi
 
 cargo fmt --check
 cargo clippy --all-targets --quiet -- -D warnings
+# The Humble message layouts are a build feature: keep them compiling and their layout test green.
+cargo test --quiet --no-default-features --features humble --test ros_msg_layout
 RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet
 cargo test
