@@ -48,6 +48,16 @@ struct ReplayArgs {
     /// Output folder.
     #[arg(long, default_value = "out")]
     out: PathBuf,
+    /// Instead of processing: play the recording onto ROS 2 topics (like `ros2 bag play`), to
+    /// drive a live `filament-qc node`. Uses ROS_DOMAIN_ID and the params' topic names.
+    #[arg(long)]
+    publish: bool,
+    /// With --publish: playback speed relative to the recorded pace.
+    #[arg(long, default_value_t = 1.0)]
+    rate: f64,
+    /// With --publish: seconds given to DDS discovery before the first message and after the last.
+    #[arg(long, default_value_t = 2.0)]
+    wait: f64,
     #[command(flatten)]
     params: ParamsArgs,
 }
@@ -86,7 +96,42 @@ fn default_design(recording: &Path) -> Option<PathBuf> {
     candidate.exists().then_some(candidate)
 }
 
+fn run_publish(args: &ReplayArgs) -> Result<()> {
+    use filament_qc::ros::player::{play, PlayOptions};
+    let config = args.params.load()?;
+    let bytes = std::fs::read(&args.recording).with_context(|| format!("cannot read {}", args.recording.display()))?;
+    let domain_id = match std::env::var("ROS_DOMAIN_ID") {
+        Ok(d) => d.parse().with_context(|| format!("ROS_DOMAIN_ID={d:?} is not a domain number"))?,
+        Err(_) => 0,
+    };
+    if !(args.rate > 0.0 && args.rate.is_finite()) || !(args.wait >= 0.0 && args.wait.is_finite()) {
+        bail!("--rate must be > 0 and --wait >= 0 (got {} and {})", args.rate, args.wait);
+    }
+    let options = PlayOptions {
+        topics: config.topics.clone(),
+        rate: args.rate,
+        wait: std::time::Duration::from_secs_f64(args.wait),
+        domain_id,
+        socket_receive_buffer: usize::try_from(config.dds.socket_receive_buffer).unwrap_or(usize::MAX),
+    };
+    let report = play(&bytes, &options)?;
+    println!(
+        "published {} scan(s), {} transform(s), a path of {} poses from {}",
+        report.scans,
+        report.transforms,
+        report.path_poses,
+        args.recording.display()
+    );
+    for s in &report.skipped {
+        eprintln!("warning: {s}");
+    }
+    Ok(())
+}
+
 fn run_replay(args: &ReplayArgs) -> Result<()> {
+    if args.publish {
+        return run_publish(args);
+    }
     let config = args.params.load()?;
     let design =
         args.design.clone().or_else(

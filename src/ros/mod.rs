@@ -16,6 +16,7 @@ pub mod launch;
 pub mod node;
 pub mod outputs;
 pub mod padded;
+pub mod player;
 #[cfg(test)]
 pub mod synthetic;
 pub mod worker;

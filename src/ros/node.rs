@@ -122,16 +122,16 @@ impl Logger {
     }
 }
 
-fn dds<E: std::fmt::Display>(what: &str) -> impl FnOnce(E) -> RosError + '_ {
+pub(super) fn dds<E: std::fmt::Display>(what: &str) -> impl FnOnce(E) -> RosError + '_ {
     move |e| RosError::Dds(format!("{what}: {e}"))
 }
 
-fn name(resolved: &str) -> Result<Name, RosError> {
+pub(super) fn name(resolved: &str) -> Result<Name, RosError> {
     Name::parse(resolved)
         .map_err(|e| RosError::BadName { name: format!("{resolved} ({e})"), reason: "rejected by ros2-client" })
 }
 
-fn reliable(depth: usize) -> QosProfile {
+pub(super) fn reliable(depth: usize) -> QosProfile {
     QosProfile::subscription_default()
         .reliability(Reliability::Reliable { when_full: WhenFull::DEFAULT })
         .history(History::KeepLast { depth })

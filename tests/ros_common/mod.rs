@@ -112,7 +112,7 @@ pub fn run_with_deadline(mut cmd: Command, deadline: Duration) -> Result<std::pr
 }
 
 /// Lines of a child's pipe, read on a thread so waits can have deadlines.
-fn lines(pipe: impl std::io::Read + Send + 'static) -> mpsc::Receiver<String> {
+pub fn lines(pipe: impl std::io::Read + Send + 'static) -> mpsc::Receiver<String> {
     let (tx, rx) = mpsc::channel();
     std::thread::spawn(move || {
         for line in BufReader::new(pipe).lines().map_while(Result::ok) {
@@ -124,14 +124,14 @@ fn lines(pipe: impl std::io::Read + Send + 'static) -> mpsc::Receiver<String> {
     rx
 }
 
-fn drain(rx: &mpsc::Receiver<String>, into: &mut String) {
+pub fn drain(rx: &mpsc::Receiver<String>, into: &mut String) {
     while let Ok(l) = rx.try_recv() {
         into.push_str(&l);
         into.push('\n');
     }
 }
 
-fn stop(child: &mut Child) {
+pub fn stop(child: &mut Child) {
     // SIGTERM by pid, the way a launch system stops the node; SIGKILL if it does not stop.
     let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
     let start = Instant::now();
