@@ -104,7 +104,8 @@ fn run_publish(args: &ReplayArgs) -> Result<()> {
         Ok(d) => d.parse().with_context(|| format!("ROS_DOMAIN_ID={d:?} is not a domain number"))?,
         Err(_) => 0,
     };
-    if !(args.rate > 0.0 && args.rate.is_finite()) || !(args.wait >= 0.0 && args.wait.is_finite()) {
+    let valid = args.rate > 0.0 && args.rate.is_finite() && args.wait >= 0.0 && args.wait.is_finite();
+    if !valid {
         bail!("--rate must be > 0 and --wait >= 0 (got {} and {})", args.rate, args.wait);
     }
     let options = PlayOptions {
