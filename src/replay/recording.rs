@@ -9,8 +9,7 @@ use crate::error::RecordingError;
 use crate::msgs::geometry_msgs::TransformStamped;
 use crate::msgs::nav_msgs::Path;
 use crate::msgs::schemas::{MESSAGE_ENCODING, PATH, POINT_CLOUD2, TF_MESSAGE};
-use crate::msgs::sensor_msgs::{PointCloud2, PointField};
-use crate::msgs::std_msgs::Header;
+use crate::msgs::sensor_msgs::PointCloud2;
 use crate::msgs::tf2_msgs::TFMessage;
 use crate::msgs::{cdr, schemas};
 use mcap::{McapError, Message, MessageStream};
@@ -25,7 +24,7 @@ pub struct RecordingSummary {
     pub transforms: Vec<TransformStamped>,
     /// The last path on the path topic that decoded.
     pub path: Option<Path>,
-    /// Scans that decode as PointCloud2 (their points are not checked here).
+    /// Messages on the scan topic; [`scans`] decodes them and skips (and counts) bad ones.
     pub scan_count: usize,
     /// (topic, schema name, message count), sorted.
     pub topics: Vec<(String, String, u64)>,
@@ -57,7 +56,20 @@ pub struct ScanMessage {
 }
 
 /// Reads everything but the scans' point data: transforms, the path, counts, problems.
+///
+/// A complete file with a summary section is read through its chunk index: only the chunks
+/// that hold transforms or the path are decompressed, and the scans are counted from the
+/// statistics (they are decoded, and bad ones skipped and counted, by [`scans`]). Any other
+/// file is streamed whole.
 pub fn summarize(bytes: &[u8], topics: &TopicsConfig) -> Result<RecordingSummary, RecordingError> {
+    match summarize_indexed(bytes, topics) {
+        Some(summary) => Ok(summary),
+        None => summarize_streamed(bytes, topics),
+    }
+}
+
+/// The whole-file path of [`summarize`], for files without a summary section (cut short).
+fn summarize_streamed(bytes: &[u8], topics: &TopicsConfig) -> Result<RecordingSummary, RecordingError> {
     let mut stream = Stream::open(bytes)?;
     let mut summary = RecordingSummary::default();
     let mut counts: BTreeMap<(String, String), u64> = BTreeMap::new();
@@ -65,22 +77,70 @@ pub fn summarize(bytes: &[u8], topics: &TopicsConfig) -> Result<RecordingSummary
         let topic = msg.channel.topic.as_str();
         let schema = msg.channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
         *counts.entry((topic.to_string(), schema)).or_insert(0) += 1;
-        let result = if topic == topics.scan {
-            typed::<CloudView>(&msg, POINT_CLOUD2).map(|_| summary.scan_count += 1)
-        } else if topic == topics.tf_static || topic == topics.tf {
-            typed::<TFMessage>(&msg, TF_MESSAGE).map(|tf| summary.transforms.extend(tf.transforms))
-        } else if topic == topics.path {
-            typed::<Path>(&msg, PATH).map(|path| summary.path = Some(path))
+        if topic == topics.scan {
+            summary.scan_count += 1;
         } else {
-            Ok(())
-        };
-        if let Err(reason) = result {
-            summary.skipped.push(SkippedMessage { topic: topic.to_string(), log_time: msg.log_time, reason });
+            summary.take_context(&msg, topics);
         }
     }
     summary.topics = counts.into_iter().map(|((t, s), n)| (t, s, n)).collect();
     summary.truncated = stream.stopped;
     Ok(summary)
+}
+
+impl RecordingSummary {
+    /// Keeps a transform or path message (skipping and counting a bad one); other topics are
+    /// left alone.
+    fn take_context(&mut self, msg: &Message<'_>, topics: &TopicsConfig) {
+        let topic = msg.channel.topic.as_str();
+        let result = if topic == topics.tf_static || topic == topics.tf {
+            typed::<TFMessage>(msg, TF_MESSAGE).map(|tf| self.transforms.extend(tf.transforms))
+        } else if topic == topics.path {
+            typed::<Path>(msg, PATH).map(|path| self.path = Some(path))
+        } else {
+            Ok(())
+        };
+        if let Err(reason) = result {
+            self.skipped.push(SkippedMessage { topic: topic.to_string(), log_time: msg.log_time, reason });
+        }
+    }
+}
+
+/// The chunk-index path of [`summarize`]; None when the file has no usable summary section.
+fn summarize_indexed(bytes: &[u8], topics: &TopicsConfig) -> Option<RecordingSummary> {
+    if !bytes.starts_with(mcap::MAGIC) {
+        return None;
+    }
+    let index = mcap::Summary::read(bytes).ok()??;
+    let stats = index.stats.as_ref()?;
+    if index.chunk_indexes.is_empty() {
+        return None;
+    }
+    let context = |t: &str| t == topics.tf_static || t == topics.tf || t == topics.path;
+    let wanted: Vec<u16> = index.channels.iter().filter(|(_, c)| context(&c.topic)).map(|(id, _)| *id).collect();
+    let mut summary = RecordingSummary::default();
+    let mut counts: BTreeMap<(String, String), u64> = BTreeMap::new();
+    for (id, n) in &stats.channel_message_counts {
+        let channel = index.channels.get(id)?;
+        let schema = channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
+        *counts.entry((channel.topic.clone(), schema)).or_insert(0) += n;
+        if channel.topic == topics.scan {
+            summary.scan_count += *n as usize;
+        }
+    }
+    for chunk in &index.chunk_indexes {
+        if !chunk.message_index_offsets.keys().any(|id| wanted.contains(id)) {
+            continue;
+        }
+        for msg in index.stream_chunk(bytes, chunk).ok()? {
+            let msg = msg.ok()?;
+            if wanted.contains(&msg.channel.id) {
+                summary.take_context(&msg, topics);
+            }
+        }
+    }
+    summary.topics = counts.into_iter().map(|((t, s), n)| (t, s, n)).collect();
+    Some(summary)
 }
 
 /// The scans on the scan topic, in file order; bad ones come as `Err` with the reason.
@@ -132,24 +192,8 @@ pub fn frames_seen(transforms: &[TransformStamped]) -> String {
     pairs.join(", ")
 }
 
-/// A PointCloud2 that borrows its data, so summarizing checks the CDR without copying it.
-#[derive(Deserialize)]
-#[allow(dead_code)] // decoded for validation only
-struct CloudView<'a> {
-    header: Header,
-    height: u32,
-    width: u32,
-    fields: Vec<PointField>,
-    is_bigendian: bool,
-    point_step: u32,
-    row_step: u32,
-    #[serde(borrow)]
-    data: &'a serde_bytes::Bytes,
-    is_dense: bool,
-}
-
 /// Decodes a message after checking its channel is what the topic should carry.
-fn typed<'m, T: Deserialize<'m>>(msg: &'m Message<'static>, schema_name: &str) -> Result<T, String> {
+fn typed<'m, T: Deserialize<'m>>(msg: &'m Message<'_>, schema_name: &str) -> Result<T, String> {
     let channel = &msg.channel;
     let actual = channel.schema.as_ref().map(|s| s.name.as_str()).unwrap_or("<none>");
     if actual != schema_name && actual != schema_name.replacen("/msg/", "/", 1) {

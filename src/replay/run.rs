@@ -87,8 +87,16 @@ pub fn run(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
     };
     let design = load_design(&design_path)?;
     let rec_name = options.recording.display().to_string();
+    let t_read = Instant::now();
     let bytes = std::fs::read(&options.recording).map_err(|source| RecordingError::Io { path: rec_name, source })?;
+    let t_summary = Instant::now();
     let summary = recording::summarize(&bytes, &config.topics)?;
+    tracing::debug!(
+        "read {} bytes in {:.0} ms, summarized in {:.0} ms",
+        bytes.len(),
+        (t_summary - t_read).as_secs_f64() * 1e3,
+        t_summary.elapsed().as_secs_f64() * 1e3
+    );
     let path = summary.path.as_ref().ok_or_else(|| RecordingError::MissingTopic {
         topic: config.topics.path.clone(),
         present: summary.topics.iter().map(|t| t.0.clone()).collect::<Vec<_>>().join(", "),
@@ -122,7 +130,9 @@ pub fn run(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         written: Vec::new(),
     };
     let mut stream = recording::scans(&bytes, &config.topics);
+    let mut t_next = Instant::now();
     for (n, item) in (&mut stream).enumerate() {
+        tracing::debug!("scan message {} read in {:.0} ms", n + 1, t_next.elapsed().as_secs_f64() * 1e3);
         let scan = match item {
             Ok(scan) => scan,
             Err(skipped) => {
@@ -134,6 +144,7 @@ pub fn run(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         let started = Instant::now();
         let stamp_ns = scan.cloud.header.stamp.to_ns();
         let outcome = decode_xyz(&scan.cloud).map_err(|e| e.to_string()).and_then(|cloud| {
+            tracing::debug!("decoded {} points in {:.0} ms", cloud.points.len(), started.elapsed().as_secs_f64() * 1e3);
             let pose =
                 scanner_pose(&summary, config, &scan.cloud.header.frame_id, stamp_ns).map_err(|e| e.to_string())?;
             let input = ScanInput { points: &cloud.points, scanner_to_design: pose };
@@ -169,6 +180,7 @@ pub fn run(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
                 report.failed.push(FailedScan { log_time: scan.log_time, reason });
             }
         }
+        t_next = Instant::now();
     }
     if let (None, Some(why)) = (&report.truncated, stream.stopped()) {
         report.truncated = Some(why.to_string());

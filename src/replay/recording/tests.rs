@@ -5,6 +5,7 @@ use crate::cloud::encode_xyzi;
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::geometry_msgs::{Point, Pose as PoseMsg, PoseStamped, Quaternion, Transform, Vector3};
 use crate::msgs::sensor_msgs::Image;
+use crate::msgs::std_msgs::Header;
 use crate::replay::writer::{RecordingWriter, QOS_KEY};
 use nalgebra::Point3;
 use std::io::Cursor;
@@ -149,19 +150,20 @@ fn bad_scans_are_skipped_and_the_next_is_still_read() {
     w.write_path("/tf", 40, &path()).expect("path on the tf topic");
     let bytes = w.finish().expect("finish").into_inner();
 
+    // The summary counts scan messages and checks the context topics; the scans themselves are
+    // checked, and bad ones skipped and counted, by `scans`.
     let s = summarize(&bytes, &topics).expect("summary");
-    assert_eq!(s.scan_count, 2);
+    assert_eq!(s.scan_count, 4);
     let skipped: Vec<(&str, u64)> = s.skipped.iter().map(|k| (k.topic.as_str(), k.log_time)).collect();
-    assert_eq!(skipped, [("/scan", 20), ("/scan", 25), ("/tf", 40)]);
-    assert!(s.skipped[1].reason.contains("0x00 0x07"), "{}", s.skipped[1]);
-    assert!(s.skipped[2].reason.contains("nav_msgs/msg/Path"), "{}", s.skipped[2]);
-    assert!(s.skipped[0].to_string().contains("/scan at log time 20"));
+    assert_eq!(skipped, [("/tf", 40)]);
+    assert!(s.skipped[0].reason.contains("nav_msgs/msg/Path"), "{}", s.skipped[0]);
 
     let read = read_scans(&bytes);
     assert_eq!(read.len(), 4);
     assert_eq!(read[0].as_ref().map(|m| m.cloud.clone()), Ok(cloud(0, 4)));
     assert!(matches!(&read[1], Err(k) if k.log_time == 20));
-    assert!(matches!(&read[2], Err(k) if k.log_time == 25));
+    assert!(matches!(&read[2], Err(k) if k.log_time == 25 && k.reason.contains("0x00 0x07")), "{:?}", read[2]);
+    assert!(read[1].as_ref().err().is_some_and(|k| k.to_string().contains("/scan at log time 20")));
     assert_eq!(read[3].as_ref().map(|m| m.cloud.clone()), Ok(cloud(2, 4)));
 }
 
@@ -201,4 +203,15 @@ fn truncated_recordings_yield_a_prefix() {
     let mut it = scans(&bytes[..bytes.len() / 2], &TopicsConfig::default());
     while it.next().is_some() {}
     assert!(it.stopped().is_some_and(|r| r.contains("stopped after")), "{:?}", it.stopped());
+}
+
+#[test]
+fn indexed_summary_equals_the_streamed_one() {
+    let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/recordings/demo.mcap")).expect("demo");
+    let topics = TopicsConfig::default();
+    let indexed = summarize_indexed(&bytes, &topics).expect("the demo has a summary section");
+    let streamed = summarize_streamed(&bytes, &topics).expect("streamed");
+    assert_eq!(indexed, streamed);
+    assert_eq!((indexed.scan_count, indexed.transforms.len()), (1, 1));
+    assert!(indexed.path.is_some());
 }
