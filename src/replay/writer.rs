@@ -147,6 +147,12 @@ impl<W: Write + Seek> RecordingWriter<W> {
         Ok(id)
     }
 
+    /// Closes the current chunk, so what was written so far can be read without decompressing
+    /// what follows (the transforms and the path, ahead of the large scans).
+    pub fn end_chunk(&mut self) -> Result<(), RecordingError> {
+        self.inner.flush().map_err(write_err)
+    }
+
     /// Writes the last chunk and the summary section; returns the underlying writer.
     pub fn finish(mut self) -> Result<W, RecordingError> {
         self.inner.finish().map_err(write_err)?;

@@ -45,6 +45,8 @@ pub fn case_recording(case: &SimCase, topics: &TopicsConfig) -> Result<Vec<u8>, 
         })
         .collect();
     writer.write_path(&topics.path, t0 as u64 + 1, &Path { header: header(t0, DESIGN_FRAME), poses })?;
+    // The context in a chunk of its own: a reader gets it without decompressing any scan.
+    writer.end_chunk()?;
     for scan in &case.scans {
         let cloud = encode_xyzi(&scan.points, header(scan.stamp_ns, SCANNER_FRAME));
         writer.write_cloud(&topics.scan, scan.stamp_ns as u64, &cloud)?;
