@@ -20,10 +20,14 @@ pub fn write_json(path: &Path, document: &FilamentsDocument) -> Result<(), Repla
     std::fs::write(path, text + "\n").map_err(write_err(path))
 }
 
-/// The paper's Figure 4/5 view: deviation map in colour, interlayer lines in black, the top of
-/// the material in green.
+/// The paper's Figure 4/5 view: deviation map in colour, (paper method) edge pixels in grey,
+/// interlayer lines in black, the top of the material in green.
 pub fn write_deviation_png(path: &Path, result: &ScanResult) -> Result<(), ReplayError> {
     let mut img = render::render_deviation(&result.map, PNG_RANGE);
+    // The paper method's opened Canny edges, as in its Figure 4a.
+    if let Some(edges) = &result.edges {
+        render::overlay_edges(&mut img, edges, [90, 90, 90]);
+    }
     for line in &result.lines {
         render::draw_polyline(&mut img, &result.map, &line.polyline, [0, 0, 0]);
     }

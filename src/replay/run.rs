@@ -67,14 +67,12 @@ fn scanner_pose(
     if let [x, y, z, qx, qy, qz, qw] = config.frames.static_scanner_pose[..] {
         return Ok(pose_from_tf([x, y, z], [qx, qy, qz, qw]));
     }
-    let mut seen: Vec<String> =
-        summary.transforms.iter().map(|t| format!("{}->{}", t.header.frame_id, t.child_frame_id)).collect();
-    seen.dedup();
+    let seen = recording::frames_seen(&summary.transforms);
     Err(RecordingError::NoTransform {
         parent: config.frames.design.clone(),
         child: scanner_frame.to_string(),
         topic: config.topics.tf_static.clone(),
-        seen: if seen.is_empty() { "none".into() } else { seen.join(", ") },
+        seen: if seen.is_empty() { "none".into() } else { seen },
     })
 }
 
