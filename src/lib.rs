@@ -1,30 +1,25 @@
 //! filament-qc: filament extraction and print-quality inspection of shotcrete 3D-printed walls
 //! from terrestrial laser scans.
 //!
-//! The crate is a functional core with thin shells: [`pipeline`] is pure (no ROS, no files, no
-//! async) and turns a scan, a design model and a print plan into filaments and a quality
-//! report; [`replay`], [`sim`] and the binary are adapters that feed it and write its results.
+//! A functional core with thin shells (see ARCHITECTURE.md): [`core`] is pure and turns a
+//! scan, a design model and a print plan into filaments and a quality report. [`msgs`] mirrors
+//! the ROS messages and converts them to core types; [`recording`] reads and writes MCAP;
+//! [`replay`], [`ros`], [`sim`], [`eval`] and the binary are adapters around the core.
 
 pub mod bench;
-pub mod cloud;
-pub mod config;
-pub mod design;
-pub mod error;
+pub mod core;
+pub mod document;
 pub mod eval;
-pub mod geometry;
+pub mod files;
 pub mod msgs;
-pub mod pipeline;
-pub mod plan;
+pub mod recording;
 pub mod render;
 pub mod replay;
-pub mod report;
 pub mod ros;
 pub mod sim;
-pub mod tf;
 
-pub use config::Config;
-pub use design::DesignModel;
-pub use error::{CdrError, CloudError, ConfigError, DesignError, PipelineError, RecordingError, SimError};
-pub use geometry::Face;
-pub use pipeline::{process_scan, ScanInput, ScanResult};
-pub use plan::PrintPlan;
+pub use crate::core::config::Config;
+pub use crate::core::design::DesignModel;
+pub use crate::core::geometry::Face;
+pub use crate::core::pipeline::{process_scan, ScanInput, ScanResult};
+pub use crate::core::plan::PrintPlan;

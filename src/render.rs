@@ -1,7 +1,7 @@
 //! Pictures of a scan's result: the deviation map in a diverging colour map, with edges and
 //! interlayer polylines drawn over it (the paper's Figure 4/5 view). Pure: images in, images out.
 
-use crate::pipeline::DeviationMap;
+use crate::core::pipeline::DeviationMap;
 use image::{GrayImage, Rgb, RgbImage};
 
 /// Colour of unknown pixels (NaN): mid grey, distinct from any deviation.
@@ -127,7 +127,7 @@ fn draw_segment(img: &mut RgbImage, a: [f64; 2], b: [f64; 2], color: [u8; 3]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pipeline::{DeviationImage, Sampling};
+    use crate::core::pipeline::{DeviationImage, Sampling};
     use image::Luma;
 
     fn map(w: u32, h: u32, f: impl Fn(u32, u32) -> f32) -> DeviationMap {

@@ -1,10 +1,10 @@
 //! The CLI's contract: exit 0 with a filament table on success; non-zero with a message that
 //! names the problem otherwise.
 
-use filament_qc::config::TopicsConfig;
+use filament_qc::core::config::TopicsConfig;
 use filament_qc::msgs::tf2_msgs::TFMessage;
-use filament_qc::replay::recording::{scans, summarize};
-use filament_qc::replay::writer::RecordingWriter;
+use filament_qc::recording::read::{scans, summarize};
+use filament_qc::recording::write::RecordingWriter;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -73,8 +73,8 @@ fn failures_name_the_problem() {
     let garbage = dir.path().join("garbage.mcap");
     std::fs::write(&garbage, b"this is not an MCAP file at all").expect("write");
     let millimetres = dir.path().join("mm.stl");
-    let (v, t) = filament_qc::design::box_mesh([0.0, 0.0, 0.0], [430.0, 200.0, 581.0]);
-    std::fs::write(&millimetres, filament_qc::design::to_binary_stl(&v, &t)).expect("write");
+    let (v, t) = filament_qc::core::design::box_mesh([0.0, 0.0, 0.0], [430.0, 200.0, 581.0]);
+    std::fs::write(&millimetres, filament_qc::core::design::to_binary_stl(&v, &t)).expect("write");
     let no_tf = demo_without(dir.path(), false, true);
     let cases: Vec<(PathBuf, PathBuf, &str)> = vec![
         (rec.clone(), missing, "nope.stl"),

@@ -1,10 +1,10 @@
 //! Faded grooves (discontinuous filaments) are bridged and flagged where they fade, and only
 //! there: the flags name the right interlayer and span.
 
-use filament_qc::config::Config;
-use filament_qc::design::DesignModel;
-use filament_qc::pipeline::{process_scan, ScanInput};
-use filament_qc::report::{Edge, FilamentFlag};
+use filament_qc::core::config::Config;
+use filament_qc::core::design::DesignModel;
+use filament_qc::core::pipeline::model::{Edge, FilamentFlag};
+use filament_qc::core::pipeline::{process_scan, ScanInput};
 use filament_qc::sim::{self, presets};
 
 fn overlap(a: [f64; 2], b: [f64; 2]) -> f64 {

@@ -2,10 +2,10 @@
 //! and scores against its labels at least at the paper's level. Regenerate the summary with
 //! `FQC_REGENERATE_GOLDEN=1 cargo test --test golden_replay` after an intended change.
 
-use filament_qc::config::{Config, Method};
+use filament_qc::core::config::{Config, Method};
+use filament_qc::document::FilamentsDocument;
 use filament_qc::eval::{self, EvalParams, PolygonSet};
 use filament_qc::replay::{self, ReplayOptions};
-use filament_qc::report::FilamentsDocument;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 

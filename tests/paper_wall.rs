@@ -3,7 +3,7 @@
 //! must do far better.
 
 use filament_qc::bench::accuracy::score_case;
-use filament_qc::config::{Config, Method};
+use filament_qc::core::config::{Config, Method};
 use filament_qc::sim::{presets, WallSpec};
 
 #[test]

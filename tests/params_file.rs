@@ -1,6 +1,6 @@
 //! The shipped params file is the one source of truth beside the struct defaults: they must agree.
 
-use filament_qc::config::Config;
+use filament_qc::core::config::Config;
 
 #[test]
 fn shipped_params_file_equals_defaults() {

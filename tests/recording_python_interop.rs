@@ -5,16 +5,16 @@
 //! the packages, the test prints a note and passes, unless `FQC_REQUIRE_INTEROP=1` (CI).
 
 use common::{python, run};
-use filament_qc::cloud::encode_xyzi;
-use filament_qc::config::TopicsConfig;
+use filament_qc::core::config::TopicsConfig;
 use filament_qc::msgs::builtin_interfaces::Time;
+use filament_qc::msgs::convert::encode_xyzi;
 use filament_qc::msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Vector3};
 use filament_qc::msgs::nav_msgs::Path;
 use filament_qc::msgs::sensor_msgs::{Image, PointCloud2, PointField};
 use filament_qc::msgs::std_msgs::Header;
 use filament_qc::msgs::tf2_msgs::TFMessage;
-use filament_qc::replay::recording::{scans, summarize, ScanMessage};
-use filament_qc::replay::writer::RecordingWriter;
+use filament_qc::recording::read::{scans, summarize, ScanMessage};
+use filament_qc::recording::write::RecordingWriter;
 use serde_json::Value;
 use std::path::Path as FsPath;
 

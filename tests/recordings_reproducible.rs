@@ -1,9 +1,9 @@
 //! The shipped recording, design and labels are exactly what the committed command makes
 //! (`filament-qc simulate --preset demo --seed 1 --out recordings`): nothing was hand-edited.
 
-use filament_qc::config::TopicsConfig;
-use filament_qc::design::to_binary_stl;
-use filament_qc::report::FilamentsDocument;
+use filament_qc::core::config::TopicsConfig;
+use filament_qc::core::design::to_binary_stl;
+use filament_qc::document::FilamentsDocument;
 use filament_qc::sim::{self, recording::case_recording, WallSpec};
 use std::path::Path;
 

@@ -3,11 +3,11 @@
 
 mod common;
 
-use filament_qc::config::Config;
+use filament_qc::core::config::Config;
 use filament_qc::replay::{self, ReplayOptions};
 use std::path::Path;
 
-fn replay(recording: &Path, out: &Path) -> filament_qc::report::FilamentsDocument {
+fn replay(recording: &Path, out: &Path) -> filament_qc::document::FilamentsDocument {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let options = ReplayOptions {
         recording: recording.to_path_buf(),

@@ -3,10 +3,10 @@
 //! good scan before and after them is still in filaments.json. A cut-off recording still yields
 //! the scans before the cut.
 
-use filament_qc::cloud::encode_xyzi;
-use filament_qc::config::{Config, TopicsConfig};
-use filament_qc::design::to_binary_stl;
+use filament_qc::core::config::{Config, TopicsConfig};
+use filament_qc::core::design::to_binary_stl;
 use filament_qc::msgs::builtin_interfaces::Time;
+use filament_qc::msgs::convert::encode_xyzi;
 use filament_qc::msgs::sensor_msgs::PointCloud2;
 use filament_qc::msgs::std_msgs::Header;
 use filament_qc::replay::{self, ReplayOptions};
@@ -26,17 +26,17 @@ fn troubled_recording() -> (Vec<u8>, Vec<u8>, i64) {
     extended.scans.push(again);
     let bytes = case_recording(&extended, &TopicsConfig::default()).expect("recording");
     // Rewrite through the writer so the bad messages sit between the two good scans.
-    let mut writer = filament_qc::replay::writer::RecordingWriter::for_topics(
+    let mut writer = filament_qc::recording::write::RecordingWriter::for_topics(
         std::io::Cursor::new(Vec::new()),
         &TopicsConfig::default(),
     )
     .expect("writer");
-    let summary = filament_qc::replay::recording::summarize(&bytes, &TopicsConfig::default()).expect("summary");
+    let summary = filament_qc::recording::read::summarize(&bytes, &TopicsConfig::default()).expect("summary");
     let tf = filament_qc::msgs::tf2_msgs::TFMessage { transforms: summary.transforms.clone() };
     writer.write_tf("/tf_static", 1, &tf).expect("tf");
     writer.write_path("/printing_path", 2, summary.path.as_ref().expect("path")).expect("path");
     let scans: Vec<_> =
-        filament_qc::replay::recording::scans(&bytes, &TopicsConfig::default()).map(|s| s.expect("scan")).collect();
+        filament_qc::recording::read::scans(&bytes, &TopicsConfig::default()).map(|s| s.expect("scan")).collect();
     writer.write_cloud("/scan", scans[0].log_time, &scans[0].cloud).expect("scan 1");
     writer
         .write_raw("/scan", SCAN_SCHEMA, scans[0].log_time + 1, scans[0].log_time + 1, &[0, 1, 0, 0, 7, 7, 7])

@@ -3,7 +3,7 @@
 //! topic table exactly the node's topics (`ros::topics::topics`, with use_sim_time on so /clock
 //! is included), names, types and directions.
 
-use filament_qc::config::Config;
+use filament_qc::core::config::Config;
 use filament_qc::ros::topics::{topics, Direction};
 
 fn doc() -> String {
@@ -68,13 +68,13 @@ fn topic_table_matches_the_node() {
                 Direction::Subscribe => "subscribed",
                 Direction::Publish => "published",
             };
-            (t.name, t.msg_type, dir.to_string())
+            (t.name, t.msg_type.to_string(), dir.to_string())
         })
         .collect();
     let expected: Vec<String> = topics(&config)
         .iter()
         .zip(&want)
-        .map(|(t, w)| format!("| `{}` | `{}` | {} | {} | |", w.0, w.1, w.2, t.qos))
+        .map(|(t, w)| format!("| `{}` | `{}` | {} | {} | |", w.0, w.1, w.2, t.qos.describe()))
         .collect();
     assert_eq!(got, want, "README topic table drifted; expected rows:\n{}", expected.join("\n"));
 }

@@ -8,7 +8,7 @@
 
 mod ros_common;
 
-use filament_qc::config::Config;
+use filament_qc::core::config::Config;
 use filament_qc::sim::{self, WallSpec};
 use ros_common::*;
 use std::path::{Path, PathBuf};
@@ -82,6 +82,6 @@ fn write_paper_case(dir: &Path) -> (PathBuf, PathBuf) {
     let rec = dir.join("paper.mcap");
     let design = dir.join("paper_design.stl");
     std::fs::write(&rec, bytes).expect("write recording");
-    std::fs::write(&design, filament_qc::design::to_binary_stl(&vertices, &triangles)).expect("write design");
+    std::fs::write(&design, filament_qc::core::design::to_binary_stl(&vertices, &triangles)).expect("write design");
     (rec, design)
 }

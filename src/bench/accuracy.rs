@@ -1,11 +1,11 @@
 //! The accuracy suite: each simulated case through a detector, scored against its ground truth
 //! (the paper's detection count, IoU, pixel precision/recall/F1, boundary error).
 
-use crate::config::{Config, Method};
-use crate::design::DesignModel;
+use crate::core::config::{Config, Method};
+use crate::core::design::DesignModel;
+use crate::core::pipeline::{process_scan, ScanInput};
+use crate::document::ScanFilaments;
 use crate::eval::{self, EvalParams, PolygonSet};
-use crate::pipeline::{process_scan, ScanInput};
-use crate::report::ScanFilaments;
 use crate::sim::{self, WallSpec};
 use serde::Serialize;
 

@@ -4,7 +4,7 @@
 //! Image pixel (x, y), continuous with y down from the top edge, is face point
 //! u = x * pixel_size, v = (image_height - y) * pixel_size.
 
-use crate::error::EvalError;
+use crate::eval::error::EvalError;
 use crate::eval::polygon::{FilamentPolygon, PolygonSet};
 use std::fmt::Write as _;
 

@@ -7,6 +7,7 @@
 
 pub mod boundary;
 pub mod cvat;
+pub mod error;
 pub mod matching;
 pub mod metrics;
 pub mod polygon;
@@ -20,8 +21,8 @@ pub use polygon::{FilamentPolygon, PolygonSet};
 pub use raster::Grid;
 pub use table::format_report;
 
-use crate::error::EvalError;
-use crate::report::ScanFilaments;
+use crate::document::ScanFilaments;
+use crate::eval::error::EvalError;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -1,7 +1,7 @@
 //! Filament polygons: labels and detections alike as closed rings in face coordinates.
 
-use crate::error::EvalError;
-use crate::report::{FilamentRecord, ScanFilaments};
+use crate::document::{FilamentRecord, ScanFilaments};
+use crate::eval::error::EvalError;
 use serde::{Deserialize, Serialize};
 
 /// One filament as a closed ring of [u, v] vertices (metres, the closing edge implied). Labels

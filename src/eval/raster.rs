@@ -1,7 +1,7 @@
 //! Polygon rasterization onto the evaluation grid: even-odd scanline fill at cell centres into
 //! run lists, and each polygon's top edge per grid column.
 
-use crate::error::EvalError;
+use crate::eval::error::EvalError;
 use crate::eval::polygon::FilamentPolygon;
 use serde::Serialize;
 

@@ -1,7 +1,7 @@
 //! End-to-end tests of `evaluate` on synthetic walls with known answers.
 
 use super::*;
-use crate::report::{FaceFrame, FilamentRecord};
+use crate::document::{FaceFrame, FilamentRecord};
 
 const LAYER: f64 = 0.06;
 const WIDTH: f64 = 0.43;

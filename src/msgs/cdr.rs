@@ -4,7 +4,7 @@
 //! an error, and allocations are bounded by the payload length (a sequence or byte-array length
 //! prefix larger than the remaining bytes fails at the first missing element).
 
-use crate::error::CdrError;
+use crate::msgs::error::CdrError;
 use byteorder::{BigEndian, LittleEndian};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};

@@ -2,6 +2,7 @@
 
 use super::geometry_msgs::{Point, Vector3};
 use super::std_msgs::Header;
+use crate::core::pipeline::model::LayerFlags;
 use serde::{Deserialize, Serialize};
 
 /// ROS package name of the messages below.
@@ -54,14 +55,16 @@ pub struct LayerQuality {
     pub flags: u16,
 }
 
+/// The .msg's `FLAG_*` constants are the core's layer flags (tests/ros_msg_layout.rs checks the
+/// .msg text against [`LayerFlags::ALL`]).
 impl LayerQuality {
-    pub const FLAG_NOT_FOUND: u16 = 1;
-    pub const FLAG_THICKNESS: u16 = 2;
-    pub const FLAG_HEIGHT: u16 = 4;
-    pub const FLAG_DEVIATION: u16 = 8;
-    pub const FLAG_LOW_COVERAGE: u16 = 16;
-    pub const FLAG_DISCONTINUOUS: u16 = 32;
-    pub const FLAG_BULGING: u16 = 64;
+    pub const FLAG_NOT_FOUND: u16 = LayerFlags::NOT_FOUND.bits();
+    pub const FLAG_THICKNESS: u16 = LayerFlags::THICKNESS.bits();
+    pub const FLAG_HEIGHT: u16 = LayerFlags::HEIGHT.bits();
+    pub const FLAG_DEVIATION: u16 = LayerFlags::DEVIATION.bits();
+    pub const FLAG_LOW_COVERAGE: u16 = LayerFlags::LOW_COVERAGE.bits();
+    pub const FLAG_DISCONTINUOUS: u16 = LayerFlags::DISCONTINUOUS.bits();
+    pub const FLAG_BULGING: u16 = LayerFlags::BULGING.bits();
 }
 
 /// `filament_qc_msgs/msg/QualityReport`.

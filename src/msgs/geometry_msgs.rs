@@ -1,7 +1,7 @@
 //! geometry_msgs: points, orientations, poses and transforms.
 
 use super::std_msgs::Header;
-use crate::geometry::{pose_from_tf, Pose as Isometry};
+use crate::core::geometry::{pose_from_tf, Pose as Isometry};
 use serde::{Deserialize, Serialize};
 
 /// `geometry_msgs/msg/Point`.

@@ -9,10 +9,12 @@ pub const SCHEMA_ENCODING: &str = "ros2msg";
 /// Message encoding of ROS 2 payloads in MCAP.
 pub const MESSAGE_ENCODING: &str = "cdr";
 
-pub const POINT_CLOUD2: &str = "sensor_msgs/msg/PointCloud2";
-pub const IMAGE: &str = "sensor_msgs/msg/Image";
-pub const PATH: &str = "nav_msgs/msg/Path";
-pub const TF_MESSAGE: &str = "tf2_msgs/msg/TFMessage";
+use super::RosMessage;
+
+pub const POINT_CLOUD2: &str = <super::sensor_msgs::PointCloud2 as RosMessage>::TYPE;
+pub const IMAGE: &str = <super::sensor_msgs::Image as RosMessage>::TYPE;
+pub const PATH: &str = <super::nav_msgs::Path as RosMessage>::TYPE;
+pub const TF_MESSAGE: &str = <super::tf2_msgs::TFMessage as RosMessage>::TYPE;
 
 /// One `.msg` file: its short name (`pkg/Type`), text and direct dependencies, sorted.
 struct MsgDef {

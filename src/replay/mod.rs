@@ -1,8 +1,8 @@
 //! Offline replay of MCAP recordings through the pipeline.
 
+pub mod error;
 pub mod outputs;
-pub mod recording;
 pub mod run;
-pub mod writer;
 
-pub use run::{run, ReplayOptions, ReplayReport};
+pub use error::ReplayError;
+pub use run::{run, run_with, FailedScan, ProcessedScan, ReplayOptions, ReplayReport};

@@ -1,9 +1,9 @@
 //! Files the replay writes: filaments.json and the deviation-map PNGs with interlayer lines.
 
-use crate::error::ReplayError;
-use crate::pipeline::ScanResult;
+use crate::core::pipeline::ScanResult;
+use crate::document::FilamentsDocument;
 use crate::render;
-use crate::report::FilamentsDocument;
+use crate::replay::ReplayError;
 use std::path::Path;
 
 /// Colour range of the deviation PNG: +-15 mm saturates.

@@ -24,13 +24,9 @@ pub struct SimClock {
     _participant: DomainParticipant,
 }
 
-fn dds<E: std::fmt::Display>(what: &'static str) -> impl FnOnce(E) -> RosError {
-    move |e| RosError::Dds(format!("{what}: {e}"))
-}
-
 /// Subscribes to `/clock` on domain `domain_id`; the stream yields nanoseconds of sim time.
 pub fn subscribe(domain_id: u16) -> Result<(SimClock, impl Stream<Item = i64> + Unpin), RosError> {
-    let participant = DomainParticipantBuilder::new(domain_id).build().map_err(dds("/clock participant"))?;
+    let participant = DomainParticipantBuilder::new(domain_id).build().map_err(RosError::dds("/clock participant"))?;
     // Best effort and volatile: matches rclcpp's clock publishers and reliable ones alike.
     let qos = QosPolicyBuilder::new()
         .reliability(policy::Reliability::BestEffort)
@@ -39,11 +35,11 @@ pub fn subscribe(domain_id: u16) -> Result<(SimClock, impl Stream<Item = i64> + 
         .build();
     let topic = participant
         .create_topic("rt/clock".into(), CLOCK_TYPE.into(), &qos, TopicKind::NoKey)
-        .map_err(dds("/clock topic"))?;
-    let subscriber = participant.create_subscriber(&qos).map_err(dds("/clock subscriber"))?;
+        .map_err(RosError::dds("/clock topic"))?;
+    let subscriber = participant.create_subscriber(&qos).map_err(RosError::dds("/clock subscriber"))?;
     let reader = subscriber
         .create_datareader_no_key::<Clock, CDRDeserializerAdapter<Clock>>(&topic, Some(qos))
-        .map_err(dds("/clock reader"))?;
+        .map_err(RosError::dds("/clock reader"))?;
     let stream =
         reader.async_sample_stream().filter_map(|s| async move { s.ok().map(|s| s.into_value().clock.to_ns()) });
     Ok((SimClock { _participant: participant }, Box::pin(stream)))

@@ -14,12 +14,17 @@ pub enum RosError {
     BadName { name: String, reason: &'static str },
     #[error("ROS_DOMAIN_ID={0:?} is not an integer in 0..=232")]
     BadDomainId(String),
-    #[error("parameter {name}: {reason}")]
-    BadParameter { name: String, reason: String },
     #[error(transparent)]
-    Config(#[from] crate::error::ConfigError),
-    #[error("cannot read params file {path}: {source}")]
-    ParamsFile { path: String, source: std::io::Error },
+    Config(#[from] crate::core::error::ConfigError),
+    #[error(transparent)]
+    Recording(#[from] crate::recording::RecordingError),
     #[error("DDS: {0}")]
     Dds(String),
+}
+
+impl RosError {
+    /// Wraps a DDS library error with what was being set up (`map_err(RosError::dds("..."))`).
+    pub fn dds<E: std::fmt::Display>(what: &str) -> impl FnOnce(E) -> RosError + '_ {
+        move |e| RosError::Dds(format!("{what}: {e}"))
+    }
 }

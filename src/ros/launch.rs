@@ -3,7 +3,7 @@
 use super::args::split_ros_args;
 use super::node::{self, NodeSetup};
 use super::worker::{PipelineProcessor, Processor};
-use crate::design::{DesignModel, MeshFormat};
+use crate::core::design::{DesignModel, MeshFormat};
 use anyhow::{bail, Context as _, Result};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;

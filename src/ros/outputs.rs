@@ -2,17 +2,16 @@
 //! path planner, RViz markers and the deviation map, all in the design frame and stamped with
 //! the scan's stamp.
 
-use crate::config::QualityConfig;
-use crate::geometry::Face;
-use crate::msgs::builtin_interfaces::Time;
+use crate::core::config::QualityConfig;
+use crate::core::geometry::Face;
+use crate::core::pipeline::model::LayerFlags;
+use crate::core::pipeline::quality::QualityReport as CoreQuality;
+use crate::core::pipeline::{DeviationImage, Filament, InterlayerLine, ScanResult};
 use crate::msgs::filament_qc::{Filament as FilamentMsg, FilamentArray, LayerQuality, QualityReport};
 use crate::msgs::geometry_msgs::{Point, Pose, Quaternion, Vector3};
 use crate::msgs::sensor_msgs::Image;
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::{ColorRGBA, Marker, MarkerArray};
-use crate::pipeline::quality;
-use crate::pipeline::{DeviationImage, Filament, InterlayerLine, ScanResult};
-use crate::plan::PrintPlan;
 use std::time::Duration;
 
 /// What the node needs of a processed scan (a [`ScanResult`] or a test's stand-in).
@@ -26,8 +25,8 @@ pub struct ScanOutcome {
     pub timings: Vec<(&'static str, Duration)>,
     pub warnings: Vec<String>,
     pub points_kept: usize,
-    /// Measured fraction of the deviation map (the quality stage's coverage reference).
-    pub measured_fraction: f64,
+    /// The core's per-layer assessment, converted as it is (never recomputed here).
+    pub quality: CoreQuality,
 }
 
 impl From<ScanResult> for ScanOutcome {
@@ -41,7 +40,7 @@ impl From<ScanResult> for ScanOutcome {
             timings: r.timings,
             warnings: r.warnings,
             points_kept: r.c2m.kept,
-            measured_fraction: r.map.sampling.measured_fraction,
+            quality: r.quality,
         }
     }
 }
@@ -87,10 +86,9 @@ pub fn filament_array(o: &ScanOutcome, header: &Header) -> FilamentArray {
     }
 }
 
-/// Mean v of a polyline over the face width (sampled, so uneven vertex spacing does not bias it).
-/// The planner's report: the core's per-layer assessment, as our message.
-pub fn quality_report(o: &ScanOutcome, plan: &PrintPlan, tol: &QualityConfig, header: &Header) -> QualityReport {
-    let q = quality::assess(&o.filaments, &o.lines, plan, o.material_top, o.face.width, o.measured_fraction, tol);
+/// The planner's report: the core's per-layer assessment, field by field as our message.
+pub fn quality_report(o: &ScanOutcome, tol: &QualityConfig, header: &Header) -> QualityReport {
+    let q = &o.quality;
     let layers = q
         .layers
         .iter()
@@ -108,7 +106,7 @@ pub fn quality_report(o: &ScanOutcome, plan: &PrintPlan, tol: &QualityConfig, he
             deviation_min: l.deviation_min,
             deviation_max: l.deviation_max,
             coverage: l.coverage,
-            flags: l.flags,
+            flags: l.flags.bits(),
         })
         .collect();
     QualityReport {
@@ -120,7 +118,7 @@ pub fn quality_report(o: &ScanOutcome, plan: &PrintPlan, tol: &QualityConfig, he
         height_tolerance: tol.height_tolerance,
         deviation_tolerance: tol.deviation_tolerance,
         min_coverage: tol.min_coverage,
-        flags: q.flags,
+        flags: q.flags.bits(),
         layers,
         warnings: o.warnings.clone(),
     }
@@ -130,8 +128,9 @@ const LINE_COLOR: ColorRGBA = ColorRGBA { r: 1.0, g: 0.4, b: 0.0, a: 1.0 };
 const TEXT_COLOR: ColorRGBA = ColorRGBA { r: 1.0, g: 1.0, b: 1.0, a: 1.0 };
 const FLAGGED_COLOR: ColorRGBA = ColorRGBA { r: 1.0, g: 0.1, b: 0.1, a: 1.0 };
 
-/// DELETEALL, then one LINE_STRIP per interlayer line and one label per filament.
-pub fn markers(o: &ScanOutcome, quality: Option<&QualityReport>, header: &Header) -> MarkerArray {
+/// DELETEALL, then one LINE_STRIP per interlayer line and one label per filament (red where
+/// its planned layer is flagged).
+pub fn markers(o: &ScanOutcome, header: &Header) -> MarkerArray {
     let base = |ns: &str, id: i32, type_: i32| Marker {
         header: header.clone(),
         ns: ns.into(),
@@ -150,11 +149,10 @@ pub fn markers(o: &ScanOutcome, quality: Option<&QualityReport>, header: &Header
         out.push(m);
     }
     let normal = o.face.normal;
-    for (i, fil) in o.filaments.iter().enumerate() {
+    for fil in &o.filaments {
         let m = &fil.measures;
-        let flagged = quality
-            .and_then(|q| q.layers.get(quality::planned_layer_of(&o.lines, i)))
-            .is_some_and(|l| l.flags & !LayerQuality::FLAG_NOT_FOUND != 0);
+        let layer = fil.planned_layer.checked_sub(1).and_then(|k| o.quality.layers.get(k as usize));
+        let flagged = layer.is_some_and(|l| !l.flags.without(LayerFlags::NOT_FOUND).is_empty());
         let mut label = base("labels", fil.index as i32, Marker::TEXT_VIEW_FACING);
         let p = o.face.to_design(o.face.width + 0.03, m.mean_height);
         label.pose.position = Point { x: p.x + normal[0] * 0.01, y: p.y + normal[1] * 0.01, z: p.z + normal[2] * 0.01 };
@@ -174,10 +172,6 @@ pub fn deviation_image(map: &DeviationImage, header: &Header) -> Image {
         data.extend_from_slice(&v.to_le_bytes());
     }
     Image { header: header.clone(), height: h, width: w, encoding: "32FC1".into(), is_bigendian: 0, step: w * 4, data }
-}
-
-pub fn header(stamp: Time, frame: &str) -> Header {
-    Header::new(stamp, frame)
 }
 
 #[cfg(test)]

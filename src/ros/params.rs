@@ -1,55 +1,13 @@
-//! The node's parameters: the one [`Config`] (shared with the replay, node-only sections
-//! included), read from params files (`<node>:`, `/<ns>/<node>:` and `/**:` sections) and `-p`
-//! overrides, and listed as ROS parameter values.
+//! The node's parameters as ROS parameter values: the one [`Config`] (shared with the replay,
+//! read by [`crate::files::load_config`]), each leaf declared under its dotted name.
 
-use super::error::RosError;
-use crate::config::Config;
+use crate::core::config::Config;
 use ros2_client::parameters::ParameterValue;
 use serde_norway::Value;
 
-/// One params file's text and where it came from (for error messages).
-pub struct ParamsSource<'a> {
-    pub path: &'a str,
-    pub text: &'a str,
-}
-
-/// Merges the files' sections for this node (wildcard first, then the bare and the fully
-/// qualified node name), then the `-p` overrides, and validates the result.
-pub fn load(
-    files: &[ParamsSource<'_>],
-    overrides: &[(String, String)],
-    node: &str,
-    fqn: &str,
-) -> Result<Config, RosError> {
-    let files: Vec<(&str, &str)> = files.iter().map(|f| (f.path, f.text)).collect();
-    let config = if files.is_empty() { Config::default() } else { Config::from_ros_params_files(&files, node, fqn)? };
-    if overrides.is_empty() {
-        return Ok(config);
-    }
-    let items: Vec<String> = overrides.iter().map(|(n, v)| format!("{n}:={v}")).collect();
-    Ok(config.with_overrides(&items)?)
-}
-
 /// Every parameter of `config` as a ROS parameter (dotted name), sorted by name.
 pub fn ros_parameters(config: &Config) -> Vec<(String, ParameterValue)> {
-    let mut out = Vec::new();
-    if let Ok(tree) = serde_norway::to_value(config) {
-        flatten("", &tree, &mut out);
-    }
-    out.sort_by(|a, b| a.0.cmp(&b.0));
-    out
-}
-
-fn flatten(prefix: &str, value: &Value, out: &mut Vec<(String, ParameterValue)>) {
-    if let Value::Mapping(map) = value {
-        for (k, v) in map {
-            let key = k.as_str().unwrap_or_default();
-            let name = if prefix.is_empty() { key.to_string() } else { format!("{prefix}.{key}") };
-            flatten(&name, v, out);
-        }
-        return;
-    }
-    out.push((prefix.to_string(), to_parameter(value)));
+    config.leaves().into_iter().map(|(name, value)| (name, to_parameter(&value))).collect()
 }
 
 fn to_parameter(value: &Value) -> ParameterValue {
@@ -95,8 +53,19 @@ pub fn display(value: &ParameterValue) -> String {
 mod tests {
     use super::*;
 
-    fn src<'a>(path: &'a str, text: &'a str) -> ParamsSource<'a> {
-        ParamsSource { path, text }
+    fn src<'a>(path: &'a str, text: &'a str) -> (&'a str, &'a str) {
+        (path, text)
+    }
+
+    /// Params texts and `-p` pairs, as the node reads them (files::load_config without files).
+    fn load(
+        files: &[(&str, &str)],
+        overrides: &[(String, String)],
+        node: &str,
+        fqn: &str,
+    ) -> Result<Config, crate::core::error::ConfigError> {
+        let items: Vec<String> = overrides.iter().map(|(n, v)| format!("{n}:={v}")).collect();
+        Config::from_ros_params(files, &items, node, fqn)
     }
 
     #[test]

@@ -4,15 +4,16 @@
 //! cell publishes them; then each scan at its log time.
 
 use super::error::RosError;
-use super::node::{dds, name, reliable};
+use super::node::name;
 use super::padded::Padded;
-use crate::config::TopicsConfig;
+use super::topics::Qos;
+use crate::core::config::TopicsConfig;
 use crate::msgs::nav_msgs::Path;
 use crate::msgs::sensor_msgs::PointCloud2;
 use crate::msgs::tf2_msgs::TFMessage;
-use crate::replay::recording::{self, SkippedMessage};
+use crate::msgs::RosMessage;
+use crate::recording::{self, SkippedMessage};
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
-use ros2_client::qos::Durability;
 use ros2_client::{Context, MessageTypeName, NodeName, NodeOptions};
 use std::time::{Duration, Instant};
 
@@ -37,38 +38,43 @@ pub struct PlayReport {
 
 pub fn play(bytes: &[u8], options: &PlayOptions) -> Result<PlayReport, RosError> {
     let topics = &options.topics;
-    let summary = recording::summarize(bytes, topics).map_err(|e| RosError::Dds(e.to_string()))?;
+    let summary = recording::summarize(bytes, topics)?;
     let participant = DomainParticipantBuilder::new(options.domain_id)
         .socket_receive_buffer_size(options.socket_receive_buffer)
         .build()
-        .map_err(dds("cannot create the DDS participant"))?;
-    let context = Context::from_domain_participant(participant).map_err(dds("cannot create the ROS context"))?;
+        .map_err(RosError::dds("cannot create the DDS participant"))?;
+    let context =
+        Context::from_domain_participant(participant).map_err(RosError::dds("cannot create the ROS context"))?;
     let node_name = NodeName::new("/", "filament_qc_player")
         .map_err(|e| RosError::BadName { name: format!("filament_qc_player ({e})"), reason: "rejected" })?;
-    let mut node = context.new_node(node_name, NodeOptions::new()).map_err(dds("cannot create the node"))?;
-    let latched = reliable(1).durability(Durability::TransientLocal);
-    let tf_qos = reliable(100).durability(Durability::TransientLocal);
-    let topic = |node: &mut ros2_client::Node, n: &str, pkg: &str, ty: &str, q: &ros2_client::qos::QosProfile| {
-        node.create_topic(&name(n)?, MessageTypeName::new(pkg, ty), q).map_err(dds(n))
+    let mut node = context.new_node(node_name, NodeOptions::new()).map_err(RosError::dds("cannot create the node"))?;
+    let topic = |node: &mut ros2_client::Node, n: &str, ty: (&str, &str), q: Qos| {
+        node.create_topic(&name(n)?, MessageTypeName::new(ty.0, ty.1), &q.profile()).map_err(RosError::dds(n))
     };
-    let tf_topic = topic(&mut node, &topics.tf_static, "tf2_msgs", "TFMessage", &tf_qos)?;
-    let path_topic = topic(&mut node, &topics.path, "nav_msgs", "Path", &latched)?;
-    let scan_qos = reliable(2);
-    let scan_topic = topic(&mut node, &topics.scan, "sensor_msgs", "PointCloud2", &scan_qos)?;
-    let tf_pub = node.create_publisher::<TFMessage>(&tf_topic, Some(tf_qos)).map_err(dds(&topics.tf_static))?;
-    let path_pub = node.create_publisher::<Path>(&path_topic, Some(latched)).map_err(dds(&topics.path))?;
-    let scan_pub =
-        node.create_publisher::<Padded<PointCloud2>>(&scan_topic, Some(scan_qos)).map_err(dds(&topics.scan))?;
+    let (tf_qos, latched, scan_qos) = (Qos::TfStatic, Qos::Latched, Qos::Scan { best_effort: false, depth: 2 });
+    let tf_topic = topic(&mut node, &topics.tf_static, (TFMessage::package(), TFMessage::type_name()), tf_qos)?;
+    let path_topic = topic(&mut node, &topics.path, (Path::package(), Path::type_name()), latched)?;
+    let scan_topic = topic(&mut node, &topics.scan, (PointCloud2::package(), PointCloud2::type_name()), scan_qos)?;
+    let tf_pub = node
+        .create_publisher::<TFMessage>(&tf_topic, Some(tf_qos.profile()))
+        .map_err(RosError::dds(&topics.tf_static))?;
+    let path_pub =
+        node.create_publisher::<Path>(&path_topic, Some(latched.profile())).map_err(RosError::dds(&topics.path))?;
+    let scan_pub = node
+        .create_publisher::<Padded<PointCloud2>>(&scan_topic, Some(scan_qos.profile()))
+        .map_err(RosError::dds(&topics.scan))?;
 
     let mut report = PlayReport { skipped: summary.skipped.clone(), ..PlayReport::default() };
     std::thread::sleep(options.wait);
     if !summary.transforms.is_empty() {
         report.transforms = summary.transforms.len();
-        tf_pub.publish(TFMessage { transforms: summary.transforms.clone() }).map_err(dds(&topics.tf_static))?;
+        tf_pub
+            .publish(TFMessage { transforms: summary.transforms.clone() })
+            .map_err(RosError::dds(&topics.tf_static))?;
     }
     if let Some(path) = &summary.path {
         report.path_poses = path.poses.len();
-        path_pub.publish(path.clone()).map_err(dds(&topics.path))?;
+        path_pub.publish(path.clone()).map_err(RosError::dds(&topics.path))?;
     }
     let rate = if options.rate > 0.0 { options.rate } else { 1.0 };
     let started = Instant::now();
@@ -86,7 +92,7 @@ pub fn play(bytes: &[u8], options: &PlayOptions) -> Result<PlayReport, RosError>
         if let Some(wait) = due.checked_sub(started.elapsed()) {
             std::thread::sleep(wait);
         }
-        scan_pub.publish(Padded::new(scan.cloud)).map_err(dds(&topics.scan))?;
+        scan_pub.publish(Padded::new(scan.cloud)).map_err(RosError::dds(&topics.scan))?;
         report.scans += 1;
     }
     // Reliable samples are acknowledged asynchronously: give the last one time to arrive.

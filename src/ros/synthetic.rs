@@ -3,10 +3,11 @@
 //! heights, and each filament's deviation is the mean height of the scan points in it.
 
 use super::outputs::ScanOutcome;
-use crate::geometry::{Face, Pose};
-use crate::pipeline::{Filament, InterlayerLine};
-use crate::plan::PrintPlan;
-use crate::report::FilamentMeasures;
+use crate::core::config::QualityConfig;
+use crate::core::geometry::{Face, Pose};
+use crate::core::pipeline::model::FilamentMeasures;
+use crate::core::pipeline::{quality, FaceContext, Filament, InterlayerLine};
+use crate::core::plan::PrintPlan;
 use image::{ImageBuffer, Luma};
 
 /// Width of the synthetic face.
@@ -47,7 +48,7 @@ pub fn outcome(points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> ScanOutcom
             bridged: Vec::new(),
         })
         .collect();
-    let filaments = (0..n)
+    let filaments: Vec<Filament> = (0..n)
         .map(|k| {
             let lo = if k == 0 { 0.0 } else { plan.layer_tops[k - 1] };
             let hi = plan.layer_tops[k];
@@ -73,6 +74,8 @@ pub fn outcome(points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> ScanOutcom
             }
         })
         .collect();
+    let context = FaceContext { plan, material_top: top, width: WIDTH };
+    let quality = quality::assess(&filaments, &context, 1.0, &QualityConfig::default());
     let deviation = ImageBuffer::from_fn(4, 3, |x, y| Luma([(x + 10 * y) as f32 * 0.001]));
     ScanOutcome {
         face,
@@ -83,6 +86,6 @@ pub fn outcome(points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> ScanOutcom
         timings: vec![("synthetic", std::time::Duration::from_micros(10))],
         warnings: Vec::new(),
         points_kept: points.len(),
-        measured_fraction: 1.0,
+        quality,
     }
 }

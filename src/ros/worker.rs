@@ -4,23 +4,29 @@
 
 use super::outputs::{self, ScanOutcome};
 use super::queue::LatestQueue;
-use crate::cloud::decode_xyz;
-use crate::config::Config;
-use crate::design::DesignModel;
-use crate::geometry::{pose_from_tf, Pose};
+use crate::core::config::Config;
+use crate::core::design::DesignModel;
+use crate::core::geometry::Pose;
+use crate::core::pipeline::{process_scan, ScanInput};
+use crate::core::plan::PrintPlan;
+use crate::core::scan::{self, RawScan, ScanError};
+use crate::core::tf::TfBuffer;
 use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msgs::filament_qc::{FilamentArray, QualityReport};
 use crate::msgs::sensor_msgs::{Image, PointCloud2};
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::MarkerArray;
-use crate::plan::PrintPlan;
-use crate::tf::TfBuffer;
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 /// Turns the points of one scan into an outcome.
 pub trait Processor: Send + Sync {
-    fn process(&self, points: &[[f32; 3]], scanner_to_design: &Pose, plan: &PrintPlan) -> Result<ScanOutcome, String>;
+    fn process(
+        &self,
+        points: &[[f32; 3]],
+        scanner_to_design: &Pose,
+        plan: &PrintPlan,
+    ) -> Result<ScanOutcome, ScanError>;
 }
 
 /// The real pipeline.
@@ -30,11 +36,9 @@ pub struct PipelineProcessor {
 }
 
 impl Processor for PipelineProcessor {
-    fn process(&self, points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> Result<ScanOutcome, String> {
-        let input = crate::pipeline::ScanInput { points, scanner_to_design: *pose };
-        crate::pipeline::process_scan(input, &self.design, plan, &self.config)
-            .map(Into::into)
-            .map_err(|e| e.to_string())
+    fn process(&self, points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> Result<ScanOutcome, ScanError> {
+        let input = ScanInput { points, scanner_to_design: *pose };
+        Ok(process_scan(input, &self.design, plan, &self.config)?.into())
     }
 }
 
@@ -44,7 +48,7 @@ pub struct SyntheticProcessor;
 
 #[cfg(test)]
 impl Processor for SyntheticProcessor {
-    fn process(&self, points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> Result<ScanOutcome, String> {
+    fn process(&self, points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> Result<ScanOutcome, ScanError> {
         Ok(super::synthetic::outcome(points, pose, plan))
     }
 }
@@ -92,7 +96,7 @@ pub struct Published {
 #[derive(Clone, Debug)]
 pub enum Event {
     Done { published: Box<Published>, diagnostics: DiagnosticArray, warnings: Vec<String> },
-    Failed { stamp_ns: i64, reason: String, diagnostics: DiagnosticArray },
+    Failed { stamp_ns: i64, error: ScanError, diagnostics: DiagnosticArray },
 }
 
 /// Settings the worker needs.
@@ -100,7 +104,8 @@ pub enum Event {
 pub struct WorkerSettings {
     /// Frames, quality tolerances, worker and diagnostics settings.
     pub config: Config,
-    pub tf_topic: String,
+    /// Where transforms are read (resolved names), for the "no transform" error.
+    pub tf_topics: String,
     pub path_topic: String,
     pub hardware_id: String,
 }
@@ -119,20 +124,25 @@ pub fn run(
     }
 }
 
+/// A processed scan with the times diagnostics report.
+struct Processed {
+    outcome: ScanOutcome,
+    decode: Duration,
+}
+
 fn handle(job: Job, queue: &LatestQueue<Job>, shared: &Shared, processor: &dyn Processor, s: &WorkerSettings) -> Event {
     let header = Header::new(job.cloud.header.stamp, s.config.frames.design.clone());
     let stamp_ns = job.cloud.header.stamp.to_ns();
-    let started = Instant::now();
     let outcome = process(&job, shared, processor, s);
     let total = job.received.elapsed();
     let mut counters = lock(&shared.counters);
     counters.queue_drops = queue.dropped();
     match outcome {
-        Ok((outcome, plan, decode)) => {
+        Ok(Processed { outcome, decode }) => {
             counters.scans_processed += 1;
             let counters = counters.clone();
-            let quality = outputs::quality_report(&outcome, &plan, &s.config.quality, &header);
-            let markers = outputs::markers(&outcome, Some(&quality), &header);
+            let quality = outputs::quality_report(&outcome, &s.config.quality, &header);
+            let markers = outputs::markers(&outcome, &header);
             let filaments = outputs::filament_array(&outcome, &header);
             let deviation_map = if s.config.worker.publish_deviation_map {
                 outcome.deviation.as_ref().map(|d| outputs::deviation_image(d, &header))
@@ -141,57 +151,45 @@ fn handle(job: Job, queue: &LatestQueue<Job>, shared: &Shared, processor: &dyn P
             };
             let mut timings = vec![("decode", decode)];
             timings.extend(outcome.timings.iter().copied());
-            let diagnostics =
-                diagnostics(&header, s, &counters, Some((&outcome, &timings, total, started.elapsed())), None);
+            let status = Status::Done { outcome: &outcome, timings: &timings, total };
+            let diagnostics = diagnostics(&header, s, &counters, status);
             let published = Box::new(Published { filaments, quality, markers, deviation_map });
             Event::Done { published, diagnostics, warnings: outcome.warnings }
         }
-        Err(reason) => {
+        Err(error) => {
             counters.scans_failed += 1;
             let counters = counters.clone();
-            let diagnostics = diagnostics(&header, s, &counters, None, Some(&reason));
-            Event::Failed { stamp_ns, reason, diagnostics }
+            let diagnostics = diagnostics(&header, s, &counters, Status::Failed(&error));
+            Event::Failed { stamp_ns, error, diagnostics }
         }
     }
 }
 
-type Processed = (ScanOutcome, PrintPlan, Duration);
-
-fn process(job: &Job, shared: &Shared, processor: &dyn Processor, s: &WorkerSettings) -> Result<Processed, String> {
-    let t0 = Instant::now();
-    let cloud = decode_xyz(&job.cloud).map_err(|e| e.to_string())?;
-    let decode = t0.elapsed();
-    let frame = &job.cloud.header.frame_id;
-    let pose = {
-        let tf = lock(&shared.tf);
-        match (tf.lookup(&s.config.frames.design, frame), &s.config.frames.static_scanner_pose[..]) {
-            (Some(pose), _) => pose,
-            (None, &[x, y, z, qx, qy, qz, qw]) => pose_from_tf([x, y, z], [qx, qy, qz, qw]),
-            (None, _) => {
-                return Err(format!(
-                    "no transform from {frame:?} to {:?} on {} and frames.static_scanner_pose is empty (known: {})",
-                    s.config.frames.design,
-                    s.tf_topic,
-                    tf.describe()
-                ))
-            }
-        }
+fn process(job: &Job, shared: &Shared, processor: &dyn Processor, s: &WorkerSettings) -> Result<Processed, ScanError> {
+    let cloud = &job.cloud;
+    let layout = cloud.layout();
+    let raw = RawScan {
+        data: &cloud.data,
+        layout: &layout,
+        frame_id: &cloud.header.frame_id,
+        stamp_ns: cloud.header.stamp.to_ns(),
     };
-    let plan =
-        lock(&shared.plan).clone().ok_or_else(|| format!("no printing path received on {} yet", s.path_topic))?;
-    let outcome = processor.process(&cloud.points, &pose, &plan)?;
-    Ok((outcome, plan, decode))
+    let located = {
+        let tf = lock(&shared.tf);
+        scan::locate(raw, &tf, &s.config.frames, None, &s.tf_topics)?
+    };
+    let plan = lock(&shared.plan).clone().ok_or_else(|| ScanError::NoPlan { topic: s.path_topic.clone() })?;
+    let outcome = processor.process(&located.points, &located.scanner_to_design, &plan)?;
+    Ok(Processed { outcome, decode: located.decode_time })
 }
 
-type Stage<'a> = (&'a ScanOutcome, &'a [(&'static str, Duration)], Duration, Duration);
+/// What a diagnostics status reports on.
+enum Status<'a> {
+    Done { outcome: &'a ScanOutcome, timings: &'a [(&'static str, Duration)], total: Duration },
+    Failed(&'a ScanError),
+}
 
-fn diagnostics(
-    header: &Header,
-    s: &WorkerSettings,
-    c: &Counters,
-    done: Option<Stage<'_>>,
-    failure: Option<&str>,
-) -> DiagnosticArray {
+fn diagnostics(header: &Header, s: &WorkerSettings, c: &Counters, status: Status<'_>) -> DiagnosticArray {
     let mut values = vec![
         KeyValue::new("scans_received", c.scans_received),
         KeyValue::new("scans_processed", c.scans_processed),
@@ -201,9 +199,9 @@ fn diagnostics(
         KeyValue::new("transforms_received", c.transforms_received),
     ];
     let limit = s.config.diagnostics.max_processing_time;
-    let (level, message) = match (done, failure) {
-        (_, Some(reason)) => (DiagnosticStatus::ERROR, format!("scan not processed: {reason}")),
-        (Some((outcome, timings, total, _)), None) => {
+    let (level, message) = match status {
+        Status::Failed(error) => (DiagnosticStatus::ERROR, format!("scan not processed: {error}")),
+        Status::Done { outcome, timings, total } => {
             values.push(KeyValue::new("points_kept", outcome.points_kept));
             values.push(KeyValue::new("filaments", outcome.filaments.len()));
             values.push(KeyValue::new("interlayer_lines", outcome.lines.len()));
@@ -223,7 +221,6 @@ fn diagnostics(
                 (DiagnosticStatus::OK, format!("{} filaments", outcome.filaments.len()))
             }
         }
-        (None, None) => (DiagnosticStatus::OK, "waiting for scans".into()),
     };
     DiagnosticArray {
         header: Header::new(header.stamp, ""),

@@ -1,7 +1,7 @@
 //! Ground-truth filaments of a scan: the true interlayer lines as label polylines.
 
 use super::boundaries::Boundaries;
-use crate::report::{FaceFrame, FilamentRecord, ScanFilaments};
+use crate::document::{FaceFrame, FilamentRecord, ScanFilaments};
 
 /// Spacing of label polyline vertices along u.
 pub const LABEL_STEP: f64 = 0.002;

@@ -5,6 +5,7 @@
 //! function of a [`WallSpec`] and a seed.
 
 mod boundaries;
+pub mod error;
 mod labels;
 pub mod presets;
 pub mod recording;
@@ -17,10 +18,10 @@ mod wall;
 pub use labels::{label_us, LABEL_STEP};
 pub use spec::{BoundarySpec, FadedGroove, ScannerSpec, SceneSpec, SurfaceSpec, WallSpec};
 
-use crate::error::SimError;
-use crate::geometry::Pose;
-use crate::plan::PrintPlan;
-use crate::report::ScanFilaments;
+use crate::core::geometry::Pose;
+use crate::core::plan::PrintPlan;
+use crate::document::ScanFilaments;
+use crate::sim::error::SimError;
 use boundaries::Boundaries;
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
@@ -65,7 +66,7 @@ pub struct SimScan {
 impl SimCase {
     /// The design box as a triangle mesh.
     pub fn design_mesh(&self) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
-        crate::design::box_mesh(self.design_min, self.design_max)
+        crate::core::design::box_mesh(self.design_min, self.design_max)
     }
 }
 

@@ -1,15 +1,15 @@
 //! A simulated case as a recording in the print cell's convention (tf_static first, then the
 //! printing path, then the scans), built in memory so tests and the CLI share one encoder.
 
-use crate::cloud::encode_xyzi;
-use crate::config::TopicsConfig;
-use crate::error::RecordingError;
+use crate::core::config::TopicsConfig;
 use crate::msgs::builtin_interfaces::Time;
+use crate::msgs::convert::encode_xyzi;
 use crate::msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped};
 use crate::msgs::nav_msgs::Path;
 use crate::msgs::std_msgs::Header;
 use crate::msgs::tf2_msgs::TFMessage;
-use crate::replay::writer::RecordingWriter;
+use crate::recording::write::RecordingWriter;
+use crate::recording::RecordingError;
 use crate::sim::SimCase;
 use std::io::Cursor;
 

@@ -4,7 +4,7 @@
 use super::boundaries::gaussian;
 use super::scene::{Object, Scene};
 use super::spec::ScannerSpec;
-use crate::geometry::Pose;
+use crate::core::geometry::Pose;
 use nalgebra::{Point3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -1,6 +1,6 @@
 //! The knobs of a simulated wall, its scene and its scans (all lengths in metres, angles in radians).
 
-use crate::error::SimError;
+use crate::sim::error::SimError;
 use serde::{Deserialize, Serialize};
 
 /// Everything that defines one simulated case; [`crate::sim::simulate`] turns it and a seed into

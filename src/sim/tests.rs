@@ -1,7 +1,7 @@
 //! Tests of whole simulated cases: determinism, labels, geometry of the points, error rates.
 
 use super::*;
-use crate::plan::PrintPlan;
+use crate::core::plan::PrintPlan;
 
 /// A quick case: the demo wall, coarsely sampled, with exact noise knobs.
 fn quick(layers: usize, scans: Vec<usize>) -> WallSpec {

@@ -2,11 +2,10 @@
 //! the node binary as child processes, and the offline replay's messages to compare with.
 #![allow(dead_code)]
 
-use filament_qc::config::Config;
+use filament_qc::core::config::Config;
 use filament_qc::msgs::builtin_interfaces::Time;
 use filament_qc::msgs::std_msgs::Header;
-use filament_qc::plan::PrintPlan;
-use filament_qc::replay::{self, recording, ReplayOptions};
+use filament_qc::replay::{self, ReplayOptions};
 use filament_qc::ros::outputs::{self, ScanOutcome};
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
@@ -253,32 +252,24 @@ pub fn expected_messages(rec: &Path, design: &Path, dir: &Path, config: &Config)
         out: dir.join("replay"),
         config: config.clone(),
     };
-    let report = replay::run(&options).expect("replay");
-    let bytes = std::fs::read(rec).expect("recording");
-    let summary = recording::summarize(&bytes, &config.topics).expect("summary");
-    let heights: Vec<f64> = summary.path.expect("path").poses.iter().map(|p| p.pose.position.z).collect();
-    let plan = PrintPlan::from_path_heights(&heights, config.plan.layer_z_tolerance).expect("plan");
-    report
-        .results
-        .into_iter()
-        .map(|(stamp_ns, result)| {
-            let stamp = Time {
-                sec: stamp_ns.div_euclid(1_000_000_000) as i32,
-                nanosec: stamp_ns.rem_euclid(1_000_000_000) as u32,
-            };
-            let header = Header::new(stamp, config.frames.design.clone());
-            let outcome = ScanOutcome::from(result);
-            let quality = outputs::quality_report(&outcome, &plan, &config.quality, &header);
-            let markers = outputs::markers(&outcome, Some(&quality), &header);
-            let filaments = outputs::filament_array(&outcome, &header);
-            serde_json::json!({
-                "filaments": serde_json::to_value(&filaments).expect("json"),
-                "quality": serde_json::to_value(&quality).expect("json"),
-                "markers": serde_json::to_value(&markers).expect("json"),
-                "points_kept": outcome.points_kept,
-            })
-        })
-        .collect()
+    let mut expected = Vec::new();
+    replay::run_with(&options, &mut |stamp_ns, result| {
+        let stamp =
+            Time { sec: stamp_ns.div_euclid(1_000_000_000) as i32, nanosec: stamp_ns.rem_euclid(1_000_000_000) as u32 };
+        let header = Header::new(stamp, config.frames.design.clone());
+        let outcome = ScanOutcome::from(result.clone());
+        let quality = outputs::quality_report(&outcome, &config.quality, &header);
+        let markers = outputs::markers(&outcome, &header);
+        let filaments = outputs::filament_array(&outcome, &header);
+        expected.push(serde_json::json!({
+            "filaments": serde_json::to_value(&filaments).expect("json"),
+            "quality": serde_json::to_value(&quality).expect("json"),
+            "markers": serde_json::to_value(&markers).expect("json"),
+            "points_kept": outcome.points_kept,
+        }));
+    })
+    .expect("replay");
+    expected
 }
 
 pub fn compare_scans(doc: &Value, expected: &[Value]) {

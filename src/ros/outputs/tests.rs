@@ -1,4 +1,5 @@
 use super::*;
+use crate::core::plan::PrintPlan;
 use crate::msgs::filament_qc::LayerQuality as LQ;
 use crate::msgs::visualization_msgs::Marker;
 
@@ -7,13 +8,13 @@ fn plan4() -> PrintPlan {
 }
 
 fn hdr() -> Header {
-    header(Time { sec: 12, nanosec: 34 }, "wall")
+    Header::new(crate::msgs::builtin_interfaces::Time { sec: 12, nanosec: 34 }, "wall")
 }
 
 #[test]
 fn filaments_are_placed_in_the_design_frame() {
     let points = [[0.5f32, -0.002, 0.07], [0.5, -0.004, 0.08]];
-    let o = crate::ros::synthetic::outcome(&points, &crate::geometry::Pose::identity(), &plan4());
+    let o = crate::ros::synthetic::outcome(&points, &crate::core::geometry::Pose::identity(), &plan4());
     let fa = filament_array(&o, &hdr());
     assert_eq!(fa.header, hdr());
     assert_eq!(fa.filaments.len(), 4);
@@ -25,58 +26,33 @@ fn filaments_are_placed_in_the_design_frame() {
 }
 
 #[test]
-fn missing_interlayer_flags_the_merged_and_the_missing_layer() {
-    let mut o = crate::ros::synthetic::outcome(&[], &crate::geometry::Pose::identity(), &plan4());
-    // Drop the line between layers 2 and 3 (planned interlayer 1) and merge their filaments.
-    o.lines.remove(1);
-    let merged_upper = o.filaments[2].upper.clone();
-    o.filaments.remove(2);
-    o.filaments[1].upper = merged_upper;
-    o.filaments[1].measures.mean_thickness = 0.10;
-    for f in &mut o.filaments {
-        f.measures.coverage = 1.0;
-    }
-    let tol = crate::config::QualityConfig::default();
-    let q = quality_report(&o, &plan4(), &tol, &hdr());
-    assert_eq!((q.planned_layers, q.measured_layers), (4, 3));
-    let flags: Vec<u16> = q.layers.iter().map(|l| l.flags).collect();
-    assert_eq!(flags, vec![0, LQ::FLAG_NOT_FOUND, LQ::FLAG_THICKNESS, 0]);
-    assert!(q.layers[1].measured_top.is_nan());
-    assert!((q.layers[2].thickness_error - 0.05).abs() < 1e-12);
-    assert!(q.layers[2].top_error.abs() < 1e-12);
-    assert_eq!(q.flags, LQ::FLAG_NOT_FOUND | LQ::FLAG_THICKNESS);
-}
-
-#[test]
-fn deviation_and_coverage_tolerances_flag_layers() {
-    let mut o = crate::ros::synthetic::outcome(&[], &crate::geometry::Pose::identity(), &plan4());
-    o.filaments[0].measures.deviation_mean = -0.02;
-    o.filaments[0].measures.coverage = 1.0;
-    o.filaments[3].measures.coverage = 0.2;
-    o.filaments[3].measures.deviation_mean = 0.0;
-    let q = quality_report(&o, &plan4(), &crate::config::QualityConfig::default(), &hdr());
-    assert_eq!(q.layers[0].flags, LQ::FLAG_DEVIATION);
-    assert_eq!(q.layers[3].flags, LQ::FLAG_LOW_COVERAGE);
-}
-
-#[test]
-fn unprinted_layers_are_not_defects() {
-    let mut o = crate::ros::synthetic::outcome(&[], &crate::geometry::Pose::identity(), &plan4());
-    for f in &mut o.filaments {
-        f.measures.coverage = 1.0;
-    }
-    let plan = PrintPlan { layer_tops: vec![0.05, 0.10, 0.15, 0.20, 0.25, 0.30] };
-    let q = quality_report(&o, &plan, &crate::config::QualityConfig::default(), &hdr());
-    assert_eq!(q.layers[4].flags, 0);
-    assert_eq!(q.layers[5].flags, 0);
-    assert_eq!(q.flags, 0);
+fn quality_is_the_cores_converted_field_by_field() {
+    let mut o = crate::ros::synthetic::outcome(&[], &crate::core::geometry::Pose::identity(), &plan4());
+    // Every core flag reaches the message as the .msg constant of the same name.
+    let all = LayerFlags::ALL.iter().fold(LayerFlags::NONE, |acc, (f, _)| acc | *f);
+    o.quality.layers[1].flags = all;
+    o.quality.flags = all;
+    o.quality.layers[2].measured_top = 0.123;
+    let tol = crate::core::config::QualityConfig::default();
+    let q = quality_report(&o, &tol, &hdr());
+    let msg_all = LQ::FLAG_NOT_FOUND
+        | LQ::FLAG_THICKNESS
+        | LQ::FLAG_HEIGHT
+        | LQ::FLAG_DEVIATION
+        | LQ::FLAG_LOW_COVERAGE
+        | LQ::FLAG_DISCONTINUOUS
+        | LQ::FLAG_BULGING;
+    assert_eq!((q.layers[1].flags, q.flags), (msg_all, msg_all));
+    assert_eq!(q.layers[2].measured_top, 0.123);
+    assert_eq!((q.planned_layers, q.measured_layers), (o.quality.planned_layers, o.quality.measured_layers));
+    assert_eq!(q.thickness_tolerance, tol.thickness_tolerance);
+    assert_eq!(q.header, hdr());
 }
 
 #[test]
 fn markers_start_with_deleteall_and_label_each_filament() {
-    let o = crate::ros::synthetic::outcome(&[], &crate::geometry::Pose::identity(), &plan4());
-    let q = quality_report(&o, &plan4(), &crate::config::QualityConfig::default(), &hdr());
-    let m = markers(&o, Some(&q), &hdr());
+    let o = crate::ros::synthetic::outcome(&[], &crate::core::geometry::Pose::identity(), &plan4());
+    let m = markers(&o, &hdr());
     assert_eq!(m.markers[0].action, Marker::DELETEALL);
     let lines: Vec<_> = m.markers.iter().filter(|m| m.ns == "interlayers").collect();
     let labels: Vec<_> = m.markers.iter().filter(|m| m.ns == "labels").collect();

@@ -1,13 +1,14 @@
 use super::*;
-use crate::cloud::encode_xyzi;
+use crate::core::geometry::pose_from_tf;
 use crate::msgs::builtin_interfaces::Time;
+use crate::msgs::convert::encode_xyzi;
 use crate::msgs::geometry_msgs::{Transform, TransformStamped};
 use crate::msgs::tf2_msgs::TFMessage;
 
 fn settings() -> WorkerSettings {
     WorkerSettings {
         config: Config::default(),
-        tf_topic: "/tf_static".into(),
+        tf_topics: "/tf_static or /tf".into(),
         path_topic: "/printing_path".into(),
         hardware_id: "/filament_qc".into(),
     }
@@ -33,15 +34,18 @@ fn run_jobs(shared: &Shared, s: &WorkerSettings, jobs: Vec<Job>, capacity: usize
 fn missing_plan_and_pose_are_reported_not_panicked() {
     let shared = Shared::default();
     let events = run_jobs(&shared, &settings(), vec![job(1, &[[0.0, 0.0, 0.0, 0.0]])], 1);
-    let Event::Failed { reason, diagnostics, stamp_ns } = &events[0] else { panic!("{events:?}") };
-    assert!(reason.contains("no transform from \"scanner\" to \"wall\""), "{reason}");
+    let Event::Failed { error, diagnostics, stamp_ns } = &events[0] else { panic!("{events:?}") };
+    let reason = error.to_string();
+    assert!(reason.contains("no transform from \"scanner\" to \"wall\" on /tf_static or /tf"), "{reason}");
+    assert!(matches!(error, ScanError::NoTransform { .. }));
     assert_eq!(*stamp_ns, 1_000_000_005);
     assert_eq!(diagnostics.status[0].level, DiagnosticStatus::ERROR);
     let mut s = settings();
     s.config.frames.static_scanner_pose = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
     let events = run_jobs(&shared, &s, vec![job(1, &[[0.0, 0.0, 0.0, 0.0]])], 1);
-    let Event::Failed { reason, .. } = &events[0] else { panic!("{events:?}") };
-    assert!(reason.contains("no printing path received on /printing_path"), "{reason}");
+    let Event::Failed { error, .. } = &events[0] else { panic!("{events:?}") };
+    assert_eq!(error, &ScanError::NoPlan { topic: "/printing_path".into() });
+    assert_eq!(error.to_string(), "no printing path received on /printing_path yet");
 }
 
 #[test]
@@ -55,7 +59,7 @@ fn results_carry_the_scan_stamp_and_use_the_tf_pose() {
         child_frame_id: "scanner".into(),
         transform: Transform::from_pose(&pose),
     };
-    lock(&shared.tf).insert(&TFMessage { transforms: vec![t] }, true);
+    crate::msgs::convert::insert_tf(&mut lock(&shared.tf), &TFMessage { transforms: vec![t] }, true);
     let points = [[0.5, -1.004, 0.02, 0.0], [0.5, -1.002, 0.07, 0.0], [0.2, -1.004, 0.08, 0.0]];
     let events = run_jobs(&shared, &settings(), vec![job(3, &points)], 1);
     let Event::Done { published, diagnostics, .. } = &events[0] else { panic!("{events:?}") };
@@ -75,7 +79,7 @@ fn results_carry_the_scan_stamp_and_use_the_tf_pose() {
 fn slow_processing_warns_with_the_threshold_in_the_text() {
     struct Slow;
     impl Processor for Slow {
-        fn process(&self, p: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> Result<ScanOutcome, String> {
+        fn process(&self, p: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> Result<ScanOutcome, ScanError> {
             std::thread::sleep(Duration::from_millis(30));
             SyntheticProcessor.process(p, pose, plan)
         }

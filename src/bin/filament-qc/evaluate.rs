@@ -1,0 +1,81 @@
+//! `filament-qc evaluate`: detections (filaments.json) against labels, scan by scan.
+
+use anyhow::{bail, Context, Result};
+use filament_qc::document::FilamentsDocument;
+use filament_qc::eval::{self, EvalParams, PolygonSet};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct EvaluateArgs {
+    /// Labels: a filaments.json-schema file (e.g. the simulator's ground truth).
+    #[arg(long, required_unless_present = "cvat")]
+    labels: Option<PathBuf>,
+    /// Labels as a CVAT "CVAT for images 1.1" XML export drawn on the deviation PNGs
+    /// (images named deviation_<stamp_ns>.png).
+    #[arg(long, conflicts_with = "labels")]
+    cvat: Option<PathBuf>,
+    /// Pixel size of the PNGs the CVAT polygons were drawn on.
+    #[arg(long, default_value_t = 0.001)]
+    pixel_size: f64,
+    /// Detections: the filaments.json that replay wrote.
+    #[arg(long, default_value = "out/filaments.json")]
+    detections: PathBuf,
+    /// Also write the full evaluation as JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// IoU at which a label counts as detected.
+    #[arg(long, default_value_t = 0.5)]
+    match_iou: f64,
+}
+
+fn read_document(path: &PathBuf) -> Result<FilamentsDocument> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{} is not a filaments.json document", path.display()))
+}
+
+/// Label sets keyed by scan stamp.
+fn read_labels(args: &EvaluateArgs) -> Result<Vec<(i64, PolygonSet)>> {
+    if let Some(path) = &args.cvat {
+        let xml = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+        let images = eval::from_cvat_xml(&xml, args.pixel_size)?;
+        return images
+            .into_iter()
+            .map(|img| {
+                let stamp = img
+                    .name
+                    .trim_start_matches("deviation_")
+                    .trim_end_matches(".png")
+                    .parse::<i64>()
+                    .with_context(|| format!("CVAT image {:?} is not named deviation_<stamp_ns>.png", img.name))?;
+                Ok((stamp, img.labels))
+            })
+            .collect();
+    }
+    let path = args.labels.as_ref().context("--labels or --cvat is required")?;
+    Ok(read_document(path)?.scans.iter().map(|s| (s.stamp_ns, PolygonSet::from(s))).collect())
+}
+
+pub fn run(args: &EvaluateArgs) -> Result<()> {
+    let labels = read_labels(args)?;
+    let detections = read_document(&args.detections)?;
+    let params = EvalParams { match_iou: args.match_iou, ..EvalParams::default() };
+    let mut all = Vec::new();
+    for scan in &detections.scans {
+        let Some((_, label_set)) = labels.iter().find(|(stamp, _)| *stamp == scan.stamp_ns) else {
+            eprintln!("warning: no labels for scan {}", scan.stamp_ns);
+            continue;
+        };
+        let evaluation = eval::evaluate(label_set, &PolygonSet::from(scan), &params)?;
+        println!("== scan {}", scan.stamp_ns);
+        print!("{}", eval::format_report(&evaluation));
+        all.push(serde_json::json!({"stamp_ns": scan.stamp_ns, "evaluation": evaluation}));
+    }
+    if all.is_empty() {
+        bail!("no scan of {} has labels", args.detections.display());
+    }
+    if let Some(path) = &args.json {
+        std::fs::write(path, serde_json::to_string_pretty(&all)? + "\n")
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}

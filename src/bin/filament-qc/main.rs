@@ -1,0 +1,58 @@
+//! The filament-qc command line: parses arguments and hands each subcommand to its module,
+//! which calls the library. Nothing here computes.
+
+use clap::{Parser, Subcommand};
+
+mod bench;
+mod bench_speed;
+mod evaluate;
+mod node;
+mod params;
+mod replay;
+mod simulate;
+
+#[derive(Parser)]
+#[command(name = "filament-qc", version, about = "Filament extraction from TLS scans of shotcrete 3D-printed walls")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Process every scan of an MCAP recording: filaments.json and deviation-map PNGs.
+    Replay(replay::ReplayArgs),
+    /// Generate a synthetic wall and TLS scans with ground truth as a recording.
+    Simulate(simulate::SimulateArgs),
+    /// Score detections (filaments.json) against labels (ground-truth JSON or CVAT XML).
+    Evaluate(evaluate::EvaluateArgs),
+    /// The live ROS 2 node: scans and printing path in, filaments, quality and markers out.
+    Node(node::NodeArgs),
+    /// Benchmarks that print figures (accuracy on the simulated suite, speed).
+    Bench(bench::BenchArgs),
+}
+
+fn main() -> std::process::ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,rustdds=warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    let outcome = match &cli.command {
+        Command::Replay(args) => replay::run(args),
+        Command::Simulate(args) => simulate::run(args),
+        Command::Evaluate(args) => evaluate::run(args),
+        Command::Bench(args) => bench::run(args),
+        Command::Node(args) => node::run(args),
+    };
+    match outcome {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,98 @@
+//! `filament-qc replay`: every scan of a recording through the pipeline, or (`--publish`) the
+//! recording played onto ROS 2 topics.
+
+use crate::params::ParamsArgs;
+use anyhow::{bail, Context, Result};
+use filament_qc::files;
+use filament_qc::replay::{self, ReplayOptions};
+use filament_qc::ros::domain_id_from_env;
+use filament_qc::ros::player::{play, PlayOptions};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct ReplayArgs {
+    /// Recording (MCAP, as rosbag2 writes it).
+    #[arg(default_value = "recordings/demo.mcap")]
+    recording: PathBuf,
+    /// Design model (STL, OBJ or PLY, metres, design frame). Default: design.path of the params,
+    /// else the recording's `<name>_design.stl` beside it.
+    #[arg(long)]
+    design: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Instead of processing: play the recording onto ROS 2 topics (like `ros2 bag play`), to
+    /// drive a live `filament-qc node`. Uses ROS_DOMAIN_ID and the params' topic names.
+    #[arg(long)]
+    publish: bool,
+    /// With --publish: playback speed relative to the recorded pace.
+    #[arg(long, default_value_t = 1.0)]
+    rate: f64,
+    /// With --publish: seconds given to DDS discovery before the first message and after the last.
+    #[arg(long, default_value_t = 2.0)]
+    wait: f64,
+    #[command(flatten)]
+    params: ParamsArgs,
+}
+
+fn run_publish(args: &ReplayArgs) -> Result<()> {
+    let config = args.params.load()?;
+    let bytes = std::fs::read(&args.recording).with_context(|| format!("cannot read {}", args.recording.display()))?;
+    let domain_id = domain_id_from_env()?;
+    let valid = args.rate > 0.0 && args.rate.is_finite() && args.wait >= 0.0 && args.wait.is_finite();
+    if !valid {
+        bail!("--rate must be > 0 and --wait >= 0 (got {} and {})", args.rate, args.wait);
+    }
+    let options = PlayOptions {
+        topics: config.topics.clone(),
+        rate: args.rate,
+        wait: std::time::Duration::from_secs_f64(args.wait),
+        domain_id,
+        socket_receive_buffer: usize::try_from(config.dds.socket_receive_buffer).unwrap_or(usize::MAX),
+    };
+    let report = play(&bytes, &options)?;
+    println!(
+        "published {} scan(s), {} transform(s), a path of {} poses from {}",
+        report.scans,
+        report.transforms,
+        report.path_poses,
+        args.recording.display()
+    );
+    for s in &report.skipped {
+        eprintln!("warning: {s}");
+    }
+    Ok(())
+}
+
+pub fn run(args: &ReplayArgs) -> Result<()> {
+    if args.publish {
+        return run_publish(args);
+    }
+    let config = args.params.load()?;
+    let design = files::design_path(args.design.as_deref(), &config, Some(&args.recording));
+    let options = ReplayOptions { recording: args.recording.clone(), design, out: args.out.clone(), config };
+    let report = replay::run(&options)?;
+    for scan in &report.document.scans {
+        println!("scan stamp {} ({} filaments):", scan.stamp_ns, scan.filaments.len());
+        print!("{}", filament_qc::document::filament_table(scan));
+    }
+    for path in &report.written {
+        println!("wrote {}", path.display());
+    }
+    if let Some(t) = &report.truncated {
+        eprintln!("warning: recording is truncated: {t}");
+    }
+    if !report.skipped.is_empty() || !report.failed.is_empty() {
+        eprintln!(
+            "warning: {} message(s) skipped, {} scan(s) not processed (see log above)",
+            report.skipped.len(),
+            report.failed.len()
+        );
+    }
+    if report.document.scans.is_empty() {
+        let why =
+            report.failed.first().map(|f| f.reason.clone()).or_else(|| report.skipped.first().map(|m| m.to_string()));
+        bail!("no scan of {} could be processed: {}", args.recording.display(), why.unwrap_or_default());
+    }
+    Ok(())
+}

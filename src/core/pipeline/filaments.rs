@@ -1,0 +1,189 @@
+//! Filaments: the regions between consecutive interlayer lines (the bed below the first, the top
+//! of the printed material above the last), numbered bottom to top, with per-filament measures.
+
+use crate::core::geometry::polyline_at;
+use crate::core::pipeline::lines::InterlayerLine;
+use crate::core::pipeline::model::{Edge, FilamentFlag, FilamentMeasures};
+use crate::core::pipeline::raster::DeviationMap;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Filament {
+    /// 1-based, bottom first.
+    pub index: u32,
+    pub lower: Vec<[f64; 2]>,
+    pub upper: Vec<[f64; 2]>,
+    pub measures: FilamentMeasures,
+    /// The lower of its two edges' confidences (the bed and the material top are measured
+    /// directly and count as 1).
+    pub confidence: f64,
+    /// 1-based planned layer: the one below the planned interlayer its upper line was found
+    /// for (the top filament: the layer above the last line).
+    pub planned_layer: u32,
+    pub flags: Vec<FilamentFlag>,
+}
+
+/// Top-of-material polylines are medians over bins of this width.
+const TOP_STEP: f64 = 0.005;
+
+/// One edge between filaments, as the filaments need it.
+struct Boundary {
+    polyline: Vec<[f64; 2]>,
+    confidence: f64,
+    bridged: Vec<[f64; 2]>,
+}
+
+pub fn between_lines(lines: &[InterlayerLine], map: &DeviationMap, material_top: f64, width: f64) -> Vec<Filament> {
+    let measured = |polyline: Vec<[f64; 2]>| Boundary { polyline, confidence: 1.0, bridged: Vec::new() };
+    let mut boundaries = vec![measured(vec![[0.0, 0.0], [width, 0.0]])];
+    boundaries.extend(lines.iter().map(|l| Boundary {
+        polyline: l.polyline.clone(),
+        confidence: l.confidence,
+        bridged: l.bridged.clone(),
+    }));
+    boundaries.push(measured(material_top_polyline(map, material_top, width)));
+    // Boundaries never dip below the one beneath them, so filaments neither overlap nor invert;
+    // each is raised once, and filament k's upper edge is exactly filament k+1's lower edge.
+    for i in 1..boundaries.len() {
+        let raised = at_least(&boundaries[i].polyline, &boundaries[i - 1].polyline);
+        boundaries[i].polyline = raised;
+    }
+    boundaries
+        .windows(2)
+        .enumerate()
+        .map(|(i, pair)| {
+            let lower = pair[0].polyline.clone();
+            let upper = pair[1].polyline.clone();
+            let measures = measure(map, &lower, &upper);
+            let mut flags = Vec::new();
+            for (edge, spans) in [(Edge::Lower, &pair[0].bridged), (Edge::Upper, &pair[1].bridged)] {
+                if !spans.is_empty() {
+                    flags.push(FilamentFlag::Discontinuous { edge, spans: spans.clone() });
+                }
+            }
+            let confidence = pair[0].confidence.min(pair[1].confidence);
+            let planned_layer = planned_layer_of(lines, i) as u32 + 1;
+            Filament { index: i as u32 + 1, lower, upper, measures, confidence, planned_layer, flags }
+        })
+        .collect()
+}
+
+/// Planned layer (0-based) of filament `filament` (0-based): the planned interlayer its upper
+/// line was found for; the top filament is the layer above the last line.
+pub fn planned_layer_of(lines: &[InterlayerLine], filament: usize) -> usize {
+    match lines.get(filament) {
+        Some(line) => line.planned,
+        None => lines.last().map_or(0, |l| l.planned + 1),
+    }
+}
+
+/// `upper` raised to at least `lower`, sampled at the vertices of both so that it holds between
+/// vertices too.
+fn at_least(upper: &[[f64; 2]], lower: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut us: Vec<f64> = upper.iter().chain(lower).map(|p| p[0]).collect();
+    us.sort_by(f64::total_cmp);
+    us.dedup();
+    us.into_iter().map(|u| [u, polyline_at(upper, u).max(polyline_at(lower, u))]).collect()
+}
+
+/// The top of the material per bin of u: the v of the top edge of the highest known pixel,
+/// median over the bin's columns; `material_top` where a bin has no data.
+pub fn material_top_polyline(map: &DeviationMap, material_top: f64, width: f64) -> Vec<[f64; 2]> {
+    let (w, h) = map.image.dimensions();
+    let column_top: Vec<Option<f64>> = (0..w)
+        .map(|x| {
+            (0..h)
+                .find(|&y| map.image.get_pixel(x, y).0[0].is_finite())
+                .map(|y| map.v_of(y as f64) + 0.5 * map.pixel_size)
+        })
+        .collect();
+    let per_bin = ((TOP_STEP / map.pixel_size).round() as usize).max(1);
+    let mut polyline = Vec::new();
+    for (b, chunk) in column_top.chunks(per_bin).enumerate() {
+        let mut tops: Vec<f64> = chunk.iter().flatten().copied().collect();
+        let v = if tops.is_empty() {
+            material_top
+        } else {
+            let mid = tops.len() / 2;
+            tops.select_nth_unstable_by(mid, f64::total_cmp);
+            tops[mid].min(material_top + map.pixel_size)
+        };
+        let u = ((b * per_bin) as f64 + 0.5 * chunk.len() as f64) * map.pixel_size;
+        if u < width {
+            polyline.push([u, v]);
+        }
+    }
+    if let (Some(&[_, v0]), Some(&[_, v1])) = (polyline.first(), polyline.last()) {
+        polyline.insert(0, [0.0, v0]);
+        polyline.push([width, v1]);
+    }
+    polyline
+}
+
+fn measure(map: &DeviationMap, lower: &[[f64; 2]], upper: &[[f64; 2]]) -> FilamentMeasures {
+    let (w, _) = map.image.dimensions();
+    let mut thickness = Vec::with_capacity(w as usize);
+    let mut centre_sum = 0.0;
+    let mut deviations: Vec<f32> = Vec::new();
+    let (mut pixels, mut measured) = (0usize, 0usize);
+    for x in 0..w {
+        let u = map.u_of(x as f64);
+        let (lo, hi) = (polyline_at(lower, u), polyline_at(upper, u));
+        thickness.push(hi - lo);
+        centre_sum += 0.5 * (lo + hi);
+        let y_top = map.y_of(hi).ceil().max(0.0) as u32;
+        let y_bottom = (map.y_of(lo).floor().max(-1.0) as i64).min(map.image.height() as i64 - 1);
+        for y in y_top as i64..=y_bottom {
+            let y = y as u32;
+            pixels += 1;
+            if map.measured.get_pixel(x, y).0[0] != 0 {
+                measured += 1;
+            }
+            let d = map.image.get_pixel(x, y).0[0];
+            if d.is_finite() {
+                deviations.push(d);
+            }
+        }
+    }
+    let n = thickness.len().max(1) as f64;
+    let finite_or_zero = |x: f64| if x.is_finite() { x } else { 0.0 };
+    let (mean, min, max, p95) = if deviations.is_empty() {
+        (0.0, 0.0, 0.0, 0.0)
+    } else {
+        let mean = deviations.iter().map(|&d| d as f64).sum::<f64>() / deviations.len() as f64;
+        let k = (deviations.len() * 95 / 100).min(deviations.len() - 1);
+        let (_, p95, _) = deviations.select_nth_unstable_by(k, f32::total_cmp);
+        let p95 = *p95 as f64;
+        let min = deviations.iter().copied().fold(f32::INFINITY, f32::min) as f64;
+        let max = deviations.iter().copied().fold(f32::NEG_INFINITY, f32::max) as f64;
+        (mean, min, max, p95)
+    };
+    FilamentMeasures {
+        mean_height: centre_sum / n,
+        mean_thickness: thickness.iter().sum::<f64>() / n,
+        min_thickness: finite_or_zero(thickness.iter().copied().fold(f64::INFINITY, f64::min)),
+        max_thickness: finite_or_zero(thickness.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
+        deviation_mean: mean,
+        deviation_min: min,
+        deviation_max: max,
+        deviation_p95: p95,
+        coverage: if pixels > 0 { measured as f64 / pixels as f64 } else { 0.0 },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn raised_boundary_holds_between_vertices() {
+        let lower = [[0.0, 0.03], [0.43, 0.03]];
+        let upper = [[0.0, 0.02], [0.43, 0.06]];
+        let raised = at_least(&upper, &lower);
+        for k in 0..=43 {
+            let u = k as f64 * 0.01;
+            let want = polyline_at(&upper, u).max(0.03);
+            assert!(polyline_at(&raised, u) >= 0.03 - 1e-12, "u {u}");
+            assert!((polyline_at(&raised, u) - want).abs() < 0.011, "u {u}");
+        }
+    }
+}

@@ -1,0 +1,161 @@
+//! The pure pipeline: scan -> face points (C2M) -> deviation map -> smoothed map -> edge map ->
+//! interlayer lines -> filaments. Every stage is a function of its inputs and the [`Config`];
+//! nothing here knows about ROS, MCAP, files or threads other than rayon's.
+
+pub mod c2m;
+pub mod denoise;
+pub mod edges;
+pub mod filaments;
+pub mod lines;
+pub mod model;
+pub mod msac;
+pub mod profile;
+pub mod quality;
+pub mod raster;
+pub mod register;
+
+use crate::core::config::{Config, Method};
+use crate::core::design::DesignModel;
+use crate::core::error::PipelineError;
+use crate::core::geometry::{Face, Pose};
+use crate::core::plan::PrintPlan;
+use std::time::{Duration, Instant};
+
+pub use c2m::{C2mStats, FacePoints};
+pub use filaments::Filament;
+pub use lines::InterlayerLine;
+pub use raster::{DeviationImage, DeviationMap, Sampling};
+
+/// What the interlayer detectors and the quality stage know of the scanned face: the plan on
+/// it, where the printed material ends and how wide the face is (metres, face coordinates).
+#[derive(Clone, Copy, Debug)]
+pub struct FaceContext<'a> {
+    pub plan: &'a PrintPlan,
+    pub material_top: f64,
+    pub width: f64,
+}
+
+/// Interlayer lines from a detector, and what a person should know about how they were found.
+#[derive(Clone, Debug, Default)]
+pub struct Interlayers {
+    pub lines: Vec<InterlayerLine>,
+    pub warnings: Vec<String>,
+}
+
+/// One scan as the pipeline needs it: points in the scanner frame and where the scanner stood.
+#[derive(Clone, Copy, Debug)]
+pub struct ScanInput<'a> {
+    pub points: &'a [[f32; 3]],
+    pub scanner_to_design: Pose,
+}
+
+/// Everything a scan produced, stage by stage, so shells can publish or draw any of it.
+#[derive(Clone, Debug)]
+pub struct ScanResult {
+    pub face: Face,
+    /// The scanner pose used (after bed refinement) and what the bed fit found.
+    pub pose: Pose,
+    pub bed: register::BedFit,
+    pub c2m: C2mStats,
+    pub map: DeviationMap,
+    pub smoothed: DeviationImage,
+    /// The opened Canny edge map (paper method only).
+    pub edges: Option<image::GrayImage>,
+    pub lines: Vec<InterlayerLine>,
+    pub filaments: Vec<Filament>,
+    /// Each planned layer against what was measured, for path planning.
+    pub quality: quality::QualityReport,
+    /// Top of the printed material on the face (v, metres).
+    pub material_top: f64,
+    /// Wall-clock time per stage: diagnostics only, never part of results.
+    pub timings: Vec<(&'static str, Duration)>,
+    /// Conditions a person should know about (sparse sampling, lines not found...).
+    pub warnings: Vec<String>,
+}
+
+/// Runs the whole pipeline on one scan.
+pub fn process_scan(
+    scan: ScanInput<'_>,
+    design: &DesignModel,
+    plan: &PrintPlan,
+    config: &Config,
+) -> Result<ScanResult, PipelineError> {
+    let mut timings = Vec::new();
+    let mut warnings = Vec::new();
+    let mut clock = Instant::now();
+    let mut lap = |name: &'static str, timings: &mut Vec<(&'static str, Duration)>| {
+        let now = Instant::now();
+        timings.push((name, now - clock));
+        clock = now;
+    };
+
+    if plan.layer_count() == 0 {
+        return Err(PipelineError::EmptyPlan);
+    }
+    let footprint = register::Footprint::of_vertices(design.vertices());
+    let (pose, bed) = register::refine_with_bed(scan.points, &scan.scanner_to_design, &footprint, &config.registration);
+    if let Some(note) = bed.note.as_ref().filter(|_| config.registration.bed_refine) {
+        warnings.push(format!("bed registration: {note}"));
+    }
+    lap("register", &mut timings);
+    let scanner = pose.translation.vector;
+    let face = design
+        .scanned_face([scanner.x, scanner.y, scanner.z])
+        .map_err(|e| PipelineError::NoScannedFace(e.to_string()))?;
+    let face_plan = plan.on_face(&face);
+    let plan = &face_plan;
+    let (points, c2m) = c2m::face_points(scan.points, &pose, design, &face, &config.c2m)?;
+    lap("c2m", &mut timings);
+
+    let map = raster::rasterize(&points, &face, &config.raster)?;
+    if !map.sampling.sufficient {
+        warnings.push(map.sampling.describe());
+    }
+    let material_top = map.material_top.ok_or(PipelineError::NoMaterial)?;
+    lap("raster", &mut timings);
+
+    let smoothed = denoise::bilateral(
+        &map.image,
+        (config.denoise.sigma_space / map.pixel_size) as f32,
+        config.denoise.sigma_range as f32,
+    );
+    lap("denoise", &mut timings);
+
+    let context = FaceContext { plan, material_top, width: face.width };
+    let (edges, found) = match config.method {
+        Method::Paper => {
+            let canny = edges::canny(&smoothed, map.pixel_size, config.edges.canny_low, config.edges.canny_high);
+            let edges = edges::open_horizontal(&canny, config.edges.opening_length);
+            lap("edges", &mut timings);
+            let found = lines::paper_interlayers(&edges, &map, &context, &config.lines);
+            (Some(edges), found)
+        }
+        Method::Profile => (None, profile::profile_interlayers(&smoothed, map.pixel_size, &context, &config.profile)),
+    };
+    let lines = found.lines;
+    warnings.extend(found.warnings);
+    lap("lines", &mut timings);
+
+    let mut filaments = filaments::between_lines(&lines, &map, material_top, face.width);
+    lap("filaments", &mut timings);
+
+    let quality = quality::assess(&filaments, &context, map.sampling.measured_fraction, &config.quality);
+    quality::attach_flags(&mut filaments, &quality);
+    lap("quality", &mut timings);
+
+    Ok(ScanResult {
+        face,
+        pose,
+        bed,
+        c2m,
+        map,
+        smoothed,
+        edges,
+        lines,
+        filaments,
+        quality,
+        material_top,
+        timings,
+        warnings,
+    })
+}

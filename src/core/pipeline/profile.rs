@@ -1,0 +1,472 @@
+//! Interlayers at the groove itself, from vertical deviation profiles (the paper's proposed
+//! remedy for its fixed window): troughs of the profile are interlayers. Windows follow the
+//! measured profile — each boundary is searched one planned layer height above the previous
+//! *measured* one — and each boundary is tracked across the width by dynamic programming, so
+//! varying heights, sag and bent ends do not shift the numbering, and spans where the groove
+//! fades are bridged and flagged instead of invented.
+
+use crate::core::config::ProfileConfig;
+use crate::core::pipeline::lines::InterlayerLine;
+use crate::core::pipeline::msac;
+use crate::core::pipeline::raster::DeviationImage;
+use crate::core::pipeline::{FaceContext, Interlayers};
+use crate::core::plan::PrintPlan;
+
+/// Trough strength per band and row (row 0 = bottom of the face): how far the profile at a row
+/// lies below the mean of its neighbours at several scales, in metres.
+pub struct TroughMap {
+    pub bands: usize,
+    pub rows: usize,
+    /// `strength[b * rows + r]`.
+    pub strength: Vec<f32>,
+    pub band_width_px: usize,
+    pub pixel_size: f64,
+}
+
+impl TroughMap {
+    pub fn band(&self, b: usize) -> &[f32] {
+        &self.strength[b * self.rows..(b + 1) * self.rows]
+    }
+    fn band_centre_u(&self, b: usize, width_px: usize) -> f64 {
+        let x0 = b * self.band_width_px;
+        let x1 = ((b + 1) * self.band_width_px).min(width_px);
+        0.5 * (x0 + x1) as f64 * self.pixel_size
+    }
+}
+
+/// Median over each band's columns per row, then the multi-scale trough operator.
+pub fn trough_map(image: &DeviationImage, pixel_size: f64, config: &ProfileConfig) -> TroughMap {
+    use rayon::prelude::*;
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    let band_width_px = ((config.band_width / pixel_size).round() as usize).clamp(1, w.max(1));
+    let bands = w.div_ceil(band_width_px).max(1);
+    let scales: Vec<usize> = config
+        .groove_scales
+        .iter()
+        .map(|s| ((s / pixel_size).round() as usize).max(1))
+        .filter(|&k| k < h / 2)
+        .collect();
+    let raw = image.as_raw();
+    let strength: Vec<f32> = (0..bands)
+        .into_par_iter()
+        .flat_map_iter(|b| {
+            let x0 = b * band_width_px;
+            let x1 = (x0 + band_width_px).min(w);
+            let mut buf = Vec::with_capacity(band_width_px);
+            let profile: Vec<f32> = (0..h)
+                .map(|r| {
+                    let y = h - 1 - r;
+                    buf.clear();
+                    buf.extend(raw[y * w + x0..y * w + x1].iter().copied().filter(|d| d.is_finite()));
+                    if buf.is_empty() {
+                        return f32::NAN;
+                    }
+                    let mid = buf.len() / 2;
+                    buf.select_nth_unstable_by(mid, f32::total_cmp);
+                    buf[mid]
+                })
+                .collect();
+            let scales = &scales;
+            (0..h).map(move |r| trough_strength(&profile, r, scales))
+        })
+        .collect();
+    TroughMap { bands, rows: h, strength, band_width_px, pixel_size }
+}
+
+fn trough_strength(profile: &[f32], r: usize, scales: &[usize]) -> f32 {
+    let centre = profile[r];
+    if !centre.is_finite() {
+        return 0.0;
+    }
+    let (mut sum, mut n) = (0.0f32, 0u32);
+    for &k in scales {
+        let (Some(&below), Some(&above)) = (r.checked_sub(k).and_then(|i| profile.get(i)), profile.get(r + k)) else {
+            continue;
+        };
+        if below.is_finite() && above.is_finite() {
+            sum += 0.5 * (below + above) - centre;
+            n += 1;
+        }
+    }
+    if n == 0 {
+        0.0
+    } else {
+        sum / n as f32
+    }
+}
+
+/// Bands averaged to decide whether a boundary was seen at a band.
+const SEEN_WINDOW: usize = 5;
+
+/// A boundary found in the global profile, before tracking across the width.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GlobalBoundary {
+    pub planned: usize,
+    pub v: f64,
+    pub strength: f64,
+    /// No trough was strong enough: `v` is the prediction from the plan.
+    pub predicted_only: bool,
+}
+
+/// The global profile: per row, the median strength over the bands away from the wall ends
+/// (where material bulks).
+pub fn global_profile(troughs: &TroughMap, config: &ProfileConfig) -> Vec<f32> {
+    let margin = ((config.end_margin / (troughs.band_width_px as f64 * troughs.pixel_size)).round() as usize)
+        .min(troughs.bands.saturating_sub(1) / 2);
+    let central: Vec<usize> = (margin..troughs.bands - margin).collect();
+    let mut buf = Vec::with_capacity(central.len());
+    (0..troughs.rows)
+        .map(|r| {
+            buf.clear();
+            buf.extend(central.iter().map(|&b| troughs.band(b)[r]));
+            let mid = buf.len() / 2;
+            buf.select_nth_unstable_by(mid, f32::total_cmp);
+            buf[mid]
+        })
+        .collect()
+}
+
+/// Walks up from the bed: each boundary is searched around one planned layer height above the
+/// previous measured boundary, the strongest trough weighted by a Gaussian prior on that
+/// prediction wins.
+pub fn find_boundaries(
+    profile: &[f32],
+    pixel_size: f64,
+    plan: &PrintPlan,
+    material_top: f64,
+    config: &ProfileConfig,
+) -> Vec<GlobalBoundary> {
+    let mut found = Vec::new();
+    let mut prev = 0.0;
+    for k in 0..plan.layer_count().saturating_sub(1) {
+        let h = plan.layer_height(k);
+        let predicted = prev + h;
+        // The next layer must fit below the material top: otherwise this is the top layer.
+        if predicted + (1.0 - config.search) * plan.layer_height(k + 1) > material_top {
+            break;
+        }
+        let lo = (((prev + (1.0 - config.search) * h) / pixel_size).floor().max(0.0)) as usize;
+        let hi =
+            (((prev + (1.0 + config.search) * h) / pixel_size).ceil() as usize).min(profile.len().saturating_sub(1));
+        let sigma = config.prior_sigma * h;
+        let mut best: Option<(usize, f64)> = None;
+        for (r, &strength) in profile.iter().enumerate().take(hi + 1).skip(lo) {
+            let v = (r as f64 + 0.5) * pixel_size;
+            let prior = (-0.5 * ((v - predicted) / sigma).powi(2)).exp();
+            let score = strength as f64 * prior;
+            if best.is_none_or(|(_, s)| score > s) {
+                best = Some((r, score));
+            }
+        }
+        let boundary = match best {
+            Some((r, _)) if profile[r] as f64 >= config.min_strength => GlobalBoundary {
+                planned: k,
+                v: (r as f64 + 0.5 + parabolic_offset(profile, r)) * pixel_size,
+                strength: profile[r] as f64,
+                predicted_only: false,
+            },
+            _ => GlobalBoundary { planned: k, v: predicted, strength: 0.0, predicted_only: true },
+        };
+        prev = boundary.v;
+        found.push(boundary);
+    }
+    found
+}
+
+/// Sub-pixel peak position by a parabola through the peak row and its neighbours.
+fn parabolic_offset(s: &[f32], r: usize) -> f64 {
+    if r == 0 || r + 1 >= s.len() {
+        return 0.0;
+    }
+    let (a, b, c) = (s[r - 1] as f64, s[r] as f64, s[r + 1] as f64);
+    let denom = a - 2.0 * b + c;
+    if denom >= -1e-12 {
+        return 0.0;
+    }
+    (0.5 * (a - c) / denom).clamp(-0.5, 0.5)
+}
+
+/// Tracks one boundary across the bands: Viterbi over rows within `track` of the global
+/// position, reward = band trough strength, penalty = smoothness * (row step)^2. Bands whose
+/// strength at the chosen row is below `min_strength` are bridged linearly from their seen
+/// neighbours; returns (u, v) per band and the seen flag.
+pub fn track_boundary(
+    troughs: &TroughMap,
+    global_v: f64,
+    half_window: f64,
+    width_px: usize,
+    config: &ProfileConfig,
+) -> Vec<([f64; 2], bool)> {
+    let px = troughs.pixel_size;
+    let centre = (global_v / px - 0.5).round() as i64;
+    let radius = (half_window / px).round().max(1.0) as i64;
+    let lo = (centre - radius).max(0) as usize;
+    let hi = ((centre + radius) as usize).min(troughs.rows.saturating_sub(1));
+    if hi < lo {
+        return Vec::new();
+    }
+    let states = hi - lo + 1;
+    // Penalty per squared row step, in strength units (metres) per pixel^2.
+    let beta = config.smoothness * px;
+    let mut score = vec![0.0f64; states];
+    let mut back = vec![0u32; troughs.bands * states];
+    for b in 0..troughs.bands {
+        let band = troughs.band(b);
+        let mut next = vec![f64::NEG_INFINITY; states];
+        for s in 0..states {
+            let reward = band[lo + s] as f64;
+            if b == 0 {
+                next[s] = reward;
+                continue;
+            }
+            let (mut best, mut arg) = (f64::NEG_INFINITY, 0);
+            for (t, &prev) in score.iter().enumerate() {
+                let step = s as f64 - t as f64;
+                let value = prev - beta * step * step;
+                if value > best {
+                    best = value;
+                    arg = t;
+                }
+            }
+            next[s] = best + reward;
+            back[b * states + s] = arg as u32;
+        }
+        score = next;
+    }
+    let mut s = score.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map(|(i, _)| i).unwrap_or(0);
+    let mut rows = vec![0usize; troughs.bands];
+    for b in (0..troughs.bands).rev() {
+        rows[b] = lo + s;
+        s = back[b * states + s] as usize;
+    }
+    // A band counts as seen when the trough strength, averaged over its neighbours, reaches
+    // min_strength and fade_fraction of this boundary's median strength: single bands of
+    // texture neither break nor fake a groove, and a groove that fades is noticed even where
+    // texture leaves a shallow dip.
+    let strength: Vec<f64> = rows.iter().enumerate().map(|(b, &r)| troughs.band(b)[r] as f64).collect();
+    let mut sorted = strength.clone();
+    sorted.sort_by(f64::total_cmp);
+    let typical = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+    let threshold = config.min_strength.max(config.fade_fraction * typical);
+    let half = SEEN_WINDOW / 2;
+    let mut out: Vec<([f64; 2], bool)> = rows
+        .iter()
+        .enumerate()
+        .map(|(b, &r)| {
+            let window = &strength[b.saturating_sub(half)..(b + half + 1).min(strength.len())];
+            let seen = window.iter().sum::<f64>() / window.len() as f64 >= threshold;
+            let v = (r as f64 + 0.5 + parabolic_offset(troughs.band(b), r)) * px;
+            ([troughs.band_centre_u(b, width_px), v], seen)
+        })
+        .collect();
+    bridge_unseen(&mut out, global_v);
+    out
+}
+
+/// Unseen bands get the linear interpolation of the nearest seen bands on either side.
+fn bridge_unseen(points: &mut [([f64; 2], bool)], fallback: f64) {
+    let seen: Vec<usize> = (0..points.len()).filter(|&i| points[i].1).collect();
+    for i in 0..points.len() {
+        if points[i].1 {
+            continue;
+        }
+        let before = seen.iter().rev().find(|&&j| j < i).copied();
+        let after = seen.iter().find(|&&j| j > i).copied();
+        let u = points[i].0[0];
+        points[i].0[1] = match (before, after) {
+            (Some(a), Some(b)) => {
+                let ([ua, va], [ub, vb]) = (points[a].0, points[b].0);
+                va + (vb - va) * (u - ua) / (ub - ua)
+            }
+            (Some(a), None) => points[a].0[1],
+            (None, Some(b)) => points[b].0[1],
+            (None, None) => fallback,
+        };
+    }
+}
+
+/// Spans of u where a boundary was bridged rather than seen, at least `min_len` long.
+pub fn unseen_spans(points: &[([f64; 2], bool)], band_width: f64, min_len: f64) -> Vec<[f64; 2]> {
+    let mut spans = Vec::new();
+    let mut start: Option<f64> = None;
+    for (i, (p, seen)) in points.iter().enumerate() {
+        let edge_lo = p[0] - 0.5 * band_width;
+        match (seen, start) {
+            (false, None) => start = Some(edge_lo.max(0.0)),
+            (true, Some(s)) => {
+                if edge_lo - s >= min_len {
+                    spans.push([s, edge_lo]);
+                }
+                start = None;
+            }
+            _ => {}
+        }
+        if i + 1 == points.len() {
+            if let Some(s) = start {
+                let end = p[0] + 0.5 * band_width;
+                if end - s >= min_len {
+                    spans.push([s, end]);
+                }
+            }
+        }
+    }
+    spans
+}
+
+/// Joins spans separated by less than `min_gap`: a groove glimpsed for a few bands inside a
+/// faded stretch does not split it.
+pub fn merge_spans(spans: Vec<[f64; 2]>, min_gap: f64) -> Vec<[f64; 2]> {
+    let mut out: Vec<[f64; 2]> = Vec::with_capacity(spans.len());
+    for span in spans {
+        match out.last_mut() {
+            Some(last) if span[0] - last[1] <= min_gap + 1e-9 => last[1] = span[1],
+            _ => out.push(span),
+        }
+    }
+    out
+}
+
+/// The adaptive detector: interlayer lines from tracked troughs, each with the spans where it
+/// was bridged.
+pub fn profile_interlayers(
+    image: &DeviationImage,
+    pixel_size: f64,
+    face: &FaceContext<'_>,
+    config: &ProfileConfig,
+) -> Interlayers {
+    let (plan, material_top, width) = (face.plan, face.material_top, face.width);
+    let width_px = image.width() as usize;
+    let troughs = trough_map(image, pixel_size, config);
+    let profile = global_profile(&troughs, config);
+    let boundaries = find_boundaries(&profile, pixel_size, plan, material_top, config);
+    let band_width = troughs.band_width_px as f64 * pixel_size;
+    let mut out = Vec::with_capacity(boundaries.len());
+    let mut not_visible = Vec::new();
+    for (i, g) in boundaries.iter().enumerate() {
+        if g.predicted_only {
+            not_visible.push(i + 1);
+        }
+        let half = config.track * plan.layer_height(g.planned);
+        let tracked = track_boundary(&troughs, g.v, half, width_px, config);
+        let seen = tracked.iter().filter(|t| t.1).count();
+        let mut polyline: Vec<[f64; 2]> = tracked.iter().map(|t| t.0).filter(|p| p[0] < width).collect();
+        if let (Some(&[_, v0]), Some(&[_, v1])) = (polyline.first(), polyline.last()) {
+            polyline.insert(0, [0.0, v0]);
+            polyline.push([width, v1]);
+        }
+        let fit = msac::least_squares(&polyline).unwrap_or(msac::Line { slope: 0.0, intercept: g.v });
+        let mut spans = merge_spans(unseen_spans(&tracked, band_width, band_width), config.min_fade_length);
+        spans.retain(|s| s[1] - s[0] >= config.min_fade_length);
+        out.push(InterlayerLine {
+            boundary: i as u32 + 1,
+            polyline,
+            slope: fit.slope,
+            intercept: fit.intercept,
+            inliers: seen,
+            planned: g.planned,
+            confidence: seen as f64 / tracked.len().max(1) as f64,
+            bridged: spans,
+        });
+    }
+    let mut warnings = Vec::new();
+    if !not_visible.is_empty() {
+        let list: Vec<String> = not_visible.iter().map(|k| k.to_string()).collect();
+        warnings.push(format!(
+            "interlayer(s) {} not visible in the profile; each placed one planned layer height above the one below",
+            list.join(", ")
+        ));
+    }
+    Interlayers { lines: out, warnings }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Luma;
+
+    /// A wall of `n` layers whose boundaries are at `tops`, V grooves of `depth`, flat elsewhere.
+    fn grooved(width: u32, tops: &[f64], depth: f32, px: f64, fade: Option<(usize, f64, f64)>) -> DeviationImage {
+        let height_v = *tops.last().expect("tops");
+        let h = (height_v / px).ceil() as u32;
+        DeviationImage::from_fn(width, h, |x, y| {
+            let v = (h as f64 - y as f64 - 0.5) * px;
+            let u = (x as f64 + 0.5) * px;
+            let mut d = 0.004f32;
+            for (k, &t) in tops[..tops.len() - 1].iter().enumerate() {
+                let faded = fade.is_some_and(|(fk, u0, u1)| fk == k && u >= u0 && u <= u1);
+                let dist = ((v - t).abs() / 0.004).min(1.0) as f32;
+                if !faded {
+                    d -= depth * (1.0 - dist);
+                }
+            }
+            Luma([d])
+        })
+    }
+
+    #[test]
+    fn finds_boundaries_despite_plan_mismatch() {
+        // Actual layers vary +-20 % around a plan of uniform 58 mm layers.
+        let actual = [0.050, 0.115, 0.165, 0.232, 0.280, 0.338];
+        let plan = PrintPlan { layer_tops: (1..=6).map(|k| k as f64 * 0.058).collect() };
+        let img = grooved(200, &actual, 0.003, 0.001, None);
+        let face = FaceContext { plan: &plan, material_top: 0.338, width: 0.2 };
+        let found = profile_interlayers(&img, 0.001, &face, &ProfileConfig::default());
+        let (lines, warnings) = (found.lines, found.warnings);
+        assert_eq!(lines.len(), 5, "{warnings:?}");
+        for (line, truth) in lines.iter().zip(&actual) {
+            for p in &line.polyline {
+                assert!((p[1] - truth).abs() < 0.001, "boundary {} at {:?}, truth {truth}", line.boundary, p);
+            }
+            assert!(line.bridged.is_empty() && line.confidence == 1.0);
+        }
+    }
+
+    #[test]
+    fn faded_groove_is_bridged_and_flagged() {
+        let actual = [0.058, 0.116, 0.174];
+        let plan = PrintPlan { layer_tops: actual.to_vec() };
+        let img = grooved(300, &actual, 0.003, 0.001, Some((1, 0.1, 0.2)));
+        let face = FaceContext { plan: &plan, material_top: 0.174, width: 0.3 };
+        let lines = profile_interlayers(&img, 0.001, &face, &ProfileConfig::default()).lines;
+        assert_eq!(lines.len(), 2);
+        let (line, spans) = (&lines[1], &lines[1].bridged);
+        assert!(line.polyline.iter().all(|p| (p[1] - 0.116).abs() < 0.001));
+        assert!(line.confidence < 0.75 && line.confidence > 0.55, "{}", line.confidence);
+        assert_eq!(spans.len(), 1, "{spans:?}");
+        assert!(spans[0][0] > 0.09 && spans[0][0] < 0.115 && spans[0][1] > 0.185 && spans[0][1] < 0.21, "{spans:?}");
+    }
+
+    #[test]
+    fn tracks_a_sloped_boundary() {
+        let px = 0.001;
+        let img = DeviationImage::from_fn(300, 120, |x, y| {
+            let v = (120.0 - y as f64 - 0.5) * px;
+            let u = (x as f64 + 0.5) * px;
+            let b = 0.058 + 0.02 * u; // 6 mm rise over the width
+            Luma([-(0.003 * (1.0 - ((v - b).abs() / 0.004).min(1.0))) as f32])
+        });
+        let cfg = ProfileConfig::default();
+        let t = trough_map(&img, px, &cfg);
+        let track = track_boundary(&t, 0.061, 0.02, 300, &cfg);
+        for (p, seen) in &track {
+            assert!(*seen);
+            assert!((p[1] - (0.058 + 0.02 * p[0])).abs() < 0.0007, "{p:?}");
+        }
+    }
+
+    #[test]
+    fn close_spans_merge() {
+        let merged = merge_spans(vec![[0.0, 0.1], [0.12, 0.2], [0.3, 0.4]], 0.025);
+        assert_eq!(merged, vec![[0.0, 0.2], [0.3, 0.4]]);
+    }
+
+    #[test]
+    fn spans_of_unseen_bands() {
+        let pts: Vec<([f64; 2], bool)> =
+            (0..10).map(|i| ([i as f64 * 0.01 + 0.005, 0.0], !(3..6).contains(&i))).collect();
+        let spans = unseen_spans(&pts, 0.01, 0.02);
+        assert_eq!(spans.len(), 1);
+        assert!((spans[0][0] - 0.03).abs() < 1e-12 && (spans[0][1] - 0.06).abs() < 1e-12, "{spans:?}");
+        assert!(unseen_spans(&pts, 0.01, 0.05).is_empty());
+    }
+}

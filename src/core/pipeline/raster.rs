@@ -1,0 +1,167 @@
+//! Rasterization of face points into the deviation map (pixel = C2M distance, image = face),
+//! with the sampling check and hole filling.
+
+use crate::core::config::RasterConfig;
+use crate::core::error::PipelineError;
+use crate::core::geometry::Face;
+use crate::core::pipeline::c2m::FacePoints;
+use image::{ImageBuffer, Luma};
+
+mod bin;
+mod fill;
+
+/// Maps larger than this are refused: a wrong pixel size or face would otherwise exhaust memory.
+pub const MAX_PIXELS: f64 = 50.0e6;
+
+/// Deviation in metres per pixel; NaN where nothing is known. Row 0 is the top of the face.
+pub type DeviationImage = ImageBuffer<Luma<f32>, Vec<f32>>;
+
+/// The deviation map of a face. Pixel (x, y) covers u in [x, x+1) * pixel_size and
+/// v in [h-1-y, h-y) * pixel_size, h the image height: its centre is
+/// `u = (x + 0.5) * pixel_size`, `v = (h - y - 0.5) * pixel_size`.
+#[derive(Clone, Debug)]
+pub struct DeviationMap {
+    pub image: DeviationImage,
+    /// 255 where at least one point fell in the pixel, 0 where the value was filled or is unknown.
+    pub measured: image::GrayImage,
+    pub pixel_size: f64,
+    pub sampling: Sampling,
+    /// Top of the printed material (v of the top edge of the highest row measured at least
+    /// `min_row_coverage` times as densely as a typical material row), None without data.
+    pub material_top: Option<f64>,
+}
+
+impl DeviationMap {
+    pub fn u_of(&self, x: f64) -> f64 {
+        (x + 0.5) * self.pixel_size
+    }
+    pub fn v_of(&self, y: f64) -> f64 {
+        (self.image.height() as f64 - y - 0.5) * self.pixel_size
+    }
+    pub fn x_of(&self, u: f64) -> f64 {
+        u / self.pixel_size - 0.5
+    }
+    pub fn y_of(&self, v: f64) -> f64 {
+        self.image.height() as f64 - v / self.pixel_size - 0.5
+    }
+}
+
+/// The sampling condition: is the scan dense enough for the pixel size?
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Sampling {
+    /// Mean point spacing on the material region, sqrt(area / points).
+    pub mean_spacing: f64,
+    pub pixel_size: f64,
+    /// Fraction of material pixels that received a point.
+    pub measured_fraction: f64,
+    pub filled_pixels: usize,
+    pub unfilled_pixels: usize,
+    /// Nyquist-style condition: spacing no larger than the pixel.
+    pub sufficient: bool,
+}
+
+impl Sampling {
+    pub fn describe(&self) -> String {
+        format!(
+            "scan too sparse for the pixel size: mean point spacing {:.2} mm > pixel size {:.2} mm, {:.0}% of pixels measured; {} pixels filled by interpolation",
+            self.mean_spacing * 1e3,
+            self.pixel_size * 1e3,
+            self.measured_fraction * 100.0,
+            self.filled_pixels
+        )
+    }
+}
+
+/// Builds the deviation map of `face` from its points.
+///
+/// Each pixel takes the median C2M distance of its points: a robust statistic, so a few mixed
+/// pixels or stray returns at filament grooves do not smear the edges Canny has to find.
+pub fn rasterize(points: &FacePoints, face: &Face, config: &RasterConfig) -> Result<DeviationMap, PipelineError> {
+    let px = config.pixel_size;
+    let (width, height) = image_size(face, px)?;
+    let bin::Binned { mut values, measured, row_points } = bin::bin_points(points, px, width, height);
+
+    let top_row = material_top_row(&measured, width, config.min_row_coverage);
+    let material_top = top_row.map(|y| (height - y) as f64 * px);
+    let mut sampling = sampling(&row_points, &measured, width, top_row, px);
+
+    if let Some(y0) = top_row {
+        let max_fill_px = if config.max_fill_distance.is_finite() { config.max_fill_distance / px } else { f64::MAX };
+        let counts = fill::fill_holes(&mut values, &measured, width, height, y0, max_fill_px);
+        sampling.filled_pixels = counts.filled;
+        sampling.unfilled_pixels = counts.unfilled;
+    }
+
+    let image = to_image(width, height, values, f32::NAN);
+    let measured = to_image(width, height, measured, 0u8);
+    Ok(DeviationMap { image, measured, pixel_size: px, sampling, material_top })
+}
+
+/// Image size covering the face; the small tolerance keeps 0.43 m / 1 mm at 430 pixels, not 431.
+/// Extents within a thousandth of a pixel of a whole count (f32 STL coordinates) round down.
+fn image_size(face: &Face, px: f64) -> Result<(usize, usize), PipelineError> {
+    let cells = |extent: f64| if extent > 0.0 { (extent / px - 1e-3).ceil().max(1.0) } else { 0.0 };
+    let (w, h) = (cells(face.width), cells(face.height));
+    let too_large = || PipelineError::RasterTooLarge {
+        width: w as usize,
+        height: h as usize,
+        pixel_size_mm: px * 1e3,
+        face_w: face.width,
+        face_h: face.height,
+    };
+    // Also refuses NaN sizes and non-positive pixel sizes (negative or NaN cells).
+    if !(px > 0.0 && w * h <= MAX_PIXELS && w >= 0.0 && h >= 0.0) {
+        return Err(too_large());
+    }
+    Ok((w as usize, h as usize))
+}
+
+fn to_image<P: image::Primitive>(width: usize, height: usize, data: Vec<P>, fill: P) -> ImageBuffer<Luma<P>, Vec<P>> {
+    let (w, h) = (width as u32, height as u32);
+    // The buffer always has width * height elements; the fallback only keeps this panic-free.
+    ImageBuffer::from_raw(w, h, data).unwrap_or_else(|| ImageBuffer::from_pixel(w, h, Luma([fill])))
+}
+
+/// Highest row (smallest y) whose measured count reaches `min_coverage` times that of a typical
+/// material row (the 90th percentile of rows with data). Relative, so that a sparse scan whose
+/// rows are only a quarter measured still has a material top.
+fn material_top_row(measured: &[u8], width: usize, min_coverage: f64) -> Option<usize> {
+    if width == 0 {
+        return None;
+    }
+    let counts: Vec<usize> = measured.chunks(width).map(|row| row.iter().filter(|&&m| m != 0).count()).collect();
+    let mut with_data: Vec<usize> = counts.iter().copied().filter(|&c| c > 0).collect();
+    if with_data.is_empty() {
+        return None;
+    }
+    let k = (with_data.len() * 9 / 10).min(with_data.len() - 1);
+    let (_, typical, _) = with_data.select_nth_unstable(k);
+    let needed = min_coverage * *typical as f64;
+    counts.iter().position(|&c| c > 0 && c as f64 >= needed)
+}
+
+/// Sampling statistics over the material region (all rows from the material top down).
+fn sampling(row_points: &[u64], measured: &[u8], width: usize, top_row: Option<usize>, px: f64) -> Sampling {
+    let (mean_spacing, measured_fraction) = match top_row {
+        Some(y0) => {
+            let region = &measured[y0 * width..];
+            let points = row_points[y0..].iter().sum::<u64>() as f64;
+            let area = region.len() as f64 * px * px;
+            let spacing = if points > 0.0 { (area / points).sqrt() } else { f64::INFINITY };
+            let fraction = region.iter().filter(|&&m| m != 0).count() as f64 / region.len().max(1) as f64;
+            (spacing, fraction)
+        }
+        None => (f64::INFINITY, 0.0),
+    };
+    Sampling {
+        mean_spacing,
+        pixel_size: px,
+        measured_fraction,
+        filled_pixels: 0,
+        unfilled_pixels: 0,
+        sufficient: mean_spacing <= px,
+    }
+}
+
+#[cfg(test)]
+mod tests;

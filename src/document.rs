@@ -1,0 +1,136 @@
+//! The `filaments.json` document (schema `filament-qc/filaments/v1`). Ground-truth labels use
+//! the same document, so evaluation reads detections and labels with one parser.
+
+use crate::core::geometry::Face;
+use crate::core::pipeline::model::{FilamentFlag, FilamentMeasures};
+use crate::core::pipeline::{Filament, ScanResult};
+use serde::{Deserialize, Serialize};
+
+pub const FILAMENTS_SCHEMA: &str = "filament-qc/filaments/v1";
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FilamentsDocument {
+    pub schema: String,
+    pub scans: Vec<ScanFilaments>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ScanFilaments {
+    /// Header stamp of the scan: sec * 1e9 + nanosec.
+    pub stamp_ns: i64,
+    pub frame_id: String,
+    pub face: FaceFrame,
+    pub filaments: Vec<FilamentRecord>,
+    /// Planned layers below the material top for which no filament was found.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub missing_layers: Vec<u32>,
+}
+
+/// Places face coordinates in the design frame: (u, v) -> origin + u * u_axis + v * v_axis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FaceFrame {
+    pub origin: [f64; 3],
+    pub u_axis: [f64; 3],
+    pub v_axis: [f64; 3],
+    /// Face extent in metres (u, v); optional for labels made elsewhere.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size: Option<[f64; 2]>,
+}
+
+impl From<&Face> for FaceFrame {
+    fn from(f: &Face) -> Self {
+        Self { origin: f.origin, u_axis: f.u_axis, v_axis: f.v_axis, size: Some([f.width, f.height]) }
+    }
+}
+
+/// One filament: the region between its lower and upper boundary polylines ([u, v] metres, u
+/// increasing). Measures are optional so that label files need only the geometry.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FilamentRecord {
+    pub index: u32,
+    pub lower: Vec<[f64; 2]>,
+    pub upper: Vec<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub measures: Option<FilamentMeasures>,
+    /// How much of the filament's two edges was seen rather than bridged (0..1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub confidence: Option<f64>,
+    /// 1-based planned layer this filament was matched to.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planned_layer: Option<u32>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub flags: Vec<FilamentFlag>,
+}
+
+impl FilamentsDocument {
+    pub fn new(scans: Vec<ScanFilaments>) -> Self {
+        Self { schema: FILAMENTS_SCHEMA.to_string(), scans }
+    }
+}
+
+impl FilamentRecord {
+    /// A filament with geometry only (labels, evaluation).
+    pub fn geometry(index: u32, lower: Vec<[f64; 2]>, upper: Vec<[f64; 2]>) -> Self {
+        Self { index, lower, upper, measures: None, confidence: None, planned_layer: None, flags: Vec::new() }
+    }
+
+    pub fn from_filament(f: &Filament) -> Self {
+        Self {
+            index: f.index,
+            lower: f.lower.clone(),
+            upper: f.upper.clone(),
+            measures: Some(f.measures.clone()),
+            confidence: Some(f.confidence),
+            planned_layer: Some(f.planned_layer),
+            flags: f.flags.clone(),
+        }
+    }
+}
+
+impl ScanFilaments {
+    /// The filaments of one processed scan, in the design frame `frame_id`.
+    pub fn from_result(stamp_ns: i64, frame_id: &str, result: &ScanResult) -> Self {
+        Self {
+            stamp_ns,
+            frame_id: frame_id.to_string(),
+            face: FaceFrame::from(&result.face),
+            filaments: result.filaments.iter().map(FilamentRecord::from_filament).collect(),
+            missing_layers: result.quality.missing_layers(),
+        }
+    }
+}
+
+/// A fixed-width text table of a scan's filaments, for people at a terminal.
+pub fn filament_table(scan: &ScanFilaments) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{:>3} {:>9} {:>27} {:>27} {:>6}",
+        "#", "centre", "thickness mean/min/max", "deviation mean/min/max", "cover"
+    );
+    let _ = writeln!(out, "{:>3} {:>9} {:>27} {:>27} {:>6}", "", "mm", "mm", "mm", "%");
+    for f in &scan.filaments {
+        match &f.measures {
+            Some(m) => {
+                let _ = writeln!(
+                    out,
+                    "{:>3} {:>9.1} {:>9.1}{:>9.1}{:>9.1} {:>9.1}{:>9.1}{:>9.1} {:>6.0}",
+                    f.index,
+                    m.mean_height * 1e3,
+                    m.mean_thickness * 1e3,
+                    m.min_thickness * 1e3,
+                    m.max_thickness * 1e3,
+                    m.deviation_mean * 1e3,
+                    m.deviation_min * 1e3,
+                    m.deviation_max * 1e3,
+                    m.coverage * 100.0
+                );
+            }
+            None => {
+                let _ = writeln!(out, "{:>3} (no measures)", f.index);
+            }
+        }
+    }
+    out
+}

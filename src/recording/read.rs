@@ -1,0 +1,262 @@
+//! Reading rosbag2 MCAP recordings (profile ros2, cdr messages, ros2msg schemas) held in memory.
+//!
+//! Sans-IO: the shell reads or maps the file and hands us the bytes. A bad message is skipped
+//! with a reason and the rest is still read; a file cut short (the recorder was killed) yields
+//! every message stored before the cut.
+
+use crate::core::config::TopicsConfig;
+use crate::msgs::geometry_msgs::TransformStamped;
+use crate::msgs::nav_msgs::Path;
+use crate::msgs::schemas::{MESSAGE_ENCODING, PATH, POINT_CLOUD2, TF_MESSAGE};
+use crate::msgs::sensor_msgs::PointCloud2;
+use crate::msgs::tf2_msgs::TFMessage;
+use crate::msgs::{cdr, schemas};
+use crate::recording::RecordingError;
+use mcap::{McapError, Message, MessageStream};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::fmt;
+
+/// What a recording holds besides the scans themselves.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RecordingSummary {
+    /// Every transform on the tf_static and tf topics, in file order.
+    pub transforms: Vec<TransformStamped>,
+    /// The last path on the path topic that decoded.
+    pub path: Option<Path>,
+    /// Messages on the scan topic; [`scans`] decodes them and skips (and counts) bad ones.
+    pub scan_count: usize,
+    /// (topic, schema name, message count), sorted.
+    pub topics: Vec<(String, String, u64)>,
+    pub skipped: Vec<SkippedMessage>,
+    /// Why and where reading stopped before the end of the file, if it did.
+    pub truncated: Option<String>,
+}
+
+/// A message left out, with enough context to find it in the recording.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SkippedMessage {
+    pub topic: String,
+    pub log_time: u64,
+    pub reason: String,
+}
+
+impl fmt::Display for SkippedMessage {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "skipped message on {} at log time {}: {}", self.topic, self.log_time, self.reason)
+    }
+}
+
+/// One scan as recorded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScanMessage {
+    pub log_time: u64,
+    pub publish_time: u64,
+    pub cloud: PointCloud2,
+}
+
+/// Reads everything but the scans' point data: transforms, the path, counts, problems.
+///
+/// A complete file with a summary section is read through its chunk index: only the chunks
+/// that hold transforms or the path are decompressed, and the scans are counted from the
+/// statistics (they are decoded, and bad ones skipped and counted, by [`scans`]). Any other
+/// file is streamed whole.
+pub fn summarize(bytes: &[u8], topics: &TopicsConfig) -> Result<RecordingSummary, RecordingError> {
+    match summarize_indexed(bytes, topics) {
+        Some(summary) => Ok(summary),
+        None => summarize_streamed(bytes, topics),
+    }
+}
+
+/// The whole-file path of [`summarize`], for files without a summary section (cut short).
+fn summarize_streamed(bytes: &[u8], topics: &TopicsConfig) -> Result<RecordingSummary, RecordingError> {
+    let mut stream = Stream::open(bytes)?;
+    let mut summary = RecordingSummary::default();
+    let mut counts: BTreeMap<(String, String), u64> = BTreeMap::new();
+    while let Some(msg) = stream.next_message() {
+        let topic = msg.channel.topic.as_str();
+        let schema = msg.channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
+        *counts.entry((topic.to_string(), schema)).or_insert(0) += 1;
+        if topic == topics.scan {
+            summary.scan_count += 1;
+        } else {
+            summary.take_context(&msg, topics);
+        }
+    }
+    summary.topics = counts.into_iter().map(|((t, s), n)| (t, s, n)).collect();
+    summary.truncated = stream.stopped;
+    Ok(summary)
+}
+
+impl RecordingSummary {
+    /// Keeps a transform or path message (skipping and counting a bad one); other topics are
+    /// left alone.
+    fn take_context(&mut self, msg: &Message<'_>, topics: &TopicsConfig) {
+        let topic = msg.channel.topic.as_str();
+        let result = if topic == topics.tf_static || topic == topics.tf {
+            typed::<TFMessage>(msg, TF_MESSAGE).map(|tf| self.transforms.extend(tf.transforms))
+        } else if topic == topics.path {
+            typed::<Path>(msg, PATH).map(|path| self.path = Some(path))
+        } else {
+            Ok(())
+        };
+        if let Err(reason) = result {
+            self.skipped.push(SkippedMessage { topic: topic.to_string(), log_time: msg.log_time, reason });
+        }
+    }
+}
+
+/// The chunk-index path of [`summarize`]; None when the file has no usable summary section.
+fn summarize_indexed(bytes: &[u8], topics: &TopicsConfig) -> Option<RecordingSummary> {
+    if !bytes.starts_with(mcap::MAGIC) {
+        return None;
+    }
+    let index = mcap::Summary::read(bytes).ok()??;
+    let stats = index.stats.as_ref()?;
+    if index.chunk_indexes.is_empty() {
+        return None;
+    }
+    let context = |t: &str| t == topics.tf_static || t == topics.tf || t == topics.path;
+    let wanted: Vec<u16> = index.channels.iter().filter(|(_, c)| context(&c.topic)).map(|(id, _)| *id).collect();
+    let mut summary = RecordingSummary::default();
+    let mut counts: BTreeMap<(String, String), u64> = BTreeMap::new();
+    for (id, n) in &stats.channel_message_counts {
+        let channel = index.channels.get(id)?;
+        let schema = channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
+        *counts.entry((channel.topic.clone(), schema)).or_insert(0) += n;
+        if channel.topic == topics.scan {
+            summary.scan_count += *n as usize;
+        }
+    }
+    for chunk in &index.chunk_indexes {
+        if !chunk.message_index_offsets.keys().any(|id| wanted.contains(id)) {
+            continue;
+        }
+        for msg in index.stream_chunk(bytes, chunk).ok()? {
+            let msg = msg.ok()?;
+            if wanted.contains(&msg.channel.id) {
+                summary.take_context(&msg, topics);
+            }
+        }
+    }
+    summary.topics = counts.into_iter().map(|((t, s), n)| (t, s, n)).collect();
+    Some(summary)
+}
+
+/// The scans on the scan topic, in file order; bad ones come as `Err` with the reason.
+/// Not-an-MCAP and truncation are [`summarize`]'s to report; here they end the iteration
+/// (see [`Scans::stopped`]).
+pub fn scans<'a>(bytes: &'a [u8], topics: &TopicsConfig) -> Scans<'a> {
+    let stream = Stream::open(bytes).unwrap_or_else(|e| Stream::failed(e.to_string()));
+    Scans { stream, topic: topics.scan.clone() }
+}
+
+/// Iterator over a recording's scans.
+pub struct Scans<'a> {
+    stream: Stream<'a>,
+    topic: String,
+}
+
+impl Scans<'_> {
+    /// Why the iteration ended before the end of the file, once it has.
+    pub fn stopped(&self) -> Option<&str> {
+        self.stream.stopped.as_deref()
+    }
+}
+
+impl Iterator for Scans<'_> {
+    type Item = Result<ScanMessage, SkippedMessage>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            let msg = self.stream.next_message()?;
+            if msg.channel.topic != self.topic {
+                continue;
+            }
+            let (log_time, publish_time) = (msg.log_time, msg.publish_time);
+            return Some(
+                typed::<PointCloud2>(&msg, POINT_CLOUD2)
+                    .map(|cloud| ScanMessage { log_time, publish_time, cloud })
+                    .map_err(|reason| SkippedMessage { topic: self.topic.clone(), log_time, reason }),
+            );
+        }
+    }
+}
+
+/// Decodes a message after checking its channel is what the topic should carry.
+fn typed<'m, T: Deserialize<'m>>(msg: &'m Message<'_>, schema_name: &str) -> Result<T, String> {
+    let channel = &msg.channel;
+    let actual = channel.schema.as_ref().map(|s| s.name.as_str()).unwrap_or("<none>");
+    if actual != schema_name && actual != schema_name.replacen("/msg/", "/", 1) {
+        return Err(format!("channel schema is {actual:?}, expected {schema_name:?}"));
+    }
+    if channel.message_encoding != MESSAGE_ENCODING {
+        return Err(format!("message encoding is {:?}, expected {MESSAGE_ENCODING:?}", channel.message_encoding));
+    }
+    if let Some(schema) = &channel.schema {
+        if schema.encoding != schemas::SCHEMA_ENCODING {
+            return Err(format!("schema encoding is {:?}, expected {:?}", schema.encoding, schemas::SCHEMA_ENCODING));
+        }
+    }
+    cdr::decode_borrowed(&msg.data).map_err(|e| e.to_string())
+}
+
+/// The message stream of a recording, remembering why it stopped early.
+struct Stream<'a> {
+    inner: Option<MessageStream<'a>>,
+    read: u64,
+    last_log_time: Option<u64>,
+    stopped: Option<String>,
+}
+
+impl<'a> Stream<'a> {
+    fn open(bytes: &'a [u8]) -> Result<Self, RecordingError> {
+        let magic = mcap::MAGIC;
+        if bytes.len() < magic.len() && magic.starts_with(bytes) {
+            let stopped = Some(format!("recording is {} bytes, cut inside the MCAP magic", bytes.len()));
+            return Ok(Self { inner: None, read: 0, last_log_time: None, stopped });
+        }
+        if !bytes.starts_with(magic) {
+            let head: Vec<String> = bytes.iter().take(8).map(|b| format!("{b:02x}")).collect();
+            return Err(RecordingError::Mcap(format!("file starts with [{}], not the MCAP magic", head.join(" "))));
+        }
+        // Reading on to the end magic (rather than stopping at the data end record) is what
+        // tells a complete file from one cut at a record boundary.
+        let inner = MessageStream::new(bytes).map_err(|e| RecordingError::Mcap(e.to_string()))?;
+        Ok(Self { inner: Some(inner), read: 0, last_log_time: None, stopped: None })
+    }
+
+    fn failed(reason: String) -> Self {
+        Self { inner: None, read: 0, last_log_time: None, stopped: Some(reason) }
+    }
+
+    fn next_message(&mut self) -> Option<Message<'static>> {
+        match self.inner.as_mut()?.next() {
+            Some(Ok(msg)) => {
+                self.read += 1;
+                self.last_log_time = Some(msg.log_time);
+                Some(msg)
+            }
+            Some(Err(e)) => {
+                self.stopped = Some(self.describe_stop(&e));
+                self.inner = None;
+                None
+            }
+            None => {
+                self.inner = None;
+                None
+            }
+        }
+    }
+
+    fn describe_stop(&self, e: &McapError) -> String {
+        let last = match self.last_log_time {
+            Some(t) => format!(" (last log time {t})"),
+            None => String::new(),
+        };
+        format!("stopped after {} messages{last}: {e}", self.read)
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,88 @@
+//! The node's writers (filaments, quality, markers, deviation map, diagnostics) and what the
+//! worker's events become on them and in the log.
+
+use super::{name, NodeSetup};
+use crate::msgs::diagnostic_msgs::DiagnosticArray;
+use crate::msgs::filament_qc::{FilamentArray, QualityReport};
+use crate::msgs::sensor_msgs::Image;
+use crate::msgs::visualization_msgs::MarkerArray;
+use crate::msgs::RosMessage;
+use crate::ros::error::RosError;
+use crate::ros::logger::Logger;
+use crate::ros::padded::Padded;
+use crate::ros::topics::{Qos, DEVIATION_MAP, DIAGNOSTICS, FILAMENTS, MARKERS, QUALITY};
+use crate::ros::worker::Event;
+use ros2_client::{MessageTypeName, Node, Publisher};
+use serde::Serialize;
+
+pub struct Publishers {
+    filaments: Publisher<Padded<FilamentArray>>,
+    quality: Publisher<Padded<QualityReport>>,
+    markers: Publisher<Padded<MarkerArray>>,
+    deviation_map: Publisher<Padded<Image>>,
+    diagnostics: Publisher<Padded<DiagnosticArray>>,
+    /// Resolved names, for the start-up log.
+    pub names: Vec<String>,
+}
+
+fn advertise<M: RosMessage + Serialize>(
+    node: &mut Node,
+    setup: &NodeSetup,
+    topic: &str,
+    qos: Qos,
+    names: &mut Vec<String>,
+) -> Result<Publisher<Padded<M>>, RosError> {
+    let resolved = setup.resolve(topic)?;
+    let profile = qos.profile();
+    let t = node
+        .create_topic(&name(&resolved)?, MessageTypeName::new(M::package(), M::type_name()), &profile)
+        .map_err(RosError::dds(&resolved))?;
+    let publisher = node.create_publisher(&t, Some(profile)).map_err(RosError::dds(&resolved))?;
+    names.push(resolved);
+    Ok(publisher)
+}
+
+impl Publishers {
+    pub fn create(node: &mut Node, setup: &NodeSetup) -> Result<Self, RosError> {
+        let mut names = Vec::new();
+        Ok(Self {
+            filaments: advertise(node, setup, FILAMENTS, Qos::Latched, &mut names)?,
+            quality: advertise(node, setup, QUALITY, Qos::Latched, &mut names)?,
+            markers: advertise(node, setup, MARKERS, Qos::Latched, &mut names)?,
+            deviation_map: advertise(node, setup, DEVIATION_MAP, Qos::Volatile { depth: 1 }, &mut names)?,
+            diagnostics: advertise(node, setup, DIAGNOSTICS, Qos::Volatile { depth: 10 }, &mut names)?,
+            names,
+        })
+    }
+
+    pub fn publish(&self, event: Event, log: &Logger) {
+        let report = |what: &str, r: Result<(), String>| {
+            if let Err(e) = r {
+                log.warn(&format!("cannot publish {what}: {e}"));
+            }
+        };
+        match event {
+            Event::Done { published, diagnostics, warnings } => {
+                let p = *published;
+                let n = p.filaments.filaments.len();
+                let stamp = p.filaments.header.stamp.to_ns();
+                report("filaments", self.filaments.publish(Padded::new(p.filaments)).map_err(|e| e.to_string()));
+                report("quality", self.quality.publish(Padded::new(p.quality)).map_err(|e| e.to_string()));
+                report("markers", self.markers.publish(Padded::new(p.markers)).map_err(|e| e.to_string()));
+                if let Some(img) = p.deviation_map {
+                    report("deviation map", self.deviation_map.publish(Padded::new(img)).map_err(|e| e.to_string()));
+                }
+                for w in &warnings {
+                    log.warn(&format!("scan {stamp}: {w}"));
+                }
+                let msg = diagnostics.status.first().map(|s| s.message.clone()).unwrap_or_default();
+                log.info(&format!("scan {stamp}: {n} filaments published ({msg})"));
+                report("diagnostics", self.diagnostics.publish(Padded::new(diagnostics)).map_err(|e| e.to_string()));
+            }
+            Event::Failed { stamp_ns, error, diagnostics } => {
+                log.error(&format!("scan {stamp_ns} not processed: {error}"));
+                report("diagnostics", self.diagnostics.publish(Padded::new(diagnostics)).map_err(|e| e.to_string()));
+            }
+        }
+    }
+}
