@@ -41,7 +41,7 @@ pub struct Config {
     /// Live node only.
     pub worker: WorkerConfig,
     pub plan: PlanConfig,
-    /// Live node only: flags of the per-layer quality report.
+    /// Tolerances of the per-layer quality report (pipeline, node and replay alike).
     pub quality: QualityConfig,
     /// Live node only.
     pub diagnostics: DiagnosticsConfig,
@@ -81,9 +81,9 @@ pub struct RegistrationConfig {
     pub bed_refine: bool,
     /// Floor points lie within this of the design's bed plane (as the given pose places them).
     pub bed_band: f64,
-    /// ... at least this far from the wall's footprint (material bulks at the base) ...
+    /// Floor points are at least this far from the wall's footprint (material bulks at the base).
     pub bed_margin: f64,
-    /// ... and at most this far.
+    /// Floor points are at most this far from the wall's footprint.
     pub bed_radius: f64,
     /// Fewer floor points than this: no refinement.
     pub bed_min_points: usize,
