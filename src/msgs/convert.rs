@@ -103,11 +103,4 @@ mod tests {
         assert_eq!(d, DecodedCloud { points: vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]], non_finite: 1 });
         assert!(encode_xyzi(&pts[..1], header).is_dense);
     }
-
-    #[test]
-    fn datatype_codes_agree_with_the_message() {
-        for code in 0..=9u8 {
-            assert_eq!(CloudField::datatype_size(code), PointField::datatype_size(code), "datatype {code}");
-        }
-    }
 }

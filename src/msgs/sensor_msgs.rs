@@ -1,6 +1,7 @@
 //! sensor_msgs: point clouds (the scans) and images (the deviation maps we publish).
 
 use super::std_msgs::Header;
+use crate::core::cloud::CloudField;
 use serde::{Deserialize, Serialize};
 
 /// `sensor_msgs/msg/PointField`: one channel of a point's binary layout.
@@ -12,15 +13,16 @@ pub struct PointField {
     pub count: u32,
 }
 
+/// The datatype codes are the core's ([`CloudField`]); the message only carries them.
 impl PointField {
-    pub const INT8: u8 = 1;
-    pub const UINT8: u8 = 2;
-    pub const INT16: u8 = 3;
-    pub const UINT16: u8 = 4;
-    pub const INT32: u8 = 5;
-    pub const UINT32: u8 = 6;
-    pub const FLOAT32: u8 = 7;
-    pub const FLOAT64: u8 = 8;
+    pub const INT8: u8 = CloudField::INT8;
+    pub const UINT8: u8 = CloudField::UINT8;
+    pub const INT16: u8 = CloudField::INT16;
+    pub const UINT16: u8 = CloudField::UINT16;
+    pub const INT32: u8 = CloudField::INT32;
+    pub const UINT32: u8 = CloudField::UINT32;
+    pub const FLOAT32: u8 = CloudField::FLOAT32;
+    pub const FLOAT64: u8 = CloudField::FLOAT64;
 
     pub fn new(name: impl Into<String>, offset: u32, datatype: u8, count: u32) -> Self {
         Self { name: name.into(), offset, datatype, count }
@@ -28,13 +30,7 @@ impl PointField {
 
     /// Bytes of one element of a datatype; `None` for values outside 1..=8.
     pub fn datatype_size(datatype: u8) -> Option<u32> {
-        match datatype {
-            Self::INT8 | Self::UINT8 => Some(1),
-            Self::INT16 | Self::UINT16 => Some(2),
-            Self::INT32 | Self::UINT32 | Self::FLOAT32 => Some(4),
-            Self::FLOAT64 => Some(8),
-            _ => None,
-        }
+        CloudField::datatype_size(datatype)
     }
 }
 
