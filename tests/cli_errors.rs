@@ -14,6 +14,10 @@ fn root() -> PathBuf {
 
 /// Runs `filament-qc replay` and returns (success, stdout, stderr).
 fn replay(recording: &Path, design: &Path, out: &Path) -> (bool, String, String) {
+    replay_with(recording, design, out, &[])
+}
+
+fn replay_with(recording: &Path, design: &Path, out: &Path, extra: &[&str]) -> (bool, String, String) {
     let output = Command::new(env!("CARGO_BIN_EXE_filament-qc"))
         .arg("replay")
         .arg(recording)
@@ -23,6 +27,7 @@ fn replay(recording: &Path, design: &Path, out: &Path) -> (bool, String, String)
         .arg(out)
         .arg("--params")
         .arg(root().join("launch-config/filament_qc.yaml"))
+        .args(extra)
         .env("RUST_LOG", "error")
         .output()
         .expect("run filament-qc");
@@ -91,4 +96,40 @@ fn failures_name_the_problem() {
     let no_path = demo_without(dir2.path(), true, false);
     let (ok, _, stderr) = replay(&no_path, &design, &dir2.path().join("out"));
     assert!(!ok && stderr.contains("/printing_path"), "{stderr}");
+}
+
+#[test]
+fn every_unusable_topic_is_named_with_its_cause_in_one_run() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (_, design) = demo();
+    let no_path = demo_without(dir.path(), true, false);
+    let out = dir.path().join("out");
+    // The path topic points at the scans (wrong type), the scan topic at nothing: both named.
+    let args = ["-p", "topics.path:=/scan", "-p", "topics.scan:=/nothing"];
+    let (ok, _, stderr) = replay_with(&no_path, &design, &out, &args);
+    assert!(!ok);
+    assert!(
+        stderr.contains(
+            "/scan carries 1 message(s) of type sensor_msgs/msg/PointCloud2, not nav_msgs/msg/Path (set topics.path"
+        ),
+        "{stderr}"
+    );
+    assert!(stderr.contains("no messages on /nothing (parameter topics.scan)"), "{stderr}");
+    assert!(
+        stderr.contains("topics present: /scan (sensor_msgs/msg/PointCloud2), /tf_static (tf2_msgs/msg/TFMessage)"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_cut_recording_says_that_it_is_truncated() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (rec, design) = demo();
+    let bytes = std::fs::read(rec).expect("demo");
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 9 / 10]).expect("write");
+    let (ok, _, stderr) = replay(&cut, &design, &dir.path().join("out"));
+    assert!(!ok);
+    assert!(stderr.contains("no messages on /scan (parameter topics.scan)"), "{stderr}");
+    assert!(stderr.contains("the recording is truncated"), "{stderr}");
 }

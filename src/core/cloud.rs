@@ -51,11 +51,15 @@ pub struct CloudLayout {
     pub row_step: u32,
 }
 
-/// The points of one cloud, scanner frame, metres. Non-finite points are dropped and counted.
+/// The points of one cloud, scanner frame, metres. Non-finite points and "no return" points
+/// are dropped and counted.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DecodedCloud {
     pub points: Vec<[f32; 3]>,
     pub non_finite: usize,
+    /// Points exactly at (0, 0, 0): lidar drivers write these for beams without a return (a
+    /// scanner cannot measure a point at its own origin, inside its minimum range).
+    pub no_return: usize,
 }
 
 /// Points per parallel block: large enough that rayon's overhead vanishes, small enough that
@@ -98,8 +102,9 @@ pub fn decode_xyz(data: &[u8], cloud: &CloudLayout) -> Result<DecodedCloud, Clou
             [read_as_f32(p, sx, be), read_as_f32(p, sy, be), read_as_f32(p, sz, be)]
         })
     };
+    let no_return = kept.iter().map(|b| b.2).sum();
     let total_kept = compact(&mut points, &kept);
-    Ok(DecodedCloud { points, non_finite: n - total_kept })
+    Ok(DecodedCloud { points, non_finite: n - total_kept - no_return, no_return })
 }
 
 /// Checks fields, steps and data length against each other, so decoding can index freely.
@@ -166,7 +171,7 @@ fn blocks<'a>(data: &'a [u8], l: &Layout) -> Vec<&'a [u8]> {
 
 /// Decodes each block into its share of `out`, finite points packed at the front of the share;
 /// returns (share length, points kept) per block.
-fn decode_blocks<F>(blocks: Vec<&[u8]>, out: &mut [[f32; 3]], point_step: usize, read: F) -> Vec<(usize, usize)>
+fn decode_blocks<F>(blocks: Vec<&[u8]>, out: &mut [[f32; 3]], point_step: usize, read: F) -> Vec<(usize, usize, usize)>
 where
     F: Fn(&[u8]) -> [f32; 3] + Sync,
 {
@@ -179,23 +184,25 @@ where
     }
     jobs.into_par_iter()
         .map(|(block, dst)| {
-            let mut kept = 0;
-            // Branch-free: always write, advance only past finite points (kept <= index).
+            let (mut kept, mut zeros) = (0, 0);
+            // Branch-free: always write, advance only past finite, returned points (kept <= index).
             for point in block.chunks_exact(point_step) {
                 let p = read(point);
                 dst[kept] = p;
-                kept += usize::from(p.iter().all(|c| c.is_finite()));
+                let zero = p == [0.0; 3];
+                kept += usize::from(p.iter().all(|c| c.is_finite()) && !zero);
+                zeros += usize::from(zero);
             }
-            (dst.len(), kept)
+            (dst.len(), kept, zeros)
         })
         .collect()
 }
 
 /// Moves each block's kept points down to follow the previous block's and truncates.
-fn compact(points: &mut Vec<[f32; 3]>, blocks: &[(usize, usize)]) -> usize {
+fn compact(points: &mut Vec<[f32; 3]>, blocks: &[(usize, usize, usize)]) -> usize {
     let mut write = 0;
     let mut block_start = 0;
-    for &(len, kept) in blocks {
+    for &(len, kept, _) in blocks {
         points.copy_within(block_start..block_start + kept, write);
         write += kept;
         block_start += len;

@@ -38,6 +38,8 @@ pub struct LocatedScan {
     /// Finite points in the scanner frame.
     pub points: Vec<[f32; 3]>,
     pub non_finite: usize,
+    /// (0, 0, 0) "no return" points dropped.
+    pub no_return: usize,
     pub scanner_to_design: Pose,
     /// Decoding time (diagnostics only).
     pub decode_time: Duration,
@@ -75,7 +77,13 @@ pub fn locate(
     let cloud = decode_xyz(scan.data, scan.layout)?;
     let decode_time = started.elapsed();
     let scanner_to_design = scanner_pose(tf, frames, scan.frame_id, at, topics)?;
-    Ok(LocatedScan { points: cloud.points, non_finite: cloud.non_finite, scanner_to_design, decode_time })
+    Ok(LocatedScan {
+        points: cloud.points,
+        non_finite: cloud.non_finite,
+        no_return: cloud.no_return,
+        scanner_to_design,
+        decode_time,
+    })
 }
 
 #[cfg(test)]

@@ -100,7 +100,7 @@ mod tests {
         assert_eq!(cloud.header, header);
         assert_eq!(cloud.fields[3], PointField::new("intensity", 12, PointField::FLOAT32, 1));
         let d = decode_cloud(&cloud).expect("decode");
-        assert_eq!(d, DecodedCloud { points: vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]], non_finite: 1 });
+        assert_eq!(d, DecodedCloud { points: vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]], non_finite: 1, no_return: 0 });
         assert!(encode_xyzi(&pts[..1], header).is_dense);
     }
 }

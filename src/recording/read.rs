@@ -76,8 +76,8 @@ fn summarize_streamed(bytes: &[u8], topics: &TopicsConfig) -> Result<RecordingSu
     while let Some(msg) = stream.next_message() {
         let topic = msg.channel.topic.as_str();
         let schema = msg.channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
-        *counts.entry((topic.to_string(), schema)).or_insert(0) += 1;
-        if topic == topics.scan {
+        *counts.entry((topic.to_string(), schema.clone())).or_insert(0) += 1;
+        if topic == topics.scan && schema_matches(&schema, POINT_CLOUD2) {
             summary.scan_count += 1;
         } else {
             summary.take_context(&msg, topics);
@@ -89,6 +89,22 @@ fn summarize_streamed(bytes: &[u8], topics: &TopicsConfig) -> Result<RecordingSu
 }
 
 impl RecordingSummary {
+    /// Why `topic` (the value of parameter `param`) gives nothing usable of type `type_name`:
+    /// no messages at all, or messages of another type. `None` when it does.
+    pub fn unusable_topic(&self, topic: &str, param: &str, type_name: &str) -> Option<String> {
+        let on_topic: Vec<&(String, String, u64)> = self.topics.iter().filter(|t| t.0 == topic).collect();
+        if on_topic.iter().any(|t| schema_matches(&t.1, type_name)) {
+            return None;
+        }
+        match on_topic.first() {
+            None => Some(format!("no messages on {topic} (parameter {param})")),
+            Some((_, schema, n)) => Some(format!(
+                "{topic} carries {n} message(s) of type {schema}, not {type_name} (set {param} to the topic of the {})",
+                type_name.rsplit('/').next().unwrap_or(type_name)
+            )),
+        }
+    }
+
     /// Keeps a transform or path message (skipping and counting a bad one); other topics are
     /// left alone.
     fn take_context(&mut self, msg: &Message<'_>, topics: &TopicsConfig) {
@@ -123,8 +139,8 @@ fn summarize_indexed(bytes: &[u8], topics: &TopicsConfig) -> Option<RecordingSum
     for (id, n) in &stats.channel_message_counts {
         let channel = index.channels.get(id)?;
         let schema = channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
-        *counts.entry((channel.topic.clone(), schema)).or_insert(0) += n;
-        if channel.topic == topics.scan {
+        *counts.entry((channel.topic.clone(), schema.clone())).or_insert(0) += n;
+        if channel.topic == topics.scan && schema_matches(&schema, POINT_CLOUD2) {
             summary.scan_count += *n as usize;
         }
     }
@@ -183,11 +199,16 @@ impl Iterator for Scans<'_> {
     }
 }
 
+/// A channel schema name is the type: `pkg/msg/Type`, or the older `pkg/Type`.
+fn schema_matches(actual: &str, type_name: &str) -> bool {
+    actual == type_name || actual == type_name.replacen("/msg/", "/", 1)
+}
+
 /// Decodes a message after checking its channel is what the topic should carry.
 fn typed<'m, T: Deserialize<'m>>(msg: &'m Message<'_>, schema_name: &str) -> Result<T, String> {
     let channel = &msg.channel;
     let actual = channel.schema.as_ref().map(|s| s.name.as_str()).unwrap_or("<none>");
-    if actual != schema_name && actual != schema_name.replacen("/msg/", "/", 1) {
+    if !schema_matches(actual, schema_name) {
         return Err(format!("channel schema is {actual:?}, expected {schema_name:?}"));
     }
     if channel.message_encoding != MESSAGE_ENCODING {

@@ -9,6 +9,7 @@ use crate::core::tf::TfBuffer;
 use crate::document::{FilamentsDocument, ScanFilaments};
 use crate::files;
 use crate::msgs::convert;
+use crate::msgs::schemas::{PATH, POINT_CLOUD2};
 use crate::recording::{self, RecordingError, RecordingSummary, SkippedMessage};
 use crate::replay::ReplayError;
 use std::path::PathBuf;
@@ -62,11 +63,30 @@ fn tf_buffer(summary: &RecordingSummary) -> TfBuffer {
     tf
 }
 
-fn missing_topic(topic: &str, summary: &RecordingSummary) -> RecordingError {
-    RecordingError::MissingTopic {
-        topic: topic.to_string(),
-        present: summary.topics.iter().map(|t| t.0.clone()).collect::<Vec<_>>().join(", "),
+/// The path and the scan topic must both be there with their types; every problem is named.
+fn check_topics(summary: &RecordingSummary, config: &Config) -> Result<(), RecordingError> {
+    let t = &config.topics;
+    let problems: Vec<String> = [
+        summary.unusable_topic(&t.path, "topics.path", PATH),
+        summary.path.is_none().then(|| format!("no readable printing path on {} (parameter topics.path)", t.path)),
+        summary.unusable_topic(&t.scan, "topics.scan", POINT_CLOUD2),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    // A path topic of the wrong type explains the missing path; say it once.
+    let mut problems = problems;
+    if problems.len() > 1 && problems[0].contains(&t.path) && problems[1].starts_with("no readable printing path") {
+        problems.remove(1);
     }
+    if problems.is_empty() {
+        return Ok(());
+    }
+    Err(RecordingError::MissingTopics {
+        problems,
+        present: summary.topics.iter().map(|t| format!("{} ({})", t.0, t.1)).collect::<Vec<_>>().join(", "),
+        truncated: summary.truncated.clone(),
+    })
 }
 
 /// [`run_with`] without looking at the results.
@@ -93,11 +113,13 @@ pub fn run_with(
         (t_summary - t_read).as_secs_f64() * 1e3,
         t_summary.elapsed().as_secs_f64() * 1e3
     );
-    let path = summary.path.as_ref().ok_or_else(|| missing_topic(&config.topics.path, &summary))?;
+    check_topics(&summary, config)?;
+    let path = summary.path.as_ref().ok_or_else(|| RecordingError::MissingTopics {
+        problems: vec![format!("no readable printing path on {}", config.topics.path)],
+        present: String::new(),
+        truncated: summary.truncated.clone(),
+    })?;
     let plan = convert::print_plan(path, config.plan.layer_z_tolerance)?;
-    if summary.scan_count == 0 {
-        return Err(missing_topic(&config.topics.scan, &summary).into());
-    }
     std::fs::create_dir_all(&options.out)
         .map_err(|source| ReplayError::Write { path: options.out.display().to_string(), source })?;
     tracing::info!(
@@ -135,6 +157,14 @@ pub fn run_with(
         let layout = scan.cloud.layout();
         let raw = RawScan { data: &scan.cloud.data, layout: &layout, frame_id: &scan.cloud.header.frame_id, stamp_ns };
         let outcome = scan::locate(raw, &tf, &config.frames, Some(stamp_ns), &tf_topics).and_then(|located| {
+            if located.no_return + located.non_finite > 0 {
+                tracing::info!(
+                    "scan {index} (stamp {stamp_ns}): dropped {} non-finite and {} (0, 0, 0) no-return point(s), kept {}",
+                    located.non_finite,
+                    located.no_return,
+                    located.points.len()
+                );
+            }
             let input = ScanInput { points: &located.points, scanner_to_design: located.scanner_to_design };
             let result = process_scan(input, &design, &plan, config)?;
             Ok((located.decode_time, result))

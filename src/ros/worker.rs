@@ -128,6 +128,8 @@ pub fn run(
 struct Processed {
     outcome: ScanOutcome,
     decode: Duration,
+    /// Points dropped while decoding: non-finite, and (0, 0, 0) "no return".
+    dropped: (usize, usize),
 }
 
 fn handle(job: Job, queue: &LatestQueue<Job>, shared: &Shared, processor: &dyn Processor, s: &WorkerSettings) -> Event {
@@ -138,7 +140,7 @@ fn handle(job: Job, queue: &LatestQueue<Job>, shared: &Shared, processor: &dyn P
     let mut counters = lock(&shared.counters);
     counters.queue_drops = queue.dropped();
     match outcome {
-        Ok(Processed { outcome, decode }) => {
+        Ok(Processed { outcome, decode, dropped }) => {
             counters.scans_processed += 1;
             let counters = counters.clone();
             let quality = outputs::quality_report(&outcome, &s.config.quality, &header);
@@ -151,7 +153,7 @@ fn handle(job: Job, queue: &LatestQueue<Job>, shared: &Shared, processor: &dyn P
             };
             let mut timings = vec![("decode", decode)];
             timings.extend(outcome.timings.iter().copied());
-            let status = Status::Done { outcome: &outcome, timings: &timings, total };
+            let status = Status::Done { outcome: &outcome, timings: &timings, total, dropped };
             let diagnostics = diagnostics(&header, s, &counters, status);
             let published = Box::new(Published { filaments, quality, markers, deviation_map });
             Event::Done { published, diagnostics, warnings: outcome.warnings }
@@ -180,12 +182,12 @@ fn process(job: &Job, shared: &Shared, processor: &dyn Processor, s: &WorkerSett
     };
     let plan = lock(&shared.plan).clone().ok_or_else(|| ScanError::NoPlan { topic: s.path_topic.clone() })?;
     let outcome = processor.process(&located.points, &located.scanner_to_design, &plan)?;
-    Ok(Processed { outcome, decode: located.decode_time })
+    Ok(Processed { outcome, decode: located.decode_time, dropped: (located.non_finite, located.no_return) })
 }
 
 /// What a diagnostics status reports on.
 enum Status<'a> {
-    Done { outcome: &'a ScanOutcome, timings: &'a [(&'static str, Duration)], total: Duration },
+    Done { outcome: &'a ScanOutcome, timings: &'a [(&'static str, Duration)], total: Duration, dropped: (usize, usize) },
     Failed(&'a ScanError),
 }
 
@@ -201,8 +203,10 @@ fn diagnostics(header: &Header, s: &WorkerSettings, c: &Counters, status: Status
     let limit = s.config.diagnostics.max_processing_time;
     let (level, message) = match status {
         Status::Failed(error) => (DiagnosticStatus::ERROR, format!("scan not processed: {error}")),
-        Status::Done { outcome, timings, total } => {
+        Status::Done { outcome, timings, total, dropped } => {
             values.push(KeyValue::new("points_kept", outcome.points_kept));
+            values.push(KeyValue::new("points_non_finite", dropped.0));
+            values.push(KeyValue::new("points_no_return", dropped.1));
             values.push(KeyValue::new("filaments", outcome.filaments.len()));
             values.push(KeyValue::new("interlayer_lines", outcome.lines.len()));
             for (stage, d) in timings {

@@ -117,7 +117,9 @@ fn naive_decode(cloud: &TestCloud) -> DecodedCloud {
                 };
                 p[k] = v as f32;
             }
-            if p.iter().all(|v| v.is_finite()) {
+            if p == [0.0; 3] {
+                out.no_return += 1;
+            } else if p.iter().all(|v| v.is_finite()) {
                 out.points.push(p);
             } else {
                 out.non_finite += 1;
@@ -147,7 +149,7 @@ fn common_layout_decodes() {
     let pts = sample_points(10, 1);
     let cloud = build(&pts, &xyz_f32([0, 4, 8]), 12, 10, 0, false);
     let d = decode_xyz(&cloud).expect("decode");
-    assert_eq!(d, DecodedCloud { points: as_f32(&pts), non_finite: 0 });
+    assert_eq!(d, DecodedCloud { points: as_f32(&pts), non_finite: 0, no_return: 0 });
 }
 
 #[test]
@@ -357,8 +359,18 @@ proptest! {
             .collect();
         let cloud = TestCloud { height, width, fields, is_bigendian: big, point_step, row_step, data };
         if let Ok(d) = decode_xyz(&cloud) {
-            prop_assert_eq!(d.points.len() + d.non_finite, (width * height) as usize);
+            prop_assert_eq!(d.points.len() + d.non_finite + d.no_return, (width * height) as usize);
             prop_assert_eq!(d, naive_decode(&cloud));
         }
     }
+}
+
+#[test]
+fn no_return_points_at_the_origin_are_dropped_and_counted() {
+    // As real lidar drivers write them: three of four beams without a return.
+    let pts = [[0.0, 0.0, 0.0], [1.0, 2.0, 3.0], [0.0, 0.0, 0.0], [-0.0, 0.0, 0.0], [0.0, 0.0, 0.5]];
+    let cloud = build(&pts, &xyz_f32([0, 4, 8]), 12, 5, 0, false);
+    let d = decode_xyz(&cloud).expect("decode");
+    assert_eq!(d, DecodedCloud { points: vec![[1.0, 2.0, 3.0], [0.0, 0.0, 0.5]], non_finite: 0, no_return: 3 });
+    assert_eq!(d, naive_decode(&cloud));
 }

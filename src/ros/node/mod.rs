@@ -1,6 +1,6 @@
 //! The DDS side of the node: set-up (participant, node, parameters), then a short loop that
 //! only moves messages: scans into the worker's queue, paths and transforms into shared state.
-//! The worker thread processes scans and publishes through [`publishers::Publishers`].
+//! The worker thread processes scans and publishes through the node's writers (`publishers.rs`).
 
 mod publishers;
 mod subscriptions;
