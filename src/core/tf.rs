@@ -1,7 +1,10 @@
-//! A transform buffer for /tf_static and /tf: a short stamped history of each child frame, and
+//! A transform buffer for /tf_static and /tf: a stamped history of each child frame, and
 //! lookups across chains of frames (the scanner may hang below a tripod or a robot base), at a
-//! scan's stamp or at the latest. Transforms come in as plain (parent, child, stamp, pose); the
-//! message shells convert `tf2_msgs/TFMessage` into them.
+//! scan's stamp or at the latest. Dynamic (/tf) transforms are interpolated between the two
+//! samples around the stamp and expire after a cache window, as tf2's buffer does; static ones
+//! hold until replaced (a tripod moved and its /tf_static republished: each scan uses the one
+//! valid at its stamp). Transforms come in as plain (parent, child, stamp, pose); the message
+//! shells convert `tf2_msgs/TFMessage` into them.
 
 use crate::core::geometry::Pose;
 use std::collections::{HashMap, VecDeque};
@@ -26,22 +29,54 @@ pub struct TfBuffer {
     /// child -> history sorted by stamp; /tf entries shadow /tf_static ones.
     dynamic: HashMap<String, VecDeque<(i64, String, Pose)>>,
     fixed: HashMap<String, VecDeque<(i64, String, Pose)>>,
+    /// Dynamic samples older than this before a child's newest are dropped; `None` keeps all
+    /// (a replay knows every transform of its recording up front).
+    cache_ns: Option<i64>,
 }
 
 fn strip(frame: &str) -> &str {
     frame.strip_prefix('/').unwrap_or(frame)
 }
 
-/// The entry valid at `at`: the latest stamped at or before it, else (nothing that old) the
-/// latest of all; `None` means the latest.
-fn at_time(history: &VecDeque<(i64, String, Pose)>, at: Option<i64>) -> Option<&(i64, String, Pose)> {
-    match at {
+/// The static entry valid at `at`: the latest stamped at or before it, else (nothing that old)
+/// the latest of all; `None` means the latest.
+fn static_at(history: &VecDeque<(i64, String, Pose)>, at: Option<i64>) -> Option<(&str, Pose)> {
+    let entry = match at {
         Some(t) => history.iter().rev().find(|(s, _, _)| *s <= t).or_else(|| history.back()),
         None => history.back(),
+    }?;
+    Some((entry.1.as_str(), entry.2))
+}
+
+/// The dynamic transform at `at`: interpolated between the samples around it (translation
+/// linearly, rotation by slerp) when both have the same parent; the nearest sample outside the
+/// sampled span; the latest when `None`.
+fn dynamic_at(history: &VecDeque<(i64, String, Pose)>, at: Option<i64>) -> Option<(&str, Pose)> {
+    let last = history.back()?;
+    let Some(t) = at else { return Some((last.1.as_str(), last.2)) };
+    let after = history.partition_point(|(s, _, _)| *s < t);
+    let (a, b) = match (after.checked_sub(1).and_then(|i| history.get(i)), history.get(after)) {
+        (Some(a), Some(b)) => (a, b),
+        (Some(only), None) | (None, Some(only)) => return Some((only.1.as_str(), only.2)),
+        (None, None) => return None,
+    };
+    if b.0 == t || a.1 != b.1 {
+        return Some((b.1.as_str(), b.2));
     }
+    let f = (t - a.0) as f64 / (b.0 - a.0) as f64;
+    let translation = a.2.translation.vector.lerp(&b.2.translation.vector, f);
+    let rotation = a.2.rotation.slerp(&b.2.rotation, f);
+    let pose = Pose::from_parts(nalgebra::Translation3::from(translation), rotation);
+    Some((a.1.as_str(), pose))
 }
 
 impl TfBuffer {
+    /// A buffer whose dynamic transforms expire `cache` after each child's newest (tf2's
+    /// default is 10 s): what a live node keeps.
+    pub fn with_cache(cache: std::time::Duration) -> Self {
+        Self { cache_ns: Some(i64::try_from(cache.as_nanos()).unwrap_or(i64::MAX)), ..Self::default() }
+    }
+
     /// Stores one transform (`is_static` for /tf_static). Frames with a leading `/` are the
     /// same frames without it; self-loops and unnamed frames are ignored.
     pub fn insert(&mut self, t: StampedTransform, is_static: bool) {
@@ -57,12 +92,16 @@ impl TfBuffer {
         if history.len() > HISTORY {
             history.pop_front();
         }
+        if let (false, Some(cache), Some(&(newest, _, _))) = (is_static, self.cache_ns, history.back()) {
+            while history.front().is_some_and(|(s, _, _)| *s < newest.saturating_sub(cache)) {
+                history.pop_front();
+            }
+        }
     }
 
     fn parent(&self, child: &str, at: Option<i64>) -> Option<(&str, Pose)> {
-        let entry = self.dynamic.get(child).and_then(|h| at_time(h, at));
-        let entry = entry.or_else(|| self.fixed.get(child).and_then(|h| at_time(h, at)))?;
-        Some((entry.1.as_str(), entry.2))
+        let dynamic = self.dynamic.get(child).and_then(|h| dynamic_at(h, at));
+        dynamic.or_else(|| self.fixed.get(child).and_then(|h| static_at(h, at)))
     }
 
     /// Frames from `frame` up to its root with the transform from `frame` to each.
@@ -163,6 +202,26 @@ mod tests {
         // A dynamic transform shadows the static one.
         tf.insert(t("wall", "scanner", 12, &at(7.0)), false);
         assert_eq!(y(&tf, Some(15)), 7.0);
+    }
+
+    #[test]
+    fn dynamic_transforms_interpolate_and_expire() {
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        let a = pose_from_tf([0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]);
+        let b = pose_from_tf([2.0, 0.0, 0.0], [0.0, 0.0, s, s]);
+        let mut tf = TfBuffer::with_cache(std::time::Duration::from_nanos(1_000));
+        tf.insert(t("wall", "scanner", 100, &a), false);
+        tf.insert(t("wall", "scanner", 200, &b), false);
+        let mid = tf.lookup("wall", "scanner", Some(150)).expect("between samples");
+        assert!((mid.translation.vector.x - 1.0).abs() < 1e-12);
+        // Half of a 90 degree turn about z.
+        assert!((mid.rotation.angle() - std::f64::consts::FRAC_PI_4).abs() < 1e-12);
+        // Outside the sampled span: the nearest sample.
+        assert_eq!(tf.lookup("wall", "scanner", Some(50)).expect("before").translation.vector.x, 0.0);
+        assert_eq!(tf.lookup("wall", "scanner", Some(500)).expect("after").translation.vector.x, 2.0);
+        // A sample 1.5 us newer pushes both older ones out of the 1 us cache.
+        tf.insert(t("wall", "scanner", 1_700, &a), false);
+        assert_eq!(tf.dynamic["scanner"].len(), 1);
     }
 
     #[test]

@@ -20,8 +20,10 @@ use std::fmt;
 /// What a recording holds besides the scans themselves.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RecordingSummary {
-    /// Every transform on the tf_static and tf topics, in file order.
+    /// Every transform on the tf_static topic, in file order.
     pub transforms: Vec<TransformStamped>,
+    /// Every transform on the (dynamic) tf topic, in file order.
+    pub dynamic_transforms: Vec<TransformStamped>,
     /// The last path on the path topic that decoded.
     pub path: Option<Path>,
     /// Messages on the scan topic; [`scans`] decodes them and skips (and counts) bad ones.
@@ -109,8 +111,10 @@ impl RecordingSummary {
     /// left alone.
     fn take_context(&mut self, msg: &Message<'_>, topics: &TopicsConfig) {
         let topic = msg.channel.topic.as_str();
-        let result = if topic == topics.tf_static || topic == topics.tf {
+        let result = if topic == topics.tf_static {
             typed::<TFMessage>(msg, TF_MESSAGE).map(|tf| self.transforms.extend(tf.transforms))
+        } else if topic == topics.tf {
+            typed::<TFMessage>(msg, TF_MESSAGE).map(|tf| self.dynamic_transforms.extend(tf.transforms))
         } else if topic == topics.path {
             typed::<Path>(msg, PATH).map(|path| self.path = Some(path))
         } else {

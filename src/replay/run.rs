@@ -55,11 +55,14 @@ pub struct ReplayReport {
     pub written: Vec<PathBuf>,
 }
 
-/// Every transform of the recording, each at its stamp (scans look them up at theirs).
+/// Every transform of the recording, each at its stamp (scans look them up at theirs, as the
+/// node does): no cache window, since the whole recording is known up front.
 fn tf_buffer(summary: &RecordingSummary) -> TfBuffer {
     let mut tf = TfBuffer::default();
-    let msg = crate::msgs::tf2_msgs::TFMessage { transforms: summary.transforms.clone() };
-    convert::insert_tf(&mut tf, &msg, true);
+    for (transforms, is_static) in [(&summary.transforms, true), (&summary.dynamic_transforms, false)] {
+        let msg = crate::msgs::tf2_msgs::TFMessage { transforms: transforms.clone() };
+        convert::insert_tf(&mut tf, &msg, is_static);
+    }
     tf
 }
 

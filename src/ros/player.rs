@@ -58,6 +58,10 @@ pub fn play(bytes: &[u8], options: &PlayOptions) -> Result<PlayReport, RosError>
     let tf_pub = node
         .create_publisher::<TFMessage>(&tf_topic, Some(tf_qos.profile()))
         .map_err(RosError::dds(&topics.tf_static))?;
+    let dynamic_tf_topic = topic(&mut node, &topics.tf, (TFMessage::package(), TFMessage::type_name()), Qos::Tf)?;
+    let dynamic_tf_pub = node
+        .create_publisher::<TFMessage>(&dynamic_tf_topic, Some(Qos::Tf.profile()))
+        .map_err(RosError::dds(&topics.tf))?;
     let path_pub =
         node.create_publisher::<Path>(&path_topic, Some(latched.profile())).map_err(RosError::dds(&topics.path))?;
     let scan_pub = node
@@ -67,11 +71,17 @@ pub fn play(bytes: &[u8], options: &PlayOptions) -> Result<PlayReport, RosError>
     let mut report = PlayReport { skipped: summary.skipped.clone(), ..PlayReport::default() };
     std::thread::sleep(options.wait);
     if !summary.transforms.is_empty() {
-        report.transforms = summary.transforms.len();
         tf_pub
             .publish(TFMessage { transforms: summary.transforms.clone() })
             .map_err(RosError::dds(&topics.tf_static))?;
     }
+    if !summary.dynamic_transforms.is_empty() {
+        // Ahead of the scans, each with its own stamp: the node interpolates at the scans'.
+        dynamic_tf_pub
+            .publish(TFMessage { transforms: summary.dynamic_transforms.clone() })
+            .map_err(RosError::dds(&topics.tf))?;
+    }
+    report.transforms = summary.transforms.len() + summary.dynamic_transforms.len();
     if let Some(path) = &summary.path {
         report.path_poses = path.poses.len();
         path_pub.publish(path.clone()).map_err(RosError::dds(&topics.path))?;

@@ -70,12 +70,24 @@ pub struct Counters {
     pub transforms_received: u64,
 }
 
+/// How long dynamic (/tf) transforms are kept after each frame's newest: tf2's default.
+pub const TF_CACHE: Duration = Duration::from_secs(10);
+
 /// State shared by the executor tasks (writers) and the worker (reader).
-#[derive(Default)]
 pub struct Shared {
     pub tf: Mutex<TfBuffer>,
     pub plan: Mutex<Option<PrintPlan>>,
     pub counters: Mutex<Counters>,
+}
+
+impl Default for Shared {
+    fn default() -> Self {
+        Self {
+            tf: Mutex::new(TfBuffer::with_cache(TF_CACHE)),
+            plan: Mutex::new(None),
+            counters: Mutex::new(Counters::default()),
+        }
+    }
 }
 
 /// Locks a mutex whose data stays consistent across panics (plain values, replaced whole).
@@ -178,7 +190,8 @@ fn process(job: &Job, shared: &Shared, processor: &dyn Processor, s: &WorkerSett
     };
     let located = {
         let tf = lock(&shared.tf);
-        scan::locate(raw, &tf, &s.config.frames, None, &s.tf_topics)?
+        // At the scan's stamp, as the replay does and tf2's message filters do.
+        scan::locate(raw, &tf, &s.config.frames, Some(raw.stamp_ns), &s.tf_topics)?
     };
     let plan = lock(&shared.plan).clone().ok_or_else(|| ScanError::NoPlan { topic: s.path_topic.clone() })?;
     let outcome = processor.process(&located.points, &located.scanner_to_design, &plan)?;

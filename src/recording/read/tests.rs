@@ -75,7 +75,8 @@ fn written_recording_reads_back() {
     let (bytes, clouds) = recording(3, 50, 1 << 20);
     let s = summarize(&bytes, &TopicsConfig::default()).expect("summary");
     assert_eq!(s.scan_count, 3);
-    assert_eq!(s.transforms.len(), 4);
+    // /tf_static and /tf are kept apart: the static scanner pose, the dynamic odom -> base.
+    assert_eq!((s.transforms.len(), s.dynamic_transforms.len()), (1, 3));
     assert_eq!(s.transforms[0].child_frame_id, "scanner");
     assert_eq!(s.path, Some(path()));
     assert!(s.skipped.is_empty() && s.truncated.is_none(), "{s:?}");
@@ -126,17 +127,18 @@ fn find_transform(transforms: &[TransformStamped], target: &str, source: &str) -
 fn transforms_are_found_directly_and_inverted() {
     let (bytes, _) = recording(2, 5, 1 << 20);
     let s = summarize(&bytes, &TopicsConfig::default()).expect("summary");
-    let pose = find_transform(&s.transforms, "wall", "scanner").expect("direct");
+    let all: Vec<TransformStamped> = s.transforms.iter().chain(&s.dynamic_transforms).cloned().collect();
+    let pose = find_transform(&all, "wall", "scanner").expect("direct");
     let p = pose * Point3::new(1.0, 0.0, 0.0);
     assert!((p - Point3::new(1.0, -2.0, 0.5)).norm() < 1e-12, "{p}");
-    let inverse = find_transform(&s.transforms, "/scanner", "wall").expect("inverse");
+    let inverse = find_transform(&all, "/scanner", "wall").expect("inverse");
     assert!(((inverse * p) - Point3::new(1.0, 0.0, 0.0)).norm() < 1e-12);
     // The latest of several wins.
-    let odom = find_transform(&s.transforms, "odom", "base").expect("tf");
+    let odom = find_transform(&all, "odom", "base").expect("tf");
     assert_eq!(odom.translation.vector.x, 1.0);
-    assert!(find_transform(&s.transforms, "wall", "base").is_none());
+    assert!(find_transform(&all, "wall", "base").is_none());
     let mut pairs: Vec<_> =
-        s.transforms.iter().map(|t| (t.header.frame_id.as_str(), t.child_frame_id.as_str())).collect();
+        all.iter().map(|t| (t.header.frame_id.as_str(), t.child_frame_id.as_str())).collect();
     pairs.sort();
     pairs.dedup();
     assert_eq!(pairs, [("odom", "base"), ("wall", "scanner")]);

@@ -116,3 +116,27 @@ fn a_full_queue_keeps_the_latest_scan() {
     assert_eq!(published.filaments.header.stamp.sec, 3);
     assert!(diagnostics.status[0].values.iter().any(|kv| kv.key == "queue_drops" && kv.value == "2"));
 }
+
+#[test]
+fn each_scan_uses_the_dynamic_transform_at_its_own_stamp() {
+    let shared = Shared::default();
+    *lock(&shared.plan) = Some(PrintPlan { layer_tops: vec![0.05, 0.10] });
+    // The scanner moves 10 mm towards the wall between t = 1 s and t = 3 s (on /tf).
+    let at = |sec: i32, y: f64| TransformStamped {
+        header: Header::new(Time { sec, nanosec: 5 }, "wall"),
+        child_frame_id: "scanner".into(),
+        transform: Transform::from_pose(&pose_from_tf([0.0, y, 0.0], [0.0, 0.0, 0.0, 1.0])),
+    };
+    let msg = TFMessage { transforms: vec![at(1, 1.0), at(3, 1.010)] };
+    crate::msgs::convert::insert_tf(&mut lock(&shared.tf), &msg, false);
+    let points = [[0.5, -1.004, 0.02, 0.0]];
+    let deviation = |stamp: i32| {
+        let events = run_jobs(&shared, &settings(), vec![job(stamp, &points)], 1);
+        let Event::Done { published, .. } = &events[0] else { panic!("{events:?}") };
+        published.filaments.filaments[0].deviation_mean
+    };
+    // Deviation is -y in the design frame: 0.004 at t = 1 s, 0.004 - 0.010 at 3 s, halfway at 2 s.
+    assert!((deviation(1) - 0.004).abs() < 1e-6);
+    assert!((deviation(3) + 0.006).abs() < 1e-6);
+    assert!((deviation(2) + 0.001).abs() < 1e-6);
+}
