@@ -113,3 +113,8 @@ filament_qc:
     diagnostics:
       # Receive-to-publish time (s) above which /diagnostics warns.
       max_processing_time: 1.0
+    waiting:
+      # A scan that arrives before its transform or the printing path is held this many
+      # seconds (0: fail at once), at most max_scans at a time; then it fails naming what is missing.
+      timeout: 30.0
+      max_scans: 2

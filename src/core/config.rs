@@ -45,6 +45,8 @@ pub struct Config {
     pub quality: QualityConfig,
     /// Live node only.
     pub diagnostics: DiagnosticsConfig,
+    /// Live node only: scans that arrive before their transform or the printing path.
+    pub waiting: WaitingConfig,
 }
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -225,6 +227,7 @@ impl Default for Config {
             plan: PlanConfig::default(),
             quality: QualityConfig::default(),
             diagnostics: DiagnosticsConfig::default(),
+            waiting: WaitingConfig::default(),
         }
     }
 }
@@ -356,6 +359,26 @@ impl Default for DdsConfig {
     }
 }
 
+/// A scan whose transform or printing path has not arrived yet is held, not failed: scanner
+/// drivers often start before the tf publisher or the path planner (tf2's message filter does
+/// the same).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WaitingConfig {
+    /// Seconds a scan is held; then it fails, naming what is missing. 0 = fail at once.
+    pub timeout: f64,
+    /// Scans held at once (each is a whole cloud in memory); beyond it the oldest fails.
+    pub max_scans: u32,
+}
+
+impl Default for WaitingConfig {
+    fn default() -> Self {
+        // Start-up order in a cell settles within seconds; TLS scans are minutes apart, so 30 s
+        // loses no scan to a slow start, and two held scans bound the memory held.
+        Self { timeout: 30.0, max_scans: 2 }
+    }
+}
+
 impl Default for WorkerConfig {
     fn default() -> Self {
         Self { queue_length: 1, publish_deviation_map: true }
@@ -407,6 +430,9 @@ impl Config {
         )?;
         check(c.qos.scan.depth >= 1, "qos.scan.depth", c.qos.scan.depth, "must be >= 1")?;
         check(c.worker.queue_length >= 1, "worker.queue_length", c.worker.queue_length, "must be >= 1")?;
+        let t = c.waiting.timeout;
+        check(t >= 0.0 && t.is_finite(), "waiting.timeout", t, "must be >= 0 seconds")?;
+        check(c.waiting.max_scans >= 1, "waiting.max_scans", c.waiting.max_scans, "must be >= 1")?;
         for (name, v) in [
             ("plan.layer_z_tolerance", c.plan.layer_z_tolerance),
             ("quality.thickness_tolerance", c.quality.thickness_tolerance),

@@ -21,6 +21,12 @@ pub enum ScanError {
     NoPlan { topic: String },
     #[error(transparent)]
     Pipeline(#[from] PipelineError),
+    /// Held for its transform or path until `waiting.timeout` ran out.
+    #[error("{cause} (held {waited_s:.1} s, waiting.timeout = {timeout_s} s)")]
+    TimedOut { cause: Box<ScanError>, waited_s: f64, timeout_s: f64 },
+    /// Held, then pushed out by newer held scans.
+    #[error("{cause} (held, then displaced by newer scans: waiting.max_scans = {max_scans})")]
+    Displaced { cause: Box<ScanError>, max_scans: usize },
 }
 
 /// A scan as it arrived: its bytes, their layout, its frame and stamp.

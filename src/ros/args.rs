@@ -102,6 +102,23 @@ impl RosArgs {
     }
 }
 
+/// The `--log-level` of a command line's `--ros-args` section(s), if any (the last one wins),
+/// read before logging starts; the full parse is [`split_ros_args`]'s.
+pub fn log_level(args: &[String]) -> Option<String> {
+    let mut in_ros = false;
+    let mut level = None;
+    let mut it = args.iter();
+    while let Some(arg) = it.next() {
+        match arg.as_str() {
+            "--ros-args" => in_ros = true,
+            "--" => in_ros = false,
+            "--log-level" if in_ros => level = it.next().cloned(),
+            _ => {}
+        }
+    }
+    level
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -16,6 +16,7 @@ use crate::msgs::filament_qc::{FilamentArray, QualityReport};
 use crate::msgs::sensor_msgs::{Image, PointCloud2};
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::MarkerArray;
+use std::collections::VecDeque;
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
@@ -66,6 +67,8 @@ pub struct Counters {
     pub scans_processed: u64,
     pub scans_failed: u64,
     pub queue_drops: u64,
+    /// Scans held now, waiting for their transform or the printing path.
+    pub scans_waiting: u64,
     pub paths_received: u64,
     pub transforms_received: u64,
 }
@@ -122,7 +125,9 @@ pub struct WorkerSettings {
     pub hardware_id: String,
 }
 
-/// Runs until the queue is closed and drained.
+/// Runs until the queue is closed and drained. A scan whose transform or printing path is not
+/// there yet is held (`waiting.*`) and processed as soon as both are; held scans are retried
+/// every time the queue is polled, oldest first.
 pub fn run(
     queue: &LatestQueue<Job>,
     shared: &Shared,
@@ -130,10 +135,75 @@ pub fn run(
     settings: &WorkerSettings,
     sink: &mut dyn FnMut(Event),
 ) {
-    while !(queue.is_closed() && queue.is_empty()) {
+    let timeout = Duration::from_secs_f64(settings.config.waiting.timeout);
+    let max_held = settings.config.waiting.max_scans as usize;
+    let mut held: VecDeque<Job> = VecDeque::new();
+    loop {
+        let closed = queue.is_closed() && queue.is_empty();
+        if closed && held.is_empty() {
+            break;
+        }
+        for job in std::mem::take(&mut held) {
+            match ready(&job, shared, settings) {
+                Err(_) if !closed && job.received.elapsed() < timeout => held.push_back(job),
+                Err(cause) => {
+                    let waited_s = job.received.elapsed().as_secs_f64();
+                    let error =
+                        ScanError::TimedOut { cause: Box::new(cause), waited_s, timeout_s: timeout.as_secs_f64() };
+                    sink(fail(&job, error, queue, shared, settings));
+                }
+                Ok(()) => sink(handle(job, queue, shared, processor, settings)),
+            }
+        }
+        lock(&shared.counters).scans_waiting = held.len() as u64;
         let Some(job) = queue.pop_timeout(Duration::from_millis(200)) else { continue };
-        sink(handle(job, queue, shared, processor, settings));
+        if timeout.is_zero() || ready(&job, shared, settings).is_ok() {
+            sink(handle(job, queue, shared, processor, settings));
+            continue;
+        }
+        held.push_back(job);
+        if held.len() > max_held {
+            if let Some(oldest) = held.pop_front() {
+                let event = match ready(&oldest, shared, settings) {
+                    Ok(()) => handle(oldest, queue, shared, processor, settings),
+                    Err(cause) => {
+                        let error = ScanError::Displaced { cause: Box::new(cause), max_scans: max_held };
+                        fail(&oldest, error, queue, shared, settings)
+                    }
+                };
+                sink(event);
+            }
+        }
+        lock(&shared.counters).scans_waiting = held.len() as u64;
     }
+}
+
+/// Whether `job` can be processed now: its transform (at its stamp) and a printing path are
+/// known. Cheap: nothing is decoded.
+fn ready(job: &Job, shared: &Shared, s: &WorkerSettings) -> Result<(), ScanError> {
+    let header = &job.cloud.header;
+    scan::scanner_pose(
+        &lock(&shared.tf),
+        &s.config.frames,
+        &header.frame_id,
+        Some(header.stamp.to_ns()),
+        &s.tf_topics,
+    )?;
+    if lock(&shared.plan).is_none() {
+        return Err(ScanError::NoPlan { topic: s.path_topic.clone() });
+    }
+    Ok(())
+}
+
+/// The event of a scan that failed before processing.
+fn fail(job: &Job, error: ScanError, queue: &LatestQueue<Job>, shared: &Shared, s: &WorkerSettings) -> Event {
+    let header = Header::new(job.cloud.header.stamp, s.config.frames.design.clone());
+    let mut counters = lock(&shared.counters);
+    counters.queue_drops = queue.dropped();
+    counters.scans_failed += 1;
+    let counters = counters.clone();
+    let diagnostics = diagnostics(&header, s, &counters, Status::Failed(&error));
+    Event::Failed { stamp_ns: job.cloud.header.stamp.to_ns(), error, diagnostics }
 }
 
 /// A processed scan with the times diagnostics report.
@@ -146,7 +216,6 @@ struct Processed {
 
 fn handle(job: Job, queue: &LatestQueue<Job>, shared: &Shared, processor: &dyn Processor, s: &WorkerSettings) -> Event {
     let header = Header::new(job.cloud.header.stamp, s.config.frames.design.clone());
-    let stamp_ns = job.cloud.header.stamp.to_ns();
     let outcome = process(&job, shared, processor, s);
     let total = job.received.elapsed();
     let mut counters = lock(&shared.counters);
@@ -171,10 +240,8 @@ fn handle(job: Job, queue: &LatestQueue<Job>, shared: &Shared, processor: &dyn P
             Event::Done { published, diagnostics, warnings: outcome.warnings }
         }
         Err(error) => {
-            counters.scans_failed += 1;
-            let counters = counters.clone();
-            let diagnostics = diagnostics(&header, s, &counters, Status::Failed(&error));
-            Event::Failed { stamp_ns, error, diagnostics }
+            drop(counters);
+            fail(&job, error, queue, shared, s)
         }
     }
 }
@@ -210,6 +277,7 @@ fn diagnostics(header: &Header, s: &WorkerSettings, c: &Counters, status: Status
         KeyValue::new("scans_processed", c.scans_processed),
         KeyValue::new("scans_failed", c.scans_failed),
         KeyValue::new("queue_drops", c.queue_drops),
+        KeyValue::new("scans_waiting", c.scans_waiting),
         KeyValue::new("paths_received", c.paths_received),
         KeyValue::new("transforms_received", c.transforms_received),
     ];

@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 mod bench;
 mod bench_speed;
 mod evaluate;
+mod logging;
 mod node;
 mod params;
 mod replay;
@@ -33,14 +34,12 @@ enum Command {
 }
 
 fn main() -> std::process::ExitCode {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,rustdds=warn")),
-        )
-        .with_writer(std::io::stderr)
-        .init();
     let cli = Cli::parse();
+    let ros_log_level = match &cli.command {
+        Command::Node(args) => filament_qc::ros::args::log_level(&args.ros_args),
+        _ => None,
+    };
+    logging::init(ros_log_level.as_deref());
     let outcome = match &cli.command {
         Command::Replay(args) => replay::run(args),
         Command::Simulate(args) => simulate::run(args),

@@ -137,8 +137,7 @@ fn transforms_are_found_directly_and_inverted() {
     let odom = find_transform(&all, "odom", "base").expect("tf");
     assert_eq!(odom.translation.vector.x, 1.0);
     assert!(find_transform(&all, "wall", "base").is_none());
-    let mut pairs: Vec<_> =
-        all.iter().map(|t| (t.header.frame_id.as_str(), t.child_frame_id.as_str())).collect();
+    let mut pairs: Vec<_> = all.iter().map(|t| (t.header.frame_id.as_str(), t.child_frame_id.as_str())).collect();
     pairs.sort();
     pairs.dedup();
     assert_eq!(pairs, [("odom", "base"), ("wall", "scanner")]);

@@ -181,13 +181,14 @@ pub async fn run(
     let subs = subscriptions::Subscriptions::create(&mut node, setup)?;
     let publishers = publishers::Publishers::create(&mut node, setup)?;
     log.info(&format!(
-        "node {} on ROS domain {} ({} layouts), parameters:",
+        "node {} on ROS domain {} ({} layouts), {} parameters (listed at debug level)",
         setup.fully_qualified_name(),
         setup.domain_id,
-        ros2_client::COMPILED_ROS_DISTRO
+        ros2_client::COMPILED_ROS_DISTRO,
+        declared.len()
     ));
     for (pname, value) in &declared {
-        log.info(&format!("  {pname} = {}", params::display(value)));
+        tracing::debug!("  {pname} = {}", params::display(value));
     }
     log.info(&format!("subscribed: {}; publishing {}", subs.names.join(", "), publishers.names.join(", ")));
     for ignored in &setup.ros.ignored {

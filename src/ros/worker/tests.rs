@@ -33,14 +33,16 @@ fn run_jobs(shared: &Shared, s: &WorkerSettings, jobs: Vec<Job>, capacity: usize
 #[test]
 fn missing_plan_and_pose_are_reported_not_panicked() {
     let shared = Shared::default();
-    let events = run_jobs(&shared, &settings(), vec![job(1, &[[0.0, 0.0, 0.0, 0.0]])], 1);
+    // Not held (waiting.timeout 0): the errors come at once.
+    let mut s = settings();
+    s.config.waiting.timeout = 0.0;
+    let events = run_jobs(&shared, &s, vec![job(1, &[[0.0, 0.0, 0.0, 0.0]])], 1);
     let Event::Failed { error, diagnostics, stamp_ns } = &events[0] else { panic!("{events:?}") };
     let reason = error.to_string();
     assert!(reason.contains("no transform from \"scanner\" to \"wall\" on /tf_static or /tf"), "{reason}");
     assert!(matches!(error, ScanError::NoTransform { .. }));
     assert_eq!(*stamp_ns, 1_000_000_005);
     assert_eq!(diagnostics.status[0].level, DiagnosticStatus::ERROR);
-    let mut s = settings();
     s.config.frames.static_scanner_pose = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
     let events = run_jobs(&shared, &s, vec![job(1, &[[0.0, 0.0, 0.0, 0.0]])], 1);
     let Event::Failed { error, .. } = &events[0] else { panic!("{events:?}") };
@@ -139,4 +141,82 @@ fn each_scan_uses_the_dynamic_transform_at_its_own_stamp() {
     assert!((deviation(1) - 0.004).abs() < 1e-6);
     assert!((deviation(3) + 0.006).abs() < 1e-6);
     assert!((deviation(2) + 0.001).abs() < 1e-6);
+}
+
+/// The scanner's pose in the wall frame, on /tf_static, as the node inserts it.
+fn static_pose(shared: &Shared) {
+    let t = TransformStamped {
+        header: Header::new(Time::default(), "wall"),
+        child_frame_id: "scanner".into(),
+        transform: Transform::from_pose(&pose_from_tf([0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0])),
+    };
+    crate::msgs::convert::insert_tf(&mut lock(&shared.tf), &TFMessage { transforms: vec![t] }, true);
+}
+
+#[test]
+fn a_scan_before_its_transform_and_path_waits_and_is_then_processed() {
+    let shared = std::sync::Arc::new(Shared::default());
+    let queue = std::sync::Arc::new(LatestQueue::new(1));
+    let worker = {
+        let (shared, queue) = (shared.clone(), queue.clone());
+        std::thread::spawn(move || {
+            let mut events = Vec::new();
+            run(&queue, &shared, &SyntheticProcessor, &settings(), &mut |e| events.push(e));
+            events
+        })
+    };
+    queue.push(job(3, &[[0.5, -1.004, 0.02, 0.0]]));
+    // The scan is held, not failed, while the transform and the path are missing.
+    let held = || lock(&shared.counters).scans_waiting;
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while held() != 1 && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert_eq!(held(), 1);
+    static_pose(&shared);
+    *lock(&shared.plan) = Some(PrintPlan { layer_tops: vec![0.05, 0.10] });
+    while lock(&shared.counters).scans_processed == 0 && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    queue.close();
+    let events = worker.join().expect("worker");
+    assert_eq!(events.len(), 1, "{events:?}");
+    let Event::Done { published, .. } = &events[0] else { panic!("{events:?}") };
+    assert!((published.filaments.filaments[0].deviation_mean - 0.004).abs() < 1e-6);
+    assert_eq!(held(), 0);
+}
+
+#[test]
+fn held_scans_time_out_or_are_displaced_naming_what_is_missing() {
+    let shared = Shared::default();
+    static_pose(&shared);
+    let mut s = settings();
+    s.config.waiting.timeout = 0.05;
+    s.config.waiting.max_scans = 1;
+    let queue = LatestQueue::new(4);
+    queue.push(job(1, &[[0.0, 0.0, 0.02, 0.0]]));
+    queue.push(job(2, &[[0.0, 0.0, 0.02, 0.0]]));
+    let mut events = Vec::new();
+    std::thread::scope(|scope| {
+        scope.spawn(|| {
+            std::thread::sleep(Duration::from_millis(600));
+            queue.close();
+        });
+        run(&queue, &shared, &SyntheticProcessor, &s, &mut |e| events.push(e));
+    });
+    let errors: Vec<String> = events
+        .iter()
+        .map(|e| match e {
+            Event::Failed { error, .. } => error.to_string(),
+            Event::Done { .. } => panic!("processed without a path: {e:?}"),
+        })
+        .collect();
+    assert_eq!(errors.len(), 2, "{errors:?}");
+    // Scan 1 is pushed out by scan 2 (one held at a time); scan 2 times out.
+    assert!(
+        errors[0].starts_with("no printing path received on /printing_path yet (held, then displaced"),
+        "{errors:?}"
+    );
+    assert!(errors[0].contains("waiting.max_scans = 1"), "{errors:?}");
+    assert!(errors[1].contains("waiting.timeout = 0.05 s"), "{errors:?}");
 }
