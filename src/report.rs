@@ -22,6 +22,10 @@ pub struct ScanFilaments {
     /// Planned layers below the material top for which no filament was found.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub missing_layers: Vec<u32>,
+    /// Estimated height of the printing path's z above the layer top (metres), when the
+    /// detector estimates it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path_z_offset: Option<f64>,
 }
 
 /// Places face coordinates in the design frame: (u, v) -> origin + u * u_axis + v * v_axis.
@@ -48,6 +52,11 @@ pub struct FilamentRecord {
     pub index: u32,
     pub lower: Vec<[f64; 2]>,
     pub upper: Vec<[f64; 2]>,
+    /// 1-sigma uncertainty (metres) of each point of `lower` / `upper`, when estimated.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub lower_sigma: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub upper_sigma: Vec<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub measures: Option<FilamentMeasures>,
     /// How much of the filament's two edges was seen rather than bridged (0..1).
@@ -115,7 +124,17 @@ impl FilamentsDocument {
 impl FilamentRecord {
     /// A filament with geometry only (labels, evaluation).
     pub fn geometry(index: u32, lower: Vec<[f64; 2]>, upper: Vec<[f64; 2]>) -> Self {
-        Self { index, lower, upper, measures: None, confidence: None, planned_layer: None, flags: Vec::new() }
+        Self {
+            index,
+            lower,
+            upper,
+            lower_sigma: Vec::new(),
+            upper_sigma: Vec::new(),
+            measures: None,
+            confidence: None,
+            planned_layer: None,
+            flags: Vec::new(),
+        }
     }
 
     pub fn from_filament(f: &crate::pipeline::Filament) -> Self {
@@ -123,6 +142,8 @@ impl FilamentRecord {
             index: f.index,
             lower: f.lower.clone(),
             upper: f.upper.clone(),
+            lower_sigma: f.lower_sigma.clone(),
+            upper_sigma: f.upper_sigma.clone(),
             measures: Some(f.measures.clone()),
             confidence: Some(f.confidence),
             planned_layer: Some(f.planned_layer),
@@ -140,6 +161,7 @@ impl ScanFilaments {
             face: FaceFrame::from(&result.face),
             filaments: result.filaments.iter().map(FilamentRecord::from_filament).collect(),
             missing_layers: result.quality.missing_layers(),
+            path_z_offset: None,
         }
     }
 }

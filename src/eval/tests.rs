@@ -8,7 +8,14 @@ const WIDTH: f64 = 0.43;
 
 fn scan(filaments: Vec<FilamentRecord>, size: Option<[f64; 2]>) -> ScanFilaments {
     let face = FaceFrame { origin: [0.0; 3], u_axis: [1.0, 0.0, 0.0], v_axis: [0.0, 0.0, 1.0], size };
-    ScanFilaments { stamp_ns: 0, frame_id: "wall".into(), face, filaments, missing_layers: Vec::new() }
+    ScanFilaments {
+        stamp_ns: 0,
+        frame_id: "wall".into(),
+        face,
+        filaments,
+        missing_layers: Vec::new(),
+        path_z_offset: None,
+    }
 }
 
 /// Filament between two edges v = f(u), sampled every 10 mm.

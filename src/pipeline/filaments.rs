@@ -12,6 +12,10 @@ pub struct Filament {
     pub index: u32,
     pub lower: Vec<[f64; 2]>,
     pub upper: Vec<[f64; 2]>,
+    /// 1-sigma uncertainty (metres) of each point of `lower` / `upper`; empty when the
+    /// detector does not estimate one.
+    pub lower_sigma: Vec<f64>,
+    pub upper_sigma: Vec<f64>,
     pub measures: FilamentMeasures,
     /// The lower of its two edges' confidences (the bed and the material top are measured
     /// directly and count as 1).
@@ -60,7 +64,17 @@ pub fn between_lines(lines: &[InterlayerLine], map: &DeviationMap, material_top:
                 }
             }
             let confidence = pair[0].confidence.min(pair[1].confidence);
-            Filament { index: i as u32 + 1, lower, upper, measures, confidence, planned_layer: 0, flags }
+            Filament {
+                index: i as u32 + 1,
+                lower,
+                upper,
+                lower_sigma: Vec::new(),
+                upper_sigma: Vec::new(),
+                measures,
+                confidence,
+                planned_layer: 0,
+                flags,
+            }
         })
         .collect()
 }

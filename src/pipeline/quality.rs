@@ -214,6 +214,8 @@ mod tests {
             index,
             lower: flat(lo),
             upper: flat(hi),
+            lower_sigma: Vec::new(),
+            upper_sigma: Vec::new(),
             measures: FilamentMeasures {
                 mean_height: 0.5 * (lo + hi),
                 mean_thickness: hi - lo,

@@ -56,6 +56,8 @@ pub fn outcome(points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> ScanOutcom
                 index: k as u32 + 1,
                 lower: flat(lo),
                 upper: flat(hi),
+                lower_sigma: Vec::new(),
+                upper_sigma: Vec::new(),
                 measures: FilamentMeasures {
                     mean_height: 0.5 * (lo + hi),
                     mean_thickness: hi - lo,

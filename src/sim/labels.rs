@@ -29,6 +29,7 @@ pub fn scan_labels(boundaries: &Boundaries, printed: usize, stamp_ns: i64) -> Sc
         },
         filaments,
         missing_layers: Vec::new(),
+        path_z_offset: None,
     }
 }
 
