@@ -1,9 +1,9 @@
 //! `filament-qc bench`: figures for BENCHMARKS.md.
 
-use anyhow::Result;
-use filament_qc::bench::accuracy;
+use anyhow::{bail, Result};
+use filament_qc::bench::{accuracy, suite};
 use filament_qc::config::Method;
-use filament_qc::sim::presets;
+use filament_qc::sim::{presets, PathReference, Phenomenon};
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
@@ -13,40 +13,127 @@ pub struct BenchArgs {
 
 #[derive(clap::Subcommand)]
 enum Which {
-    /// The simulated accuracy suite through both detectors: a markdown table.
-    Accuracy {
-        /// Seed of every case (the suite is fixed for a seed).
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Only cases whose name contains this.
-        #[arg(long)]
-        only: Option<String>,
-        #[command(flatten)]
-        params: crate::ParamsArgs,
-    },
+    /// The randomised accuracy suite (fresh seeds from 1000 by default) through the detectors:
+    /// markdown tables on stdout, progress on stderr. `--presets`: the named preset walls.
+    Accuracy(AccuracyArgs),
     /// One large scan end to end (MCAP read to outputs): stage times and peak memory.
     Speed(crate::cli_bench_speed::SpeedArgs),
 }
 
+#[derive(clap::Args)]
+struct AccuracyArgs {
+    /// Walls per phenomenon.
+    #[arg(long, default_value_t = 20)]
+    walls: usize,
+    /// Run on the tuning seeds (1..=99) instead of the report seeds (1000 on).
+    #[arg(long)]
+    tuning: bool,
+    /// Only these phenomena (repeatable, or comma-separated); default all.
+    #[arg(long, value_delimiter = ',')]
+    phenomenon: Vec<String>,
+    /// Only this detector: paper or profile; default both, side by side.
+    #[arg(long)]
+    method: Option<String>,
+    /// Override every wall's path z reference: top, centre, or a standoff in metres.
+    #[arg(long)]
+    path_reference: Option<String>,
+    /// The named preset walls instead (the earlier suite), each with `--seed`.
+    #[arg(long)]
+    presets: bool,
+    /// Seed of every preset case (with `--presets`).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// With `--presets`: only cases whose name contains this.
+    #[arg(long)]
+    only: Option<String>,
+    #[command(flatten)]
+    params: crate::ParamsArgs,
+}
+
+fn methods(name: Option<&str>) -> Result<Vec<Method>> {
+    Ok(match name {
+        None => vec![Method::Paper, Method::Profile],
+        Some("paper") => vec![Method::Paper],
+        Some("profile") => vec![Method::Profile],
+        Some(other) => bail!("unknown --method {other:?}: use paper or profile (or leave it out for both)"),
+    })
+}
+
+fn path_reference(text: &str) -> Result<PathReference> {
+    Ok(match text {
+        "top" => PathReference::Top,
+        "centre" | "center" => PathReference::Centre,
+        other => match other.parse::<f64>() {
+            Ok(d) if d.is_finite() && d.abs() <= 1.0 => PathReference::Standoff(d),
+            _ => bail!("unknown --path-reference {other:?}: use top, centre, or a standoff in metres (within ±1)"),
+        },
+    })
+}
+
+fn phenomena(names: &[String]) -> Result<Vec<Phenomenon>> {
+    if names.is_empty() {
+        return Ok(Phenomenon::ALL.to_vec());
+    }
+    names
+        .iter()
+        .map(|n| {
+            Phenomenon::from_name(n).ok_or_else(|| {
+                let known: Vec<&str> = Phenomenon::ALL.iter().map(|p| p.name()).collect();
+                anyhow::anyhow!("unknown --phenomenon {n:?}; known: {}", known.join(", "))
+            })
+        })
+        .collect()
+}
+
+fn run_presets(args: &AccuracyArgs) -> Result<()> {
+    let base = args.params.load()?;
+    let mut scores = Vec::new();
+    for spec in presets::accuracy_suite() {
+        if args.only.as_ref().is_some_and(|o| !spec.name.contains(o.as_str())) {
+            continue;
+        }
+        for method in methods(args.method.as_deref())? {
+            let started = std::time::Instant::now();
+            let score = accuracy::score_case(&spec, args.seed, method, &base).map_err(anyhow::Error::msg)?;
+            eprintln!("{} / {}: {:.1} s", score.case, score.method, started.elapsed().as_secs_f64());
+            scores.push(score);
+        }
+    }
+    print!("{}", accuracy::format_table(&scores));
+    Ok(())
+}
+
+fn run_accuracy(args: &AccuracyArgs) -> Result<()> {
+    if args.presets {
+        return run_presets(args);
+    }
+    let options = suite::SuiteOptions {
+        phenomena: phenomena(&args.phenomenon)?,
+        walls: args.walls,
+        tuning: args.tuning,
+        methods: methods(args.method.as_deref())?,
+        path_reference: args.path_reference.as_deref().map(path_reference).transpose()?,
+    };
+    let seeds = options.seeds().map_err(anyhow::Error::msg)?;
+    let base = args.params.load()?;
+    eprintln!(
+        "bench accuracy: {} phenomena x {} walls on {} seeds {}..={}",
+        options.phenomena.len(),
+        options.walls,
+        if options.tuning { "tuning" } else { "report" },
+        seeds.first().copied().unwrap_or(0),
+        seeds.last().copied().unwrap_or(0)
+    );
+    let started = std::time::Instant::now();
+    let results = suite::run_suite(&options, &base, &|line| eprintln!("{line}")).map_err(anyhow::Error::msg)?;
+    eprintln!("bench accuracy: done in {:.0} s", started.elapsed().as_secs_f64());
+    print!("{}", suite::format_suite(&results, &options));
+    Ok(())
+}
+
 pub fn run(args: &BenchArgs) -> Result<()> {
     match &args.which {
-        Which::Accuracy { seed, only, params } => {
-            let base = params.load()?;
-            let mut scores = Vec::new();
-            for spec in presets::accuracy_suite() {
-                if only.as_ref().is_some_and(|o| !spec.name.contains(o.as_str())) {
-                    continue;
-                }
-                for method in [Method::Paper, Method::Profile] {
-                    let started = std::time::Instant::now();
-                    let score = accuracy::score_case(&spec, *seed, method, &base).map_err(anyhow::Error::msg)?;
-                    eprintln!("{} / {}: {:.1} s", score.case, score.method, started.elapsed().as_secs_f64());
-                    scores.push(score);
-                }
-            }
-            print!("{}", accuracy::format_table(&scores));
-            Ok(())
-        }
+        Which::Accuracy(accuracy) => run_accuracy(accuracy),
         Which::Speed(speed) => crate::cli_bench_speed::run(speed),
     }
 }

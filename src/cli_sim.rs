@@ -13,6 +13,11 @@ pub struct SimulateArgs {
     /// sag_and_bulking, faded, noisy_sparse, misregistration, in_progress, large_wall).
     #[arg(long, default_value = "demo")]
     preset: String,
+    /// A wall of the randomised suite instead of a preset: its phenomenon (baseline,
+    /// flat_groove, texture, ..., see `bench accuracy`); the seed picks the wall. Also writes
+    /// <name>_spec.json.
+    #[arg(long)]
+    phenomenon: Option<String>,
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Output folder: <name>.mcap, <name>_design.stl, <name>_labels.json.
@@ -35,18 +40,30 @@ pub fn spec_by_name(name: &str) -> Result<WallSpec> {
 }
 
 pub fn run(args: &SimulateArgs) -> Result<()> {
-    let spec = spec_by_name(&args.preset)?;
+    let spec = match &args.phenomenon {
+        Some(name) => match sim::Phenomenon::from_name(name) {
+            Some(p) => WallSpec::randomised(p, args.seed),
+            None => {
+                let known: Vec<&str> = sim::Phenomenon::ALL.iter().map(|p| p.name()).collect();
+                bail!("unknown phenomenon {name:?} (known: {})", known.join(", "))
+            }
+        },
+        None => spec_by_name(&args.preset)?,
+    };
     let case = sim::simulate(&spec, args.seed)?;
-    let stem = args.name.clone().unwrap_or_else(|| spec.name.clone());
+    let stem = args.name.clone().unwrap_or_else(|| spec.name.replace('#', "_"));
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
     let bytes = sim::recording::case_recording(&case, &TopicsConfig::default())?;
     let (vertices, triangles) = case.design_mesh();
     let labels = FilamentsDocument::new(case.scans.iter().map(|s| s.labels.clone()).collect());
-    let files = [
+    let mut files = vec![
         (format!("{stem}.mcap"), bytes),
         (format!("{stem}_design.stl"), to_binary_stl(&vertices, &triangles)),
         (format!("{stem}_labels.json"), (serde_json::to_string_pretty(&labels)? + "\n").into_bytes()),
     ];
+    if args.phenomenon.is_some() {
+        files.push((format!("{stem}_spec.json"), (serde_json::to_string_pretty(&spec)? + "\n").into_bytes()));
+    }
     for (name, data) in files {
         let path = args.out.join(name);
         std::fs::write(&path, &data).with_context(|| format!("cannot write {}", path.display()))?;

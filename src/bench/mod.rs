@@ -1,4 +1,6 @@
-//! Benchmarks that print figures: accuracy on the simulated suite (and later speed). Targets are
-//! checked here by people reading tables, never by timed assertions in tests.
+//! Benchmarks that print figures: accuracy on the simulated walls (the named presets and the
+//! randomised suite) and speed. Targets are checked here by people reading tables, never by
+//! timed assertions in tests.
 
 pub mod accuracy;
+pub mod suite;

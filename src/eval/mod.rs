@@ -6,6 +6,7 @@
 //! reading and writing files is the caller's business.
 
 pub mod boundary;
+pub mod calibration;
 pub mod cvat;
 pub mod matching;
 pub mod metrics;
@@ -14,6 +15,7 @@ pub mod raster;
 pub mod table;
 
 pub use boundary::{BoundaryReport, BoundaryStat};
+pub use calibration::{calibration, Calibration, CalibrationSample};
 pub use cvat::{from_cvat_xml, to_cvat_xml, LabelledImage};
 pub use metrics::{PairMetrics, Summary};
 pub use polygon::{FilamentPolygon, PolygonSet};

@@ -13,11 +13,23 @@ pub fn label_us(length: f64) -> Vec<f64> {
 }
 
 /// One record per printed layer (index 1..n, bottom first): lower = b_{k-1}, upper = b_k.
-pub fn scan_labels(boundaries: &Boundaries, printed: usize, stamp_ns: i64) -> ScanFilaments {
+///
+/// `hidden`: the layers leave nothing visible in the data (no relief, or a scan far below the
+/// sampling limit). Every label then carries confidence 0 — none of its edges can be seen —
+/// so a detector should not report any filament there with confidence.
+pub fn scan_labels(boundaries: &Boundaries, printed: usize, stamp_ns: i64, hidden: bool) -> ScanFilaments {
     let length = boundaries.length();
     let us = label_us(length);
     let line = |k: usize| -> Vec<[f64; 2]> { us.iter().map(|&u| [u, boundaries.at(k, u)]).collect() };
-    let filaments = (1..=printed).map(|k| FilamentRecord::geometry(k as u32, line(k - 1), line(k))).collect();
+    let filaments = (1..=printed)
+        .map(|k| {
+            let mut f = FilamentRecord::geometry(k as u32, line(k - 1), line(k));
+            if hidden {
+                f.confidence = Some(0.0);
+            }
+            f
+        })
+        .collect();
     ScanFilaments {
         stamp_ns,
         frame_id: "wall".to_string(),

@@ -7,6 +7,7 @@
 mod boundaries;
 mod labels;
 pub mod presets;
+pub mod randomised;
 pub mod recording;
 mod scanner;
 mod scene;
@@ -15,7 +16,8 @@ mod texture;
 mod wall;
 
 pub use labels::{label_us, LABEL_STEP};
-pub use spec::{BoundarySpec, FadedGroove, ScannerSpec, SceneSpec, SurfaceSpec, WallSpec};
+pub use randomised::Phenomenon;
+pub use spec::{BedPlate, BoundarySpec, FadedGroove, PathReference, ScannerSpec, SceneSpec, SurfaceSpec, WallSpec};
 
 use crate::error::SimError;
 use crate::geometry::Pose;
@@ -43,9 +45,17 @@ pub struct SimCase {
     pub design_min: [f64; 3],
     pub design_max: [f64; 3],
     /// Planned printing path positions in the wall frame: a few per layer along x at y = T/2,
-    /// z = planned layer top, bottom layer first, alternating direction.
+    /// z = the layer's height in the spec's [`PathReference`], bottom layer first, alternating
+    /// direction.
     pub path: Vec<[f64; 3]>,
+    /// The true plan: planned layer tops above the bed (what the path encodes, whatever its
+    /// reference). A detector must get its plan from `path`, as in a real cell; see
+    /// [`SimCase::path_plan`].
     pub plan: PrintPlan,
+    /// Path z minus planned layer top, per layer (the truth a path-reference estimate is scored on).
+    pub path_z_offsets: Vec<f64>,
+    /// From the spec: the layers cannot be seen in these scans (see [`WallSpec::hidden_layers`]).
+    pub hidden_layers: bool,
     /// Where the scanner really stood (`p_wall = T * p_scanner`) ...
     pub true_scanner_pose: Pose,
     /// ... and what registration reports (off by the misregistration knobs).
@@ -90,16 +100,30 @@ fn simulate_with_model(spec: &WallSpec, seed: u64) -> Result<(SimCase, WallModel
     let height = model.boundaries.design_height();
     let true_pose = scanner_pose(spec);
     let reported = misregister(&true_pose, &spec.scanner, &mut ChaCha8Rng::seed_from_u64(sub_seed(seed, 3)));
-    let clutter = clutter_boxes(spec, &mut ChaCha8Rng::seed_from_u64(sub_seed(seed, 4)));
+    let plate = spec.bed_plate.map(|p| Aabb {
+        min: [-p.margin, -p.margin, -p.thickness],
+        max: [spec.length + p.margin, spec.thickness + p.margin, 0.0],
+    });
+    let floor_z = plate.map_or(0.0, |p| p.min[2]);
+    let mut clutter = clutter_boxes(spec, &mut ChaCha8Rng::seed_from_u64(sub_seed(seed, 4)));
+    if floor_z != 0.0 {
+        // Clutter stands on the floor, below the plate's top.
+        for b in &mut clutter {
+            b.max[2] += floor_z;
+            b.min[2] = floor_z;
+        }
+    }
     let background_y =
         (spec.scene.background_distance > 0.0).then_some(spec.thickness + spec.scene.background_distance);
 
+    let path_z = path_heights(spec.path_reference, &model.boundaries.planned_tops);
+    let offsets: Vec<f64> = path_z.iter().zip(&model.boundaries.planned_tops).map(|(z, top)| z - top).collect();
     let scans = spec
         .scan_layers()
         .into_iter()
         .enumerate()
         .map(|(i, printed)| {
-            let scene = Scene::new(&model, printed, spec.scene.floor, background_y, clutter.clone());
+            let scene = Scene::new(&model, printed, spec.scene.floor, background_y, clutter.clone()).with_plate(plate);
             let grid = scan_grid(spec, &model, &true_pose, printed);
             let scan_seed = sub_seed(seed, 100 + i as u64);
             let patches = dropout_patches(spec, &model, &true_pose, &grid, printed, scan_seed);
@@ -109,7 +133,7 @@ fn simulate_with_model(spec: &WallSpec, seed: u64) -> Result<(SimCase, WallModel
                 stamp_ns,
                 printed_layers: printed,
                 points,
-                labels: labels::scan_labels(&model.boundaries, printed, stamp_ns),
+                labels: labels::scan_labels(&model.boundaries, printed, stamp_ns, spec.hidden_layers),
             }
         })
         .collect();
@@ -118,8 +142,10 @@ fn simulate_with_model(spec: &WallSpec, seed: u64) -> Result<(SimCase, WallModel
         name: spec.name.clone(),
         design_min: [0.0, 0.0, 0.0],
         design_max: [spec.length, spec.thickness, height],
-        path: printing_path(spec, &model.boundaries.planned_tops),
+        path: printing_path(spec, &path_z),
         plan: PrintPlan { layer_tops: model.boundaries.planned_tops.clone() },
+        path_z_offsets: offsets,
+        hidden_layers: spec.hidden_layers,
         true_scanner_pose: true_pose,
         reported_scanner_pose: reported,
         scans,
@@ -205,9 +231,30 @@ fn clutter_boxes(spec: &WallSpec, rng: &mut ChaCha8Rng) -> Vec<Aabb> {
         .collect()
 }
 
-fn printing_path(spec: &WallSpec, planned_tops: &[f64]) -> Vec<[f64; 3]> {
+/// The z each layer's path poses carry, in the given reference.
+fn path_heights(reference: PathReference, planned_tops: &[f64]) -> Vec<f64> {
+    match reference {
+        PathReference::Top => planned_tops.to_vec(),
+        PathReference::Centre => {
+            let below = std::iter::once(0.0).chain(planned_tops.iter().copied());
+            planned_tops.iter().zip(below).map(|(top, below)| 0.5 * (top + below)).collect()
+        }
+        PathReference::Standoff(d) => planned_tops.iter().map(|top| top + d).collect(),
+    }
+}
+
+impl SimCase {
+    /// The plan as a detector in a print cell gets it: from the recorded path's z, grouped
+    /// into layers as replay and the node group them (`plan.layer_z_tolerance`).
+    pub fn path_plan(&self, layer_z_tolerance: f64) -> Result<PrintPlan, crate::error::PipelineError> {
+        let z: Vec<f64> = self.path.iter().map(|p| p[2]).collect();
+        PrintPlan::from_path_heights(&z, layer_z_tolerance)
+    }
+}
+
+fn printing_path(spec: &WallSpec, path_z: &[f64]) -> Vec<[f64; 3]> {
     let steps = PATH_POSES_PER_LAYER - 1;
-    planned_tops
+    path_z
         .iter()
         .enumerate()
         .flat_map(|(k, &z)| {

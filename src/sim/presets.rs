@@ -3,7 +3,7 @@
 //! Groove shape and texture change from case to case, so the suite does not reward a
 //! detector tuned to one look.
 
-use super::spec::{BoundarySpec, FadedGroove, ScannerSpec, SceneSpec, SurfaceSpec, WallSpec};
+use super::spec::{BoundarySpec, FadedGroove, PathReference, ScannerSpec, SceneSpec, SurfaceSpec, WallSpec};
 
 impl WallSpec {
     /// The wall of Mawas et al. 2023: 0.43 x 1.685 m, 29 layers of 58.1 mm, scanned at 1 mm.
@@ -32,6 +32,8 @@ impl WallSpec {
                 groove_depth: 0.004,
                 groove_half_width: 0.008,
                 groove_roundness: 0.5,
+                groove_flat: 0.0,
+                groove_cusp: 1.0,
                 top_drop: 0.012,
                 top_round: 0.02,
                 texture_amplitude: 0.001,
@@ -63,6 +65,9 @@ impl WallSpec {
                 misregistration_offset: 0.0,
             },
             scans: Vec::new(),
+            path_reference: PathReference::Top,
+            bed_plate: None,
+            hidden_layers: false,
         }
     }
 

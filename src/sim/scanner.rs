@@ -99,6 +99,7 @@ fn reflectance(object: Object) -> f32 {
     match object {
         Object::Face | Object::WallEnd | Object::WallTop => 0.45,
         Object::Floor => 0.3,
+        Object::Plate => 0.5,
         Object::Background => 0.6,
         Object::Clutter => 0.75,
     }

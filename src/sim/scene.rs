@@ -11,6 +11,8 @@ pub enum Object {
     WallEnd,
     WallTop,
     Floor,
+    /// The bed plate the wall stands on.
+    Plate,
     Background,
     Clutter,
 }
@@ -74,6 +76,8 @@ pub struct Scene<'a> {
     pub floor: bool,
     pub background_y: Option<f64>,
     pub clutter: Vec<Aabb>,
+    /// The slab under the wall (its top at z = 0); the floor lies at its bottom.
+    pub plate: Option<Aabb>,
     /// Bounds of the wall solid: x in [0, L], y in [-s_max, T], z in [0, top_max].
     bounds: Aabb,
     top_slope: f64,
@@ -90,7 +94,18 @@ impl<'a> Scene<'a> {
         let top = wall.boundaries.max_of(printed);
         let bounds = Aabb { min: [0.0, -wall.s_max, 0.0], max: [wall.length, wall.thickness, top] };
         let top_slope = wall.boundaries.max_slope;
-        Self { wall, printed, floor, background_y, clutter, bounds, top_slope }
+        Self { wall, printed, floor, background_y, clutter, plate: None, bounds, top_slope }
+    }
+
+    /// The same scene with the wall standing on `plate`: the floor drops to the plate's bottom.
+    pub fn with_plate(mut self, plate: Option<Aabb>) -> Self {
+        self.plate = plate;
+        self
+    }
+
+    /// Height of the floor: the bottom of the bed plate, or the bed itself.
+    fn floor_z(&self) -> f64 {
+        self.plate.map_or(0.0, |p| p.min[2])
     }
 
     /// First hit along the unit ray o + t d within (0, t_max].
@@ -102,7 +117,11 @@ impl<'a> Scene<'a> {
             }
         };
         if self.floor && d.z < 0.0 {
-            consider(Hit { t: -o.z / d.z, object: Object::Floor, cos_incidence: -d.z });
+            let t = if self.plate.is_some() { (self.floor_z() - o.z) / d.z } else { -o.z / d.z };
+            consider(Hit { t, object: Object::Floor, cos_incidence: -d.z });
+        }
+        if let Some((t0, _, axis)) = self.plate.and_then(|p| p.slab(o, d)) {
+            consider(Hit { t: t0, object: Object::Plate, cos_incidence: d[axis].abs() });
         }
         if let Some(y) = self.background_y {
             if d.y > 0.0 {

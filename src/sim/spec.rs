@@ -27,6 +27,39 @@ pub struct WallSpec {
     /// Printed layer count of each scan, in scan order (an in-progress series); empty = one
     /// scan of the finished wall.
     pub scans: Vec<usize>,
+    /// Which height of each layer the printing path's poses carry.
+    #[serde(default)]
+    pub path_reference: PathReference,
+    /// A slab under the wall (a pallet or steel plate); `None`: the wall stands on the floor.
+    #[serde(default)]
+    pub bed_plate: Option<BedPlate>,
+    /// The layers leave nothing a detector could see (a wall without relief, or a scan far
+    /// below the sampling limit): the labels mark every filament with confidence 0.
+    #[serde(default)]
+    pub hidden_layers: bool,
+}
+
+/// The height a layer's printing-path poses carry. Print cells differ: the nozzle tip at the
+/// layer top, the layer's centre line, or a tool centre point held some distance above the
+/// material. A detector cannot be told which.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PathReference {
+    /// z = the planned top of the layer.
+    #[default]
+    Top,
+    /// z = halfway between the planned top of the layer and the one below (the bed for layer 1).
+    Centre,
+    /// z = the planned top of the layer plus this standoff (metres).
+    Standoff(f64),
+}
+
+/// A slab on the floor that the wall stands on: its top is the design's bed (z = 0), the
+/// floor lies `thickness` lower, and it reaches `margin` beyond the wall's footprint on every side.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BedPlate {
+    pub thickness: f64,
+    pub margin: f64,
 }
 
 /// Where the interlayers (groove bottoms) actually are, relative to the plan.
@@ -67,6 +100,14 @@ pub struct SurfaceSpec {
     pub groove_half_width: f64,
     /// Groove cross-section from a sharp V (0) to a rounded cosine trough (1).
     pub groove_roundness: f64,
+    /// Flat bottom: this fraction of the groove half-width, on each side of the interlayer,
+    /// lies at full depth (a flat-bottomed groove between two flanks); 0 = no flat.
+    #[serde(default)]
+    pub groove_flat: f64,
+    /// Flank exponent: the V/cosine profile raised to this power; 1 = as is, above 1 the
+    /// flanks turn concave and the bottom into a cusp.
+    #[serde(default = "unit")]
+    pub groove_cusp: f64,
     /// How far the face recedes at the material top, and over what height (rounded top edge).
     pub top_drop: f64,
     pub top_round: f64,
@@ -139,6 +180,10 @@ pub struct ScannerSpec {
     /// Error of the reported scanner pose: rotation angle and translation length.
     pub misregistration_angle: f64,
     pub misregistration_offset: f64,
+}
+
+fn unit() -> f64 {
+    1.0
 }
 
 /// Rays beyond which a spec is refused rather than simulated.
@@ -220,6 +265,8 @@ impl WallSpec {
         check(s.lean.abs() < 0.05, "surface.lean", s.lean, "must be within +-0.05")?;
         check(s.groove_half_width > 1e-4, "surface.groove_half_width", s.groove_half_width, "must be > 0.1 mm")?;
         fraction(s.groove_roundness, "surface.groove_roundness")?;
+        check((0.0..0.95).contains(&s.groove_flat), "surface.groove_flat", s.groove_flat, "must be in [0, 0.95)")?;
+        check((1.0..=4.0).contains(&s.groove_cusp), "surface.groove_cusp", s.groove_cusp, "must be in [1, 4]")?;
         check(s.top_round > 1e-4, "surface.top_round", s.top_round, "must be > 0.1 mm")?;
         check(s.texture_correlation > 5e-4, "surface.texture_correlation", s.texture_correlation, "must be > 0.5 mm")?;
         check(
@@ -240,6 +287,18 @@ impl WallSpec {
             fraction(f.residual, "faded_grooves.residual")?;
         }
         non_negative(self.scene.background_distance, "scene.background_distance")?;
+        if let PathReference::Standoff(d) = self.path_reference {
+            check(d.is_finite() && d.abs() <= 1.0, "path_reference.standoff", d, "must be within +-1 m")?;
+        }
+        if let Some(p) = self.bed_plate {
+            check(
+                p.thickness > 0.0 && p.thickness <= 0.3,
+                "bed_plate.thickness",
+                p.thickness,
+                "must be in (0, 0.3] m",
+            )?;
+            check(p.margin >= 0.0 && p.margin <= 1.0, "bed_plate.margin", p.margin, "must be in [0, 1] m")?;
+        }
         self.validate_scanner()
     }
 

@@ -181,6 +181,74 @@ fn path_plan_and_poses_fit_together() {
 }
 
 #[test]
+fn path_reference_puts_the_path_z_where_it_says() {
+    let mut spec = quick(5, vec![]);
+    spec.planned_variation = 0.2;
+    spec.scanner.spacing = 0.01;
+    let tops = simulate(&spec, 8).expect("simulates").plan.layer_tops;
+    for (reference, expected) in [
+        (PathReference::Top, tops.clone()),
+        (PathReference::Centre, (0..5).map(|k| 0.5 * (tops[k] + if k == 0 { 0.0 } else { tops[k - 1] })).collect()),
+        (PathReference::Standoff(0.1), tops.iter().map(|t| t + 0.1).collect()),
+    ] {
+        spec.path_reference = reference;
+        let case = simulate(&spec, 8).expect("simulates");
+        // The wall is the same; only the path moves.
+        assert_eq!(case.plan.layer_tops, tops);
+        for (k, want) in expected.iter().enumerate() {
+            let poses = &case.path[k * PATH_POSES_PER_LAYER..(k + 1) * PATH_POSES_PER_LAYER];
+            assert!(poses.iter().all(|p| (p[2] - want).abs() < 1e-12), "{reference:?} layer {k}: {poses:?}");
+            assert!((case.path_z_offsets[k] - (want - tops[k])).abs() < 1e-12);
+        }
+        let plan = case.path_plan(0.005).expect("plan");
+        assert_eq!(plan.layer_count(), 5, "{reference:?}");
+        assert!(plan.layer_tops.iter().zip(&expected).all(|(a, b)| (a - b).abs() < 1e-12), "{reference:?}");
+    }
+}
+
+#[test]
+fn bed_plate_lifts_the_wall_off_the_floor() {
+    let mut spec = quick(4, vec![]);
+    spec.scanner.spacing = 0.004;
+    spec.scanner.height = 0.5;
+    spec.scanner.range_noise = 1e-4;
+    spec.scene.clutter_boxes = 0;
+    spec.scanner.fov_margin = 0.4;
+    let plate = BedPlate { thickness: 0.03, margin: 0.1 };
+    spec.bed_plate = Some(plate);
+    let case = simulate(&spec, 3).expect("simulates");
+    let (mut on_plate, mut on_floor) = (0, 0);
+    for p in wall_points(&case, &case.scans[0]) {
+        let in_front = p.x > 0.02 && p.x < spec.length - 0.02;
+        if in_front && p.y < -0.02 && p.y > -plate.margin + 0.02 {
+            assert!(p.z.abs() < 0.002, "point {p} in front of the wall is not on the plate top");
+            on_plate += 1;
+        }
+        if in_front && p.y < -plate.margin - 0.05 && p.z < 0.1 {
+            assert!((p.z + plate.thickness).abs() < 0.002, "point {p} beyond the plate is not on the floor");
+            on_floor += 1;
+        }
+    }
+    assert!(on_plate > 100 && on_floor > 100, "plate {on_plate}, floor {on_floor}");
+    // The wall itself is the same as without a plate.
+    spec.bed_plate = None;
+    assert_eq!(simulate(&spec, 3).expect("simulates").scans[0].labels, case.scans[0].labels);
+}
+
+#[test]
+fn hidden_layers_are_labelled_with_zero_confidence() {
+    let mut spec = quick(4, vec![]);
+    spec.scanner.spacing = 0.01;
+    let visible = simulate(&spec, 1).expect("simulates");
+    assert!(visible.scans[0].labels.filaments.iter().all(|f| f.confidence.is_none()) && !visible.hidden_layers);
+    spec.hidden_layers = true;
+    let hidden = simulate(&spec, 1).expect("simulates");
+    assert!(hidden.hidden_layers);
+    assert!(hidden.scans[0].labels.filaments.iter().all(|f| f.confidence == Some(0.0)));
+    assert_eq!(hidden.scans[0].labels.filaments.len(), 4);
+}
+
+#[test]
 fn bad_specs_are_errors_not_panics() {
     let mut s = quick(6, vec![]);
     s.scanner.spacing = 0.0;

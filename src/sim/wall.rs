@@ -33,11 +33,20 @@ fn smoothstep(t: f64) -> f64 {
 }
 
 /// Groove cross-section at normalised distance r from its bottom: 1 at r = 0, 0 from r = 1.
-fn groove_shape(r: f64, roundness: f64) -> f64 {
+/// Flat at 1 for r below `s.groove_flat`; between there and 1 a V (roundness 0) to cosine
+/// (roundness 1) flank, raised to the power `s.groove_cusp`.
+fn groove_shape(r: f64, s: &SurfaceSpec) -> f64 {
     if r >= 1.0 {
         return 0.0;
     }
-    (1.0 - roundness) * (1.0 - r) + roundness * 0.5 * (1.0 + (PI * r).cos())
+    // Exact no-ops for the defaults, so walls without flats or cusps stay bit for bit the same.
+    let r = if s.groove_flat > 0.0 { ((r - s.groove_flat) / (1.0 - s.groove_flat)).max(0.0) } else { r };
+    let g = (1.0 - s.groove_roundness) * (1.0 - r) + s.groove_roundness * 0.5 * (1.0 + (PI * r).cos());
+    if s.groove_cusp != 1.0 {
+        g.powf(s.groove_cusp)
+    } else {
+        g
+    }
 }
 
 /// How much of boundary contrast remains at x (1 = full groove, `residual` inside a fade).
@@ -101,7 +110,11 @@ impl WallModel {
         let half_width = s.groove_half_width.min(0.45 * thinnest);
         let top_round = s.top_round.min(0.5 * thinnest);
         let (tex_x, tex_z) = self.texture.max_slopes();
-        let profile = s.groove_depth / half_width * FRAC_PI_2
+        // A flat bottom squeezes the flank into (1 - flat) of the half-width; the power p
+        // multiplies the flank slope by at most p (the profile stays within [0, 1]).
+        let flank =
+            if s.groove_flat > 0.0 || s.groove_cusp != 1.0 { s.groove_cusp / (1.0 - s.groove_flat) } else { 1.0 };
+        let profile = s.groove_depth / half_width * FRAC_PI_2 * flank
             + 4.0 * s.bulge / thinnest
             + s.top_drop / top_round * FRAC_PI_2
             + 1.5 * 2.0 * spread / thinnest;
@@ -136,11 +149,11 @@ impl WallModel {
 
         let thick_below = if k > 1 { lower - b.at(k - 2, x) } else { thick };
         let w_lo = s.groove_half_width.min(0.45 * thick.min(thick_below));
-        h -= s.groove_depth * c_lo * groove_shape((z - lower) / w_lo, s.groove_roundness);
+        h -= s.groove_depth * c_lo * groove_shape((z - lower) / w_lo, s);
         if k < printed {
             let thick_above = b.at(k + 1, x) - upper;
             let w_hi = s.groove_half_width.min(0.45 * thick.min(thick_above));
-            h -= s.groove_depth * c_hi * groove_shape((upper - z) / w_hi, s.groove_roundness);
+            h -= s.groove_depth * c_hi * groove_shape((upper - z) / w_hi, s);
         } else {
             let round = s.top_round.min(0.5 * thick);
             let r = ((z - (upper - round)) / round).clamp(0.0, 1.0);
@@ -261,8 +274,31 @@ mod tests {
     }
 
     #[test]
+    fn flat_bottom_and_cusp_shape_the_groove() {
+        let mut s = presets::nominal().surface;
+        s.groove_roundness = 0.0;
+        s.groove_flat = 0.4;
+        s.groove_cusp = 2.0;
+        for i in 0..=100 {
+            let r = i as f64 / 100.0;
+            let want = if r <= 0.4 { 1.0 } else { ((1.0 - r) / 0.6).powi(2) };
+            assert!((groove_shape(r, &s) - want).abs() < 1e-12, "r {r}");
+        }
+        assert_eq!(groove_shape(1.2, &s), 0.0);
+        // The defaults are the V-to-cosine profile unchanged.
+        let d = presets::nominal().surface;
+        let r: f64 = 0.3;
+        let want = (1.0 - d.groove_roundness) * (1.0 - r) + d.groove_roundness * 0.5 * (1.0 + (PI * r).cos());
+        assert_eq!(groove_shape(r, &d), want);
+    }
+
+    #[test]
     fn slope_and_value_bounds_hold() {
-        for spec in [presets::nominal(), presets::sag_and_bulking(), presets::faded()] {
+        let mut flat = presets::planned_variation();
+        flat.surface.groove_flat = 0.8;
+        flat.surface.groove_cusp = 2.5;
+        flat.surface.groove_half_width = 0.015;
+        for spec in [presets::nominal(), presets::sag_and_bulking(), presets::faded(), flat] {
             let m = model(&spec);
             let n = spec.layers;
             let h = 1e-5;

@@ -1,0 +1,410 @@
+//! The randomised suite: walls drawn from wide ranges of every phenomenon, seeded per wall,
+//! one named phenomenon stressed per row.
+//!
+//! Every wall first draws a base from ranges wider than the presets span: size, layer height,
+//! groove shape (cusp or V to rounded, flat-bottomed), depth and width, spray texture, the
+//! path's z reference (layer top, layer centre, or a tool-centre standoff above the top), a bed
+//! plate now and then, the scanner's placement, sampling and noise. The phenomenon then pushes
+//! one aspect to its own range (see [`ranges`]). Two phenomena have no visible layers at all
+//! (`no_relief`, `undersampled`): their labels say nothing can be seen.
+//!
+//! The ranges are physical guesses, not measurements: they are meant to hold the world's walls
+//! with room to spare, so a detector tuned on some seeds is scored on others it has not seen.
+
+use super::spec::{BedPlate, BoundarySpec, FadedGroove, PathReference, ScannerSpec, SceneSpec, SurfaceSpec, WallSpec};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// The stressor a row of the suite is about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Phenomenon {
+    /// The base draw only.
+    Baseline,
+    /// Flat-bottomed grooves: a wide flat between two flanks.
+    FlatGroove,
+    /// Strong spray texture (1.5-2.5 mm RMS).
+    Texture,
+    /// Planned layer heights varying ±10-30 %, and printed thicknesses straying from them.
+    LayerHeights,
+    /// One to four grooves fading out over 50-400 mm.
+    Fade,
+    /// Sag of 0.2-0.7 layer at the top with end bulking and bending.
+    Sag,
+    /// 2-5 mm point spacing, 1-3 mm range noise, dropouts and NaNs.
+    NoisySparse,
+    /// Reported scanner pose off by 0.1-0.5 degrees and up to 5 mm.
+    Misregistration,
+    /// Two to four scans of the wall while it is printed.
+    InProgress,
+    /// 1.5-3 m long walls.
+    LargeWall,
+    /// Always a bed plate (10-60 mm slab) under the wall.
+    BedPlate,
+    /// A flat wall without grooves (texture and noise only), with a multi-layer plan.
+    NoRelief,
+    /// Point spacing 2-4 layer heights: far below the sampling limit.
+    Undersampled,
+}
+
+impl Phenomenon {
+    pub const ALL: [Phenomenon; 13] = [
+        Phenomenon::Baseline,
+        Phenomenon::FlatGroove,
+        Phenomenon::Texture,
+        Phenomenon::LayerHeights,
+        Phenomenon::Fade,
+        Phenomenon::Sag,
+        Phenomenon::NoisySparse,
+        Phenomenon::Misregistration,
+        Phenomenon::InProgress,
+        Phenomenon::LargeWall,
+        Phenomenon::BedPlate,
+        Phenomenon::NoRelief,
+        Phenomenon::Undersampled,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Phenomenon::Baseline => "baseline",
+            Phenomenon::FlatGroove => "flat_groove",
+            Phenomenon::Texture => "texture",
+            Phenomenon::LayerHeights => "layer_heights",
+            Phenomenon::Fade => "fade",
+            Phenomenon::Sag => "sag",
+            Phenomenon::NoisySparse => "noisy_sparse",
+            Phenomenon::Misregistration => "misregistration",
+            Phenomenon::InProgress => "in_progress",
+            Phenomenon::LargeWall => "large_wall",
+            Phenomenon::BedPlate => "bed_plate",
+            Phenomenon::NoRelief => "no_relief",
+            Phenomenon::Undersampled => "undersampled",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// No layer can be seen in these walls' scans: a detector must not be confident of any.
+    pub fn hides_layers(self) -> bool {
+        matches!(self, Phenomenon::NoRelief | Phenomenon::Undersampled)
+    }
+
+    fn tag(self) -> u64 {
+        0x7261_6e64_0000 + Self::ALL.iter().position(|&p| p == self).unwrap_or(0) as u64
+    }
+}
+
+/// The ranges every knob is drawn from (uniform unless said), metres unless said.
+pub mod ranges {
+    pub const LENGTH: [f64; 2] = [0.35, 1.0];
+    pub const LARGE_LENGTH: [f64; 2] = [1.5, 3.0];
+    pub const THICKNESS: [f64; 2] = [0.12, 0.3];
+    pub const LAYER_HEIGHT: [f64; 2] = [0.035, 0.07];
+    /// Layer counts; also capped so the wall stays below `MAX_WALL_HEIGHT`.
+    pub const LAYERS: [usize; 2] = [8, 30];
+    pub const LARGE_LAYERS: [usize; 2] = [12, 25];
+    pub const MAX_WALL_HEIGHT: f64 = 1.8;
+    /// Fraction of the nominal layer height (the plan).
+    pub const PLANNED_VARIATION: [f64; 2] = [0.0, 0.05];
+    pub const STRONG_PLANNED_VARIATION: [f64; 2] = [0.1, 0.3];
+    /// Std of the printed thickness around the planned one.
+    pub const THICKNESS_NOISE: [f64; 2] = [0.0005, 0.002];
+    pub const STRONG_THICKNESS_NOISE: [f64; 2] = [0.002, 0.004];
+    /// Top sag as a fraction of the layer height, and its exponent over the height.
+    pub const SAG_LAYERS: [f64; 2] = [0.0, 0.15];
+    pub const STRONG_SAG_LAYERS: [f64; 2] = [0.2, 0.7];
+    pub const SAG_EXPONENT: [f64; 2] = [1.0, 2.0];
+    pub const END_BULK: [f64; 2] = [0.0, 0.004];
+    pub const STRONG_END_BULK: [f64; 2] = [0.004, 0.012];
+    pub const END_BEND: [f64; 2] = [0.0, 0.002];
+    pub const STRONG_END_BEND: [f64; 2] = [0.002, 0.006];
+    pub const END_ZONE: [f64; 2] = [0.04, 0.12];
+    pub const WAVINESS: [f64; 2] = [0.0005, 0.003];
+    pub const SHORT_WAVELENGTH: [f64; 2] = [0.1, 0.3];
+    pub const LONG_WAVELENGTH: [f64; 2] = [0.6, 2.0];
+    pub const WAVINESS_INHERITANCE: [f64; 2] = [0.3, 0.8];
+    pub const OFFSET: [f64; 2] = [-0.003, 0.008];
+    pub const LAYER_OFFSET_NOISE: [f64; 2] = [0.0, 0.002];
+    pub const BULGE: [f64; 2] = [0.001, 0.005];
+    pub const GROOVE_DEPTH: [f64; 2] = [0.002, 0.007];
+    /// A groove must stand out of the texture: its contrast (depth + bulge) is at least this
+    /// many texture RMS (shallower "grooves" are the no-relief case, not a visible layer).
+    pub const MIN_CONTRAST_OVER_TEXTURE: f64 = 2.0;
+    pub const GROOVE_HALF_WIDTH: [f64; 2] = [0.004, 0.015];
+    pub const GROOVE_ROUNDNESS: [f64; 2] = [0.0, 1.0];
+    pub const GROOVE_FLAT: [f64; 2] = [0.0, 0.4];
+    pub const WIDE_GROOVE_FLAT: [f64; 2] = [0.4, 0.85];
+    pub const WIDE_GROOVE_HALF_WIDTH: [f64; 2] = [0.008, 0.015];
+    pub const GROOVE_CUSP: [f64; 2] = [1.0, 2.5];
+    pub const TOP_DROP: [f64; 2] = [0.005, 0.02];
+    pub const TOP_ROUND: [f64; 2] = [0.01, 0.03];
+    pub const LEAN: [f64; 2] = [-0.003, 0.003];
+    /// Texture RMS; the no-relief wall draws from the union of both.
+    pub const TEXTURE_RMS: [f64; 2] = [0.0005, 0.0015];
+    pub const STRONG_TEXTURE_RMS: [f64; 2] = [0.0015, 0.0025];
+    pub const TEXTURE_CORRELATION: [f64; 2] = [0.005, 0.03];
+    /// Along-x over along-z correlation length, log-uniform.
+    pub const TEXTURE_ASPECT: [f64; 2] = [0.5, 4.0];
+    /// Tool-centre standoff above the layer top (one path reference in three).
+    pub const PATH_STANDOFF: [f64; 2] = [0.0, 0.15];
+    /// Probability of a bed plate in the base draw.
+    pub const BED_PLATE_PROBABILITY: f64 = 1.0 / 3.0;
+    pub const BED_PLATE_THICKNESS: [f64; 2] = [0.01, 0.06];
+    pub const BED_PLATE_MARGIN: [f64; 2] = [0.02, 0.15];
+    pub const FADES: [usize; 2] = [1, 4];
+    pub const FADE_LENGTH: [f64; 2] = [0.05, 0.4];
+    pub const FADE_RAMP: [f64; 2] = [0.01, 0.04];
+    pub const FADE_RESIDUAL: [f64; 2] = [0.0, 0.15];
+    pub const SCANNER_DISTANCE: [f64; 2] = [1.5, 6.0];
+    pub const SCANNER_LATERAL: [f64; 2] = [-0.3, 0.3];
+    pub const SCANNER_HEIGHT: [f64; 2] = [0.3, 2.0];
+    /// Pitch and roll of the scanner (radians).
+    pub const SCANNER_TILT: [f64; 2] = [-0.02, 0.02];
+    /// How far beyond the wall the scan reaches (floor and plate around it).
+    pub const FOV_MARGIN: [f64; 2] = [0.08, 0.3];
+    pub const SPACING: [f64; 2] = [0.0008, 0.002];
+    pub const SPARSE_SPACING: [f64; 2] = [0.002, 0.005];
+    pub const LARGE_SPACING: [f64; 2] = [0.0015, 0.0025];
+    /// Spacing of the undersampled case, in layer heights.
+    pub const UNDERSAMPLED_SPACING_LAYERS: [f64; 2] = [2.0, 4.0];
+    pub const RANGE_NOISE: [f64; 2] = [0.0002, 0.001];
+    pub const STRONG_RANGE_NOISE: [f64; 2] = [0.001, 0.003];
+    pub const ANGULAR_NOISE: [f64; 2] = [1e-5, 5e-5];
+    pub const DROPOUT: [f64; 2] = [0.0, 0.01];
+    pub const STRONG_DROPOUT: [f64; 2] = [0.02, 0.08];
+    pub const DROPOUT_PATCHES: [usize; 2] = [0, 3];
+    pub const STRONG_DROPOUT_PATCHES: [usize; 2] = [2, 8];
+    pub const DROPOUT_PATCH_RADIUS: [f64; 2] = [0.005, 0.03];
+    pub const NAN: [f64; 2] = [0.0, 0.01];
+    pub const STRONG_NAN: [f64; 2] = [0.01, 0.05];
+    pub const MIXED_PIXEL: [f64; 2] = [0.0, 0.6];
+    /// Misregistration rotation (degrees) and translation.
+    pub const MISREGISTRATION_DEG: [f64; 2] = [0.1, 0.5];
+    pub const MISREGISTRATION_OFFSET: [f64; 2] = [0.0, 0.005];
+    pub const SCANS: [usize; 2] = [2, 4];
+    pub const CLUTTER_BOXES: [usize; 2] = [0, 4];
+    pub const BACKGROUND_DISTANCE: [f64; 2] = [1.5, 5.0];
+}
+
+use ranges as r;
+
+fn uniform(rng: &mut ChaCha8Rng, range: [f64; 2]) -> f64 {
+    if range[1] > range[0] {
+        rng.random_range(range[0]..=range[1])
+    } else {
+        range[0]
+    }
+}
+
+fn log_uniform(rng: &mut ChaCha8Rng, range: [f64; 2]) -> f64 {
+    uniform(rng, [range[0].ln(), range[1].ln()]).exp()
+}
+
+fn count(rng: &mut ChaCha8Rng, range: [usize; 2]) -> usize {
+    rng.random_range(range[0]..=range[1].max(range[0]))
+}
+
+impl WallSpec {
+    /// A wall of the randomised suite: the same phenomenon and seed give the same spec.
+    pub fn randomised(phenomenon: Phenomenon, seed: u64) -> WallSpec {
+        let mut rng = ChaCha8Rng::seed_from_u64(super::sub_seed(seed, phenomenon.tag()));
+        let mut s = base(&mut rng, phenomenon);
+        s.name = format!("{}#{seed}", phenomenon.name());
+        stress(&mut s, &mut rng, phenomenon);
+        s
+    }
+}
+
+/// The base draw. Every knob is drawn in a fixed order whatever the phenomenon, so rows differ
+/// only where their phenomenon acts.
+fn base(rng: &mut ChaCha8Rng, phenomenon: Phenomenon) -> WallSpec {
+    let large = phenomenon == Phenomenon::LargeWall;
+    let length = uniform(rng, if large { r::LARGE_LENGTH } else { r::LENGTH });
+    let thickness = uniform(rng, r::THICKNESS);
+    let layer_height = uniform(rng, r::LAYER_HEIGHT);
+    let layer_range = if large { r::LARGE_LAYERS } else { r::LAYERS };
+    let fit = ((r::MAX_WALL_HEIGHT / layer_height).floor() as usize).max(layer_range[0]);
+    let layers = count(rng, [layer_range[0], layer_range[1].min(fit)]);
+
+    let boundaries = BoundarySpec {
+        thickness_noise: uniform(rng, r::THICKNESS_NOISE),
+        sag_top: uniform(rng, r::SAG_LAYERS) * layer_height,
+        sag_exponent: uniform(rng, r::SAG_EXPONENT),
+        waviness: uniform(rng, r::WAVINESS),
+        waviness_wavelength: [uniform(rng, r::SHORT_WAVELENGTH), uniform(rng, r::LONG_WAVELENGTH)],
+        waviness_inheritance: uniform(rng, r::WAVINESS_INHERITANCE),
+        end_bend: uniform(rng, r::END_BEND),
+        end_zone: uniform(rng, r::END_ZONE),
+    };
+    let texture = uniform(rng, r::TEXTURE_RMS);
+    let bulge = uniform(rng, r::BULGE);
+    let surface = SurfaceSpec {
+        offset: uniform(rng, r::OFFSET),
+        layer_offset_noise: uniform(rng, r::LAYER_OFFSET_NOISE),
+        bulge,
+        groove_depth: groove_depth(rng, texture, bulge),
+        groove_half_width: uniform(rng, r::GROOVE_HALF_WIDTH),
+        groove_roundness: uniform(rng, r::GROOVE_ROUNDNESS),
+        groove_flat: uniform(rng, r::GROOVE_FLAT),
+        groove_cusp: uniform(rng, r::GROOVE_CUSP),
+        top_drop: uniform(rng, r::TOP_DROP),
+        top_round: uniform(rng, r::TOP_ROUND),
+        texture_amplitude: texture,
+        texture_correlation: uniform(rng, r::TEXTURE_CORRELATION),
+        texture_aspect: log_uniform(rng, r::TEXTURE_ASPECT),
+        end_bulk: uniform(rng, r::END_BULK),
+        lean: uniform(rng, r::LEAN),
+    };
+    let path_reference = match rng.random_range(0..3) {
+        0 => PathReference::Top,
+        1 => PathReference::Centre,
+        _ => PathReference::Standoff(uniform(rng, r::PATH_STANDOFF)),
+    };
+    let plate = BedPlate { thickness: uniform(rng, r::BED_PLATE_THICKNESS), margin: uniform(rng, r::BED_PLATE_MARGIN) };
+    let bed_plate = rng.random_bool(r::BED_PLATE_PROBABILITY).then_some(plate);
+    let background = uniform(rng, r::BACKGROUND_DISTANCE);
+    let scene = SceneSpec {
+        floor: true,
+        background_distance: if rng.random_bool(0.5) { background } else { 0.0 },
+        clutter_boxes: count(rng, r::CLUTTER_BOXES),
+    };
+    let scanner = ScannerSpec {
+        distance: uniform(rng, r::SCANNER_DISTANCE),
+        lateral_offset: uniform(rng, r::SCANNER_LATERAL),
+        height: uniform(rng, r::SCANNER_HEIGHT),
+        yaw: uniform(rng, [0.0, std::f64::consts::TAU]),
+        pitch: uniform(rng, r::SCANNER_TILT),
+        roll: uniform(rng, r::SCANNER_TILT),
+        spacing: uniform(rng, if large { r::LARGE_SPACING } else { r::SPACING }),
+        fov_margin: uniform(rng, r::FOV_MARGIN),
+        max_range: 30.0,
+        range_noise: uniform(rng, r::RANGE_NOISE),
+        angular_noise: uniform(rng, r::ANGULAR_NOISE),
+        dropout_fraction: uniform(rng, r::DROPOUT),
+        dropout_patches: count(rng, r::DROPOUT_PATCHES),
+        dropout_patch_radius: uniform(rng, r::DROPOUT_PATCH_RADIUS),
+        nan_fraction: uniform(rng, r::NAN),
+        mixed_pixel_fraction: uniform(rng, r::MIXED_PIXEL),
+        misregistration_angle: 0.0,
+        misregistration_offset: 0.0,
+    };
+    WallSpec {
+        name: String::new(),
+        length,
+        thickness,
+        layers,
+        layer_height,
+        planned_variation: uniform(rng, r::PLANNED_VARIATION),
+        boundaries,
+        surface,
+        faded_grooves: Vec::new(),
+        scene,
+        scanner,
+        scans: Vec::new(),
+        path_reference,
+        bed_plate,
+        hidden_layers: false,
+    }
+}
+
+/// Groove depth, at least deep enough that depth + bulge stands out of the texture.
+fn groove_depth(rng: &mut ChaCha8Rng, texture: f64, bulge: f64) -> f64 {
+    let lo = r::GROOVE_DEPTH[0].max(r::MIN_CONTRAST_OVER_TEXTURE * texture - bulge);
+    uniform(rng, [lo.min(r::GROOVE_DEPTH[1]), r::GROOVE_DEPTH[1]])
+}
+
+/// Pushes the phenomenon's aspect to its own range.
+fn stress(s: &mut WallSpec, rng: &mut ChaCha8Rng, phenomenon: Phenomenon) {
+    match phenomenon {
+        Phenomenon::Baseline | Phenomenon::LargeWall => {}
+        Phenomenon::FlatGroove => {
+            s.surface.groove_flat = uniform(rng, r::WIDE_GROOVE_FLAT);
+            s.surface.groove_half_width = uniform(rng, r::WIDE_GROOVE_HALF_WIDTH);
+        }
+        Phenomenon::Texture => {
+            s.surface.texture_amplitude = uniform(rng, r::STRONG_TEXTURE_RMS);
+            s.surface.groove_depth = groove_depth(rng, s.surface.texture_amplitude, s.surface.bulge);
+        }
+        Phenomenon::LayerHeights => {
+            s.planned_variation = uniform(rng, r::STRONG_PLANNED_VARIATION);
+            s.boundaries.thickness_noise = uniform(rng, r::STRONG_THICKNESS_NOISE);
+        }
+        Phenomenon::Fade => s.faded_grooves = fades(s, rng),
+        Phenomenon::Sag => {
+            s.boundaries.sag_top = uniform(rng, r::STRONG_SAG_LAYERS) * s.layer_height;
+            s.boundaries.sag_exponent = uniform(rng, r::SAG_EXPONENT);
+            s.surface.end_bulk = uniform(rng, r::STRONG_END_BULK);
+            s.boundaries.end_bend = uniform(rng, r::STRONG_END_BEND);
+        }
+        Phenomenon::NoisySparse => {
+            let c = &mut s.scanner;
+            c.spacing = uniform(rng, r::SPARSE_SPACING);
+            c.range_noise = uniform(rng, r::STRONG_RANGE_NOISE);
+            c.dropout_fraction = uniform(rng, r::STRONG_DROPOUT);
+            c.dropout_patches = count(rng, r::STRONG_DROPOUT_PATCHES);
+            c.nan_fraction = uniform(rng, r::STRONG_NAN);
+        }
+        Phenomenon::Misregistration => {
+            s.scanner.misregistration_angle = uniform(rng, r::MISREGISTRATION_DEG).to_radians();
+            s.scanner.misregistration_offset = uniform(rng, r::MISREGISTRATION_OFFSET);
+        }
+        Phenomenon::InProgress => s.scans = in_progress_scans(s.layers, rng),
+        Phenomenon::BedPlate => {
+            s.bed_plate = Some(BedPlate {
+                thickness: uniform(rng, r::BED_PLATE_THICKNESS),
+                margin: uniform(rng, r::BED_PLATE_MARGIN),
+            });
+        }
+        Phenomenon::NoRelief => {
+            let t = &mut s.surface;
+            t.groove_depth = 0.0;
+            t.bulge = 0.0;
+            t.layer_offset_noise = 0.0;
+            t.texture_amplitude = uniform(rng, [r::TEXTURE_RMS[0], r::STRONG_TEXTURE_RMS[1]]);
+            s.hidden_layers = true;
+        }
+        Phenomenon::Undersampled => {
+            s.scanner.spacing = uniform(rng, r::UNDERSAMPLED_SPACING_LAYERS) * s.layer_height;
+            s.hidden_layers = true;
+        }
+    }
+}
+
+/// One to four fades on distinct interlayers, each inside the wall.
+fn fades(s: &WallSpec, rng: &mut ChaCha8Rng) -> Vec<FadedGroove> {
+    let n = count(rng, r::FADES).min(s.layers.saturating_sub(1));
+    let mut interlayers: Vec<usize> = (1..s.layers).collect();
+    (0..n)
+        .map(|_| {
+            let interlayer = interlayers.swap_remove(rng.random_range(0..interlayers.len()));
+            let ramp = uniform(rng, r::FADE_RAMP);
+            let length = uniform(rng, r::FADE_LENGTH).min(s.length - 2.0 * ramp);
+            let start = uniform(rng, [ramp, s.length - ramp - length]);
+            let residual = uniform(rng, r::FADE_RESIDUAL);
+            FadedGroove { interlayer, start, end: start + length, ramp, residual }
+        })
+        .collect()
+}
+
+/// Two to four scans at increasing printed layer counts; the last one is the finished wall
+/// half of the time.
+fn in_progress_scans(layers: usize, rng: &mut ChaCha8Rng) -> Vec<usize> {
+    let n = count(rng, r::SCANS).min(layers.saturating_sub(1)).max(1);
+    let finished = rng.random_bool(0.5);
+    let mut counts: Vec<usize> = Vec::new();
+    while counts.len() < n {
+        let c = rng.random_range(2..=layers.max(2));
+        if !counts.contains(&c) {
+            counts.push(c);
+        }
+    }
+    if finished && !counts.contains(&layers) {
+        counts[0] = layers;
+    }
+    counts.sort_unstable();
+    counts
+}
+
+#[cfg(test)]
+mod tests;
