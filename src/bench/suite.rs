@@ -189,6 +189,8 @@ pub struct RowSummary {
     /// Pooled over all labelled filaments (missed = 0), and the lowest wall mean.
     pub mean_iou: f64,
     pub worst_wall_iou: f64,
+    /// Seed of the wall with the lowest mean IoU (to reproduce it).
+    pub worst_wall_seed: Option<u64>,
     /// Pooled over matched filaments, and the lowest wall mean.
     pub precision: f64,
     pub worst_wall_precision: f64,
@@ -211,7 +213,9 @@ pub struct RowSummary {
 }
 
 /// Pools the walls of one method.
-pub fn summarise(name: &str, method: Method, walls: &[&WallScore]) -> RowSummary {
+pub fn summarise(name: &str, method: Method, seeded: &[(u64, &WallScore)]) -> RowSummary {
+    let walls: Vec<&WallScore> = seeded.iter().map(|(_, w)| *w).collect();
+    let worst = seeded.iter().min_by(|a, b| mean(&a.1.ious).total_cmp(&mean(&b.1.ious)));
     let pool = |f: &dyn Fn(&WallScore) -> &[f64]| walls.iter().flat_map(|w| f(w).iter().copied()).collect::<Vec<f64>>();
     let sorted = |mut v: Vec<f64>| {
         v.sort_by(f64::total_cmp);
@@ -236,6 +240,7 @@ pub fn summarise(name: &str, method: Method, walls: &[&WallScore]) -> RowSummary
         spurious: walls.iter().map(|w| w.spurious).sum(),
         mean_iou: mean(&pool(&|w| &w.ious)),
         worst_wall_iou: walls.iter().map(|w| mean(&w.ious)).fold(1.0, f64::min),
+        worst_wall_seed: worst.map(|(seed, _)| *seed),
         precision: mean(&pool(&|w| &w.precisions)),
         worst_wall_precision: walls.iter().map(|w| mean(&w.precisions)).fold(1.0, f64::min),
         boundary_median_mm: quantile_sorted(&boundary, 0.5),
@@ -257,11 +262,11 @@ pub fn summarise(name: &str, method: Method, walls: &[&WallScore]) -> RowSummary
 
 /// The rows of the suite: per phenomenon and method, then the visible phenomena pooled.
 pub fn rows(results: &[WallResult], options: &SuiteOptions) -> (Vec<RowSummary>, Vec<RowSummary>) {
-    let of = |method: Method, keep: &dyn Fn(&WallResult) -> bool| -> Vec<&WallScore> {
+    let of = |method: Method, keep: &dyn Fn(&WallResult) -> bool| -> Vec<(u64, &WallScore)> {
         results
             .iter()
             .filter(|r| keep(r))
-            .flat_map(|r| r.scores.iter().filter(|(m, _)| *m == method).map(|(_, s)| s))
+            .flat_map(|r| r.scores.iter().filter(|(m, _)| *m == method).map(|(_, s)| (r.seed, s)))
             .collect()
     };
     let (mut visible, mut hidden) = (Vec::new(), Vec::new());
@@ -284,6 +289,14 @@ pub fn rows(results: &[WallResult], options: &SuiteOptions) -> (Vec<RowSummary>,
     (visible, hidden)
 }
 
+/// ", seed N" of the worst wall, for the rows of one phenomenon (where the seed names the wall).
+fn worst_seed(r: &RowSummary) -> String {
+    match (Phenomenon::from_name(&r.name), r.worst_wall_seed) {
+        (Some(_), Some(seed)) if r.walls > 1 => format!(", #{seed}"),
+        _ => String::new(),
+    }
+}
+
 fn opt(v: Option<f64>, decimals: usize) -> String {
     v.map_or_else(|| "-".to_string(), |v| format!("{v:.decimals$}"))
 }
@@ -304,7 +317,7 @@ pub fn format_suite(results: &[WallResult], options: &SuiteOptions) -> String {
             let failed = if r.failed_scans > 0 { format!(" ({} scans failed)", r.failed_scans) } else { String::new() };
             let _ = writeln!(
                 out,
-                "| {} | {} | {} | {}/{}{} | {} | {:.3} ({:.3}) | {:.3} ({:.3}) | {} ({}) | {} ({}) | {} | {} | {} | {} |",
+                "| {} | {} | {} | {}/{}{} | {} | {:.3} ({:.3}{}) | {:.3} ({:.3}) | {} ({}) | {} ({}) | {} | {} | {} | {} |",
                 r.name,
                 method_name(r.method),
                 r.walls,
@@ -314,6 +327,7 @@ pub fn format_suite(results: &[WallResult], options: &SuiteOptions) -> String {
                 r.spurious,
                 r.mean_iou,
                 r.worst_wall_iou,
+                worst_seed(r),
                 r.precision,
                 r.worst_wall_precision,
                 opt(r.boundary_median_mm, 2),
@@ -393,9 +407,10 @@ mod tests {
     fn summary_pools_walls_and_keeps_the_worst() {
         let a = wall(&[0.9, 0.8], &[1.0, 2.0, 3.0], Some(1.0), &[0.9]);
         let b = wall(&[0.4, 0.0], &[10.0], None, &[0.1, 0.3]);
-        let s = summarise("x", Method::Profile, &[&a, &b]);
+        let s = summarise("x", Method::Profile, &[(1, &a), (2, &b)]);
         assert_eq!((s.walls, s.labelled, s.detected), (2, 4, 2));
         assert!((s.mean_iou - 0.525).abs() < 1e-12 && (s.worst_wall_iou - 0.2).abs() < 1e-12);
+        assert_eq!(s.worst_wall_seed, Some(2));
         assert_eq!(s.boundary_median_mm, Some(2.5));
         assert_eq!((s.worst_wall_median_mm, s.worst_wall_p95_mm), (Some(10.0), Some(10.0)));
         // Only wall a has sigmas: two of its three columns lie within 2 sigma.

@@ -3,10 +3,10 @@
 //!
 //! Every wall first draws a base from ranges wider than the presets span: size, layer height,
 //! groove shape (cusp or V to rounded, flat-bottomed), depth and width, spray texture, the
-//! path's z reference (layer top, layer centre, or a tool-centre standoff above the top), a bed
-//! plate now and then, the scanner's placement, sampling and noise. The phenomenon then pushes
-//! one aspect to its own range (see [`ranges`]). Two phenomena have no visible layers at all
-//! (`no_relief`, `undersampled`): their labels say nothing can be seen.
+//! path's z reference (layer top, layer centre, or a tool-centre standoff above the top, one
+//! wall in three each), the scanner's placement, sampling and noise. The phenomenon then
+//! pushes one aspect to its own range (see [`ranges`]). Two phenomena have no visible layers
+//! at all (`no_relief`, `undersampled`): their labels say nothing can be seen.
 //!
 //! The ranges are physical guesses, not measurements: they are meant to hold the world's walls
 //! with room to spare, so a detector tuned on some seeds is scored on others it has not seen.
@@ -32,17 +32,18 @@ pub enum Phenomenon {
     Sag,
     /// 2-5 mm point spacing, 1-3 mm range noise, dropouts and NaNs.
     NoisySparse,
-    /// Reported scanner pose off by 0.1-0.5 degrees and up to 5 mm.
+    /// Reported scanner pose off by a rotation moving the wall 3-20 mm, and up to 5 mm more.
     Misregistration,
     /// Two to four scans of the wall while it is printed.
     InProgress,
     /// 1.5-3 m long walls.
     LargeWall,
-    /// Always a bed plate (10-60 mm slab) under the wall.
+    /// A bed plate (10-60 mm slab, 20-150 mm wider than the footprint) under the wall. Only
+    /// here, so that the other rows are not all about the plate.
     BedPlate,
     /// A flat wall without grooves (texture and noise only), with a multi-layer plan.
     NoRelief,
-    /// Point spacing 2-4 layer heights: far below the sampling limit.
+    /// Point spacing 0.8-4 layer heights: far below the sampling limit.
     Undersampled,
 }
 
@@ -148,8 +149,6 @@ pub mod ranges {
     pub const TEXTURE_ASPECT: [f64; 2] = [0.5, 4.0];
     /// Tool-centre standoff above the layer top (one path reference in three).
     pub const PATH_STANDOFF: [f64; 2] = [0.0, 0.15];
-    /// Probability of a bed plate in the base draw.
-    pub const BED_PLATE_PROBABILITY: f64 = 1.0 / 3.0;
     pub const BED_PLATE_THICKNESS: [f64; 2] = [0.01, 0.06];
     pub const BED_PLATE_MARGIN: [f64; 2] = [0.02, 0.15];
     pub const FADES: [usize; 2] = [1, 4];
@@ -166,8 +165,10 @@ pub mod ranges {
     pub const SPACING: [f64; 2] = [0.0008, 0.002];
     pub const SPARSE_SPACING: [f64; 2] = [0.002, 0.005];
     pub const LARGE_SPACING: [f64; 2] = [0.0015, 0.0025];
-    /// Spacing of the undersampled case, in layer heights.
-    pub const UNDERSAMPLED_SPACING_LAYERS: [f64; 2] = [2.0, 4.0];
+    /// Spacing of the undersampled case, in layer heights (log-uniform): at least 28 mm, about
+    /// a groove's full width or more, so no groove is sampled twice across; at the high end the
+    /// scan has only a few dozen points on the face.
+    pub const UNDERSAMPLED_SPACING_LAYERS: [f64; 2] = [0.8, 4.0];
     pub const RANGE_NOISE: [f64; 2] = [0.0002, 0.001];
     pub const STRONG_RANGE_NOISE: [f64; 2] = [0.001, 0.003];
     pub const ANGULAR_NOISE: [f64; 2] = [1e-5, 5e-5];
@@ -179,8 +180,10 @@ pub mod ranges {
     pub const NAN: [f64; 2] = [0.0, 0.01];
     pub const STRONG_NAN: [f64; 2] = [0.01, 0.05];
     pub const MIXED_PIXEL: [f64; 2] = [0.0, 0.6];
-    /// Misregistration rotation (degrees) and translation.
-    pub const MISREGISTRATION_DEG: [f64; 2] = [0.1, 0.5];
+    /// Misregistration: a rotation about a random axis through the scanner, drawn as the shift
+    /// it causes at the wall (angle = shift / distance: 0.06-0.38 degrees at 3 m), and a
+    /// translation. Larger errors would be noticed in the cell before any inspection.
+    pub const MISREGISTRATION_SHIFT: [f64; 2] = [0.003, 0.02];
     pub const MISREGISTRATION_OFFSET: [f64; 2] = [0.0, 0.005];
     pub const SCANS: [usize; 2] = [2, 4];
     pub const CLUTTER_BOXES: [usize; 2] = [0, 4];
@@ -261,8 +264,6 @@ fn base(rng: &mut ChaCha8Rng, phenomenon: Phenomenon) -> WallSpec {
         1 => PathReference::Centre,
         _ => PathReference::Standoff(uniform(rng, r::PATH_STANDOFF)),
     };
-    let plate = BedPlate { thickness: uniform(rng, r::BED_PLATE_THICKNESS), margin: uniform(rng, r::BED_PLATE_MARGIN) };
-    let bed_plate = rng.random_bool(r::BED_PLATE_PROBABILITY).then_some(plate);
     let background = uniform(rng, r::BACKGROUND_DISTANCE);
     let scene = SceneSpec {
         floor: true,
@@ -303,7 +304,7 @@ fn base(rng: &mut ChaCha8Rng, phenomenon: Phenomenon) -> WallSpec {
         scanner,
         scans: Vec::new(),
         path_reference,
-        bed_plate,
+        bed_plate: None,
         hidden_layers: false,
     }
 }
@@ -346,7 +347,7 @@ fn stress(s: &mut WallSpec, rng: &mut ChaCha8Rng, phenomenon: Phenomenon) {
             c.nan_fraction = uniform(rng, r::STRONG_NAN);
         }
         Phenomenon::Misregistration => {
-            s.scanner.misregistration_angle = uniform(rng, r::MISREGISTRATION_DEG).to_radians();
+            s.scanner.misregistration_angle = uniform(rng, r::MISREGISTRATION_SHIFT) / s.scanner.distance;
             s.scanner.misregistration_offset = uniform(rng, r::MISREGISTRATION_OFFSET);
         }
         Phenomenon::InProgress => s.scans = in_progress_scans(s.layers, rng),
@@ -365,7 +366,7 @@ fn stress(s: &mut WallSpec, rng: &mut ChaCha8Rng, phenomenon: Phenomenon) {
             s.hidden_layers = true;
         }
         Phenomenon::Undersampled => {
-            s.scanner.spacing = uniform(rng, r::UNDERSAMPLED_SPACING_LAYERS) * s.layer_height;
+            s.scanner.spacing = log_uniform(rng, r::UNDERSAMPLED_SPACING_LAYERS) * s.layer_height;
             s.hidden_layers = true;
         }
     }

@@ -99,11 +99,7 @@ fn base_draw_spans_its_ranges() {
         .collect();
     spans(&standoffs, r::PATH_STANDOFF, "standoff");
 
-    let plates: Vec<BedPlate> = all.iter().filter_map(|s| s.bed_plate).collect();
-    let share = plates.len() as f64 / all.len() as f64;
-    assert!((0.25..0.42).contains(&share), "bed plate in {share} of the walls");
-    spans(&plates.iter().map(|p| p.thickness).collect::<Vec<_>>(), r::BED_PLATE_THICKNESS, "plate thickness");
-    spans(&plates.iter().map(|p| p.margin).collect::<Vec<_>>(), r::BED_PLATE_MARGIN, "plate margin");
+    assert!(all.iter().all(|s| s.bed_plate.is_none()));
 }
 
 #[test]
@@ -142,7 +138,7 @@ fn each_phenomenon_spans_its_own_range() {
     spans(&field(&sparse, |s| s.scanner.range_noise), r::STRONG_RANGE_NOISE, "strong range noise");
 
     let mis = specs(Phenomenon::Misregistration);
-    spans(&field(&mis, |s| s.scanner.misregistration_angle.to_degrees()), r::MISREGISTRATION_DEG, "angle");
+    spans(&field(&mis, |s| s.scanner.misregistration_angle * s.scanner.distance), r::MISREGISTRATION_SHIFT, "shift");
     spans(&field(&mis, |s| s.scanner.misregistration_offset), r::MISREGISTRATION_OFFSET, "offset");
 
     let progress = specs(Phenomenon::InProgress);
@@ -156,7 +152,10 @@ fn each_phenomenon_spans_its_own_range() {
     let large = specs(Phenomenon::LargeWall);
     spans(&field(&large, |s| s.length), r::LARGE_LENGTH, "large length");
 
-    assert!(specs(Phenomenon::BedPlate).iter().all(|s| s.bed_plate.is_some()));
+    let plates: Vec<BedPlate> = specs(Phenomenon::BedPlate).iter().filter_map(|s| s.bed_plate).collect();
+    assert_eq!(plates.len(), 400);
+    spans(&plates.iter().map(|p| p.thickness).collect::<Vec<_>>(), r::BED_PLATE_THICKNESS, "plate thickness");
+    spans(&plates.iter().map(|p| p.margin).collect::<Vec<_>>(), r::BED_PLATE_MARGIN, "plate margin");
 
     let flat_wall = specs(Phenomenon::NoRelief);
     assert!(flat_wall.iter().all(|s| s.surface.groove_depth == 0.0 && s.surface.bulge == 0.0 && s.layers >= 8));
@@ -164,5 +163,6 @@ fn each_phenomenon_spans_its_own_range() {
     spans(&field(&flat_wall, |s| s.surface.texture_amplitude), rms, "no-relief texture");
 
     let under = specs(Phenomenon::Undersampled);
-    spans(&field(&under, |s| s.scanner.spacing / s.layer_height), r::UNDERSAMPLED_SPACING_LAYERS, "undersampling");
+    let log = r::UNDERSAMPLED_SPACING_LAYERS.map(f64::ln);
+    spans(&field(&under, |s| (s.scanner.spacing / s.layer_height).ln()), log, "undersampling");
 }
