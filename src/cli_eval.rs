@@ -55,6 +55,32 @@ fn read_labels(args: &EvaluateArgs) -> Result<Vec<(i64, PolygonSet)>> {
     Ok(read_document(path)?.scans.iter().map(|s| (s.stamp_ns, PolygonSet::from(s))).collect())
 }
 
+/// When the detections carry boundary sigmas: how often the labelled boundary lies within 2σ.
+fn print_calibration(labels: &PolygonSet, detections: &filament_qc::report::ScanFilaments, e: &eval::Evaluation) {
+    if detections.filaments.iter().all(|f| f.upper_sigma.is_empty()) {
+        return;
+    }
+    let records: Vec<_> = labels.polygons.iter().map(|p| p.to_record()).collect();
+    let pairs: Vec<_> = e
+        .pairs
+        .iter()
+        .filter(|p| p.detected)
+        .filter_map(|p| {
+            let label = records.iter().find(|r| r.index == p.label)?;
+            Some((label, detections.filaments.iter().find(|f| f.index == p.detection)?))
+        })
+        .collect();
+    let c = eval::calibration::calibration_of_pairs(&pairs, &e.grid);
+    match (c.fraction_within(2.0), c.median_sigma_mm()) {
+        (Some(within), Some(sigma)) => println!(
+            "\nBoundary sigma calibration: |error| <= 2 sigma in {:.1} % of {} columns; median sigma {sigma:.2} mm",
+            100.0 * within,
+            c.samples.len()
+        ),
+        _ => println!("\nBoundary sigma calibration: no matched boundary carries sigmas"),
+    }
+}
+
 pub fn run(args: &EvaluateArgs) -> Result<()> {
     let labels = read_labels(args)?;
     let detections = read_document(&args.detections)?;
@@ -68,6 +94,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
         let evaluation = eval::evaluate(label_set, &PolygonSet::from(scan), &params)?;
         println!("== scan {}", scan.stamp_ns);
         print!("{}", eval::format_report(&evaluation));
+        print_calibration(label_set, scan, &evaluation);
         all.push(serde_json::json!({"stamp_ns": scan.stamp_ns, "evaluation": evaluation}));
     }
     if all.is_empty() {
