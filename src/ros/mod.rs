@@ -3,10 +3,12 @@
 //! lives in pure submodules; `node` wires them to DDS.
 
 pub mod args;
+pub mod bounded;
 pub mod clock;
 pub mod error;
 pub mod launch;
 pub mod logger;
+pub mod malloc;
 pub mod names;
 pub mod node;
 pub mod outputs;

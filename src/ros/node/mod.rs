@@ -87,7 +87,10 @@ pub struct RunSummary {
 
 /// The participant and the node, with every parameter declared (and changes refused, since
 /// the pipeline reads its parameters once).
-fn create_node(setup: &NodeSetup) -> Result<(ros2_client::Node, Vec<(String, ParameterValue)>), RosError> {
+/// The ROS context, the node, and every declared parameter with its value.
+type Created = (Context, ros2_client::Node, Vec<(String, ParameterValue)>);
+
+fn create_node(setup: &NodeSetup) -> Result<Created, RosError> {
     let config = &setup.config;
     let participant = DomainParticipantBuilder::new(setup.domain_id)
         .socket_receive_buffer_size(usize::try_from(config.dds.socket_receive_buffer).unwrap_or(usize::MAX))
@@ -111,7 +114,7 @@ fn create_node(setup: &NodeSetup) -> Result<(ros2_client::Node, Vec<(String, Par
         reason: "rejected by ros2-client",
     })?;
     let node = context.new_node(node_name, options).map_err(RosError::dds("cannot create the node"))?;
-    Ok((node, declared))
+    Ok((context, node, declared))
 }
 
 /// What the executor does with each input message; shared state is read by the worker.
@@ -174,12 +177,12 @@ pub async fn run(
     shutdown: impl Future<Output = ()>,
 ) -> Result<RunSummary, RosError> {
     let config = &setup.config;
-    let (mut node, declared) = create_node(setup)?;
+    let (context, mut node, declared) = create_node(setup)?;
     let spinner = node.spinner().map_err(RosError::dds("cannot create the spinner"))?;
     let sim_ns = config.use_sim_time.then(|| Arc::new(AtomicI64::new(0)));
     let log = Logger::new(node.logging_handle(), setup.fully_qualified_name(), sim_ns.clone());
-    let subs = subscriptions::Subscriptions::create(&mut node, setup)?;
-    let publishers = publishers::Publishers::create(&mut node, setup)?;
+    let subs = subscriptions::Subscriptions::create(&context, &mut node, setup)?;
+    let publishers = publishers::Publishers::create(&context, &mut node, setup)?;
     log.info(&format!(
         "node {} on ROS domain {} ({} layouts), {} parameters (listed at debug level)",
         setup.fully_qualified_name(),

@@ -1,18 +1,19 @@
 //! The node's writers (filaments, quality, markers, deviation map, diagnostics) and what the
 //! worker's events become on them and in the log.
 
-use super::{name, NodeSetup};
+use super::NodeSetup;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::filament_qc::{FilamentArray, QualityReport};
 use crate::msgs::sensor_msgs::Image;
 use crate::msgs::visualization_msgs::MarkerArray;
 use crate::msgs::RosMessage;
+use crate::ros::bounded;
 use crate::ros::error::RosError;
 use crate::ros::logger::Logger;
 use crate::ros::padded::Padded;
 use crate::ros::topics::{Qos, DEVIATION_MAP, DIAGNOSTICS, FILAMENTS, MARKERS, QUALITY};
 use crate::ros::worker::Event;
-use ros2_client::{MessageTypeName, Node, Publisher};
+use ros2_client::{Context, MessageTypeName, Node, Publisher};
 use serde::Serialize;
 
 pub struct Publishers {
@@ -26,6 +27,7 @@ pub struct Publishers {
 }
 
 fn advertise<M: RosMessage + Serialize>(
+    context: &Context,
     node: &mut Node,
     setup: &NodeSetup,
     topic: &str,
@@ -34,23 +36,22 @@ fn advertise<M: RosMessage + Serialize>(
 ) -> Result<Publisher<Padded<M>>, RosError> {
     let resolved = setup.resolve(topic)?;
     let profile = qos.profile();
-    let t = node
-        .create_topic(&name(&resolved)?, MessageTypeName::new(M::package(), M::type_name()), &profile)
-        .map_err(RosError::dds(&resolved))?;
+    // Caches bounded to the history depth: see crate::ros::bounded.
+    let t = bounded::topic(context, &resolved, MessageTypeName::new(M::package(), M::type_name()), &profile)?;
     let publisher = node.create_publisher(&t, Some(profile)).map_err(RosError::dds(&resolved))?;
     names.push(resolved);
     Ok(publisher)
 }
 
 impl Publishers {
-    pub fn create(node: &mut Node, setup: &NodeSetup) -> Result<Self, RosError> {
+    pub fn create(context: &Context, node: &mut Node, setup: &NodeSetup) -> Result<Self, RosError> {
         let mut names = Vec::new();
         Ok(Self {
-            filaments: advertise(node, setup, FILAMENTS, Qos::Latched, &mut names)?,
-            quality: advertise(node, setup, QUALITY, Qos::Latched, &mut names)?,
-            markers: advertise(node, setup, MARKERS, Qos::Latched, &mut names)?,
-            deviation_map: advertise(node, setup, DEVIATION_MAP, Qos::Volatile { depth: 1 }, &mut names)?,
-            diagnostics: advertise(node, setup, DIAGNOSTICS, Qos::Volatile { depth: 10 }, &mut names)?,
+            filaments: advertise(context, node, setup, FILAMENTS, Qos::Latched, &mut names)?,
+            quality: advertise(context, node, setup, QUALITY, Qos::Latched, &mut names)?,
+            markers: advertise(context, node, setup, MARKERS, Qos::Latched, &mut names)?,
+            deviation_map: advertise(context, node, setup, DEVIATION_MAP, Qos::Volatile { depth: 1 }, &mut names)?,
+            diagnostics: advertise(context, node, setup, DIAGNOSTICS, Qos::Volatile { depth: 10 }, &mut names)?,
             names,
         })
     }

@@ -1,14 +1,15 @@
 //! The node's readers: scan, printing path, /tf_static and /tf, with the QoS of
 //! [`crate::ros::topics`].
 
-use super::{name, NodeSetup};
+use super::NodeSetup;
 use crate::msgs::nav_msgs::Path;
 use crate::msgs::sensor_msgs::PointCloud2;
 use crate::msgs::tf2_msgs::TFMessage;
 use crate::msgs::RosMessage;
+use crate::ros::bounded;
 use crate::ros::error::RosError;
 use crate::ros::topics::{self, Qos};
-use ros2_client::{MessageTypeName, Node, Subscription};
+use ros2_client::{Context, MessageTypeName, Node, Subscription};
 use serde::de::DeserializeOwned;
 
 pub struct Subscriptions {
@@ -26,19 +27,19 @@ pub struct Subscriptions {
 }
 
 fn subscribe<M: RosMessage + DeserializeOwned + 'static>(
+    context: &Context,
     node: &mut Node,
     topic: &str,
     qos: Qos,
 ) -> Result<Subscription<M>, RosError> {
     let profile = qos.profile();
-    let t = node
-        .create_topic(&name(topic)?, MessageTypeName::new(M::package(), M::type_name()), &profile)
-        .map_err(RosError::dds(topic))?;
+    // Caches bounded to the history depth: see crate::ros::bounded.
+    let t = bounded::topic(context, topic, MessageTypeName::new(M::package(), M::type_name()), &profile)?;
     node.create_subscription::<M>(&t, Some(profile)).map_err(RosError::dds(topic))
 }
 
 impl Subscriptions {
-    pub fn create(node: &mut Node, setup: &NodeSetup) -> Result<Self, RosError> {
+    pub fn create(context: &Context, node: &mut Node, setup: &NodeSetup) -> Result<Self, RosError> {
         let t = &setup.config.topics;
         let (scan_topic, path_topic) = (setup.resolve(&t.scan)?, setup.resolve(&t.path)?);
         let (tf_static_topic, tf_topic) = (setup.resolve(&t.tf_static)?, setup.resolve(&t.tf)?);
@@ -50,10 +51,10 @@ impl Subscriptions {
             format!("{tf_topic} ({})", Qos::Tf.describe()),
         ];
         Ok(Self {
-            scan: subscribe(node, &scan_topic, scan_qos)?,
-            path: subscribe(node, &path_topic, Qos::Latched)?,
-            tf_static: subscribe(node, &tf_static_topic, Qos::TfStatic)?,
-            tf: subscribe(node, &tf_topic, Qos::Tf)?,
+            scan: subscribe(context, node, &scan_topic, scan_qos)?,
+            path: subscribe(context, node, &path_topic, Qos::Latched)?,
+            tf_static: subscribe(context, node, &tf_static_topic, Qos::TfStatic)?,
+            tf: subscribe(context, node, &tf_topic, Qos::Tf)?,
             scan_topic,
             path_topic,
             tf_static_topic,
