@@ -1,14 +1,20 @@
-<!-- Starts the filament_qc node: `ros2 launch launch-config/filament_qc.launch.xml design:=/path/wall.stl`.
-     The node is the `filament-qc` binary (not a ROS package), so it is started as an executable
-     with ROS arguments; parameters come from the same YAML file the replay uses. -->
+<!-- Starts the filament_qc node of the installed ROS package (colcon build, docs/node.md):
+       ros2 launch filament_qc filament_qc.launch.xml design:=/path/wall.stl scan:=/tls/points
+     It is a launch_ros <node>, so a launch file that includes this one can move it with
+     <push-ros-namespace>, remap its topics with <remap> and set parameters with <set_parameter>.
+     Installed into share/filament_qc/ beside filament_qc.yaml; from a checkout without
+     installing, use filament_qc_checkout.launch.xml. -->
 <launch>
   <arg name="design" description="Design mesh (STL/OBJ/PLY, metres, design frame)"/>
   <arg name="params" default="$(dirname)/filament_qc.yaml" description="ROS 2 params file"/>
-  <arg name="namespace" default="/" description="Node namespace"/>
+  <!-- Empty (not "/"): an absolute namespace here would override a pushed one. -->
+  <arg name="namespace" default="" description="Node namespace, relative to any pushed namespace"/>
   <arg name="scan" default="/scan" description="PointCloud2 topic of the scanner"/>
   <arg name="use_sim_time" default="false"/>
-  <arg name="binary" default="filament-qc" description="Path of the filament-qc executable"/>
-  <executable
-      cmd="$(var binary) node --design $(var design) --ros-args --params-file $(var params) -r __ns:=$(var namespace) -r /scan:=$(var scan) -p use_sim_time:=$(var use_sim_time)"
-      name="filament_qc" output="screen"/>
+  <node pkg="filament_qc" exec="filament-qc" name="filament_qc" namespace="$(var namespace)"
+        args="node --design $(var design)" output="screen">
+    <param from="$(var params)"/>
+    <param name="use_sim_time" value="$(var use_sim_time)"/>
+    <remap from="/scan" to="$(var scan)"/>
+  </node>
 </launch>
