@@ -365,7 +365,7 @@ fn a_wrong_layout_is_caught() {
 
 #[test]
 fn launch_file_is_xml_and_passes_ros_args() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("launch-config/filament_qc.launch.xml");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("launch-config/filament_qc_checkout.launch.xml");
     let text = std::fs::read_to_string(path).expect("launch file");
     let doc = roxmltree::Document::parse(&text).expect("well-formed XML");
     let exe = doc.descendants().find(|n| n.has_tag_name("executable")).expect("<executable>");

@@ -23,3 +23,6 @@ cargo clippy --all-targets --quiet -- -D warnings
 cargo test --quiet --no-default-features --features humble --test ros_msg_layout
 RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet
 cargo test
+# The ROS package: `colcon build` of the root package, then its install layout (lib/filament_qc/,
+# share/filament_qc/, the ament index marker). Last, so it reuses what the tests compiled.
+bash tests/colcon_build.sh
