@@ -66,7 +66,9 @@ fn launch_file_starts_the_package_node() {
     assert!(node.children().any(|n| n.has_tag_name("remap") && n.attribute("to") == Some("$(var scan)")));
 
     let arg = |name: &str| {
-        doc.descendants().find(|n| n.has_tag_name("arg") && n.attribute("name") == Some(name)).map(|n| n.attribute("default"))
+        doc.descendants()
+            .find(|n| n.has_tag_name("arg") && n.attribute("name") == Some(name))
+            .map(|n| n.attribute("default"))
     };
     // An absolute namespace on <node> would override the namespace pushed by an including file.
     let ns = arg("namespace").expect("namespace arg").expect("namespace default");
