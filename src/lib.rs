@@ -15,6 +15,7 @@ pub mod msgs;
 pub mod recording;
 pub mod render;
 pub mod replay;
+pub mod report;
 pub mod ros;
 pub mod sim;
 

@@ -1,8 +1,32 @@
 //! Pictures of a scan's result: the deviation map in a diverging colour map, with edges and
-//! interlayer polylines drawn over it (the paper's Figure 4/5 view). Pure: images in, images out.
+//! interlayer polylines drawn over it (the paper's Figure 4/5 view); [`figure`] the same map
+//! with scales, layer numbers and a colour bar; [`plots`] the report's charts. Pure: values and
+//! images in, images (or PNG bytes) out.
+
+pub mod figure;
+pub mod font;
+pub mod plots;
 
 use crate::core::pipeline::DeviationMap;
 use image::{GrayImage, Rgb, RgbImage};
+
+/// A picture could not be drawn or encoded; the text says what plotters or the encoder said.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot draw the picture: {0}")]
+pub struct RenderError(pub String);
+
+impl RenderError {
+    fn plot(e: impl std::fmt::Display) -> Self {
+        Self(e.to_string())
+    }
+}
+
+/// The PNG file of an image, in memory (for embedding in the report).
+pub fn png_bytes(img: &RgbImage) -> Result<Vec<u8>, RenderError> {
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png).map_err(RenderError::plot)?;
+    Ok(out.into_inner())
+}
 
 /// Colour of unknown pixels (NaN): mid grey, distinct from any deviation.
 pub const UNKNOWN: [u8; 3] = [128, 128, 128];

@@ -46,6 +46,20 @@ fn serde_mirrors_match_msg_definitions() {
         ("geometry_msgs/TransformStamped", key_order(&geometry_msgs::TransformStamped::default())),
         ("nav_msgs/Path", key_order(&nav_msgs::Path::default())),
         ("tf2_msgs/TFMessage", key_order(&tf2_msgs::TFMessage::default())),
+        ("builtin_interfaces/Duration", key_order(&visualization_msgs::Duration::default())),
+        ("std_msgs/ColorRGBA", key_order(&visualization_msgs::ColorRGBA::default())),
+        ("sensor_msgs/CompressedImage", key_order(&visualization_msgs::CompressedImage::default())),
+        ("visualization_msgs/UVCoordinate", key_order(&visualization_msgs::UVCoordinate::default())),
+        ("visualization_msgs/MeshFile", key_order(&visualization_msgs::MeshFile::default())),
+        ("visualization_msgs/Marker", key_order(&visualization_msgs::Marker::default())),
+        ("visualization_msgs/MarkerArray", key_order(&visualization_msgs::MarkerArray::default())),
+        ("diagnostic_msgs/KeyValue", key_order(&diagnostic_msgs::KeyValue::default())),
+        ("diagnostic_msgs/DiagnosticStatus", key_order(&diagnostic_msgs::DiagnosticStatus::default())),
+        ("diagnostic_msgs/DiagnosticArray", key_order(&diagnostic_msgs::DiagnosticArray::default())),
+        ("filament_qc_msgs/Filament", key_order(&filament_qc::Filament::default())),
+        ("filament_qc_msgs/FilamentArray", key_order(&filament_qc::FilamentArray::default())),
+        ("filament_qc_msgs/LayerQuality", key_order(&filament_qc::LayerQuality::default())),
+        ("filament_qc_msgs/QualityReport", key_order(&filament_qc::QualityReport::default())),
     ];
     for (name, keys) in &mirrors {
         let expected = field_names(name).expect("defined");

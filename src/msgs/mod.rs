@@ -9,6 +9,7 @@ pub mod error;
 pub mod filament_qc;
 pub mod geometry_msgs;
 pub mod nav_msgs;
+pub mod outputs;
 pub mod schemas;
 pub mod sensor_msgs;
 pub mod std_msgs;

@@ -15,6 +15,22 @@ pub const POINT_CLOUD2: &str = <super::sensor_msgs::PointCloud2 as RosMessage>::
 pub const IMAGE: &str = <super::sensor_msgs::Image as RosMessage>::TYPE;
 pub const PATH: &str = <super::nav_msgs::Path as RosMessage>::TYPE;
 pub const TF_MESSAGE: &str = <super::tf2_msgs::TFMessage as RosMessage>::TYPE;
+pub const MARKER_ARRAY: &str = <super::visualization_msgs::MarkerArray as RosMessage>::TYPE;
+pub const DIAGNOSTIC_ARRAY: &str = <super::diagnostic_msgs::DiagnosticArray as RosMessage>::TYPE;
+pub const FILAMENT_ARRAY: &str = <super::filament_qc::FilamentArray as RosMessage>::TYPE;
+pub const QUALITY_REPORT: &str = <super::filament_qc::QualityReport as RosMessage>::TYPE;
+
+/// The part of visualization_msgs/Marker that Humble and Jazzy share.
+macro_rules! marker_head {
+    () => {
+        "int32 ARROW=0\nint32 CUBE=1\nint32 SPHERE=2\nint32 CYLINDER=3\nint32 LINE_STRIP=4\nint32 LINE_LIST=5\n\
+         int32 CUBE_LIST=6\nint32 SPHERE_LIST=7\nint32 POINTS=8\nint32 TEXT_VIEW_FACING=9\nint32 MESH_RESOURCE=10\n\
+         int32 TRIANGLE_LIST=11\n\nint32 ADD=0\nint32 MODIFY=0\nint32 DELETE=2\nint32 DELETEALL=3\n\n\
+         std_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\ngeometry_msgs/Pose pose\n\
+         geometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\nbuiltin_interfaces/Duration lifetime\n\
+         bool frame_locked\ngeometry_msgs/Point[] points\nstd_msgs/ColorRGBA[] colors\n"
+    };
+}
 
 /// One `.msg` file: its short name (`pkg/Type`), text and direct dependencies, sorted.
 struct MsgDef {
@@ -86,6 +102,82 @@ const DEFS: &[MsgDef] = &[
         text: "geometry_msgs/TransformStamped[] transforms\n",
         deps: &["geometry_msgs/TransformStamped"],
     },
+    MsgDef { name: "builtin_interfaces/Duration", text: "int32 sec\nuint32 nanosec\n", deps: &[] },
+    MsgDef { name: "std_msgs/ColorRGBA", text: "float32 r\nfloat32 g\nfloat32 b\nfloat32 a\n", deps: &[] },
+    MsgDef {
+        name: "sensor_msgs/CompressedImage",
+        text: "std_msgs/Header header\nstring format\nuint8[] data\n",
+        deps: &["std_msgs/Header"],
+    },
+    MsgDef { name: "visualization_msgs/UVCoordinate", text: "float32 u\nfloat32 v\n", deps: &[] },
+    MsgDef { name: "visualization_msgs/MeshFile", text: "string filename\nuint8[] data\n", deps: &[] },
+    #[cfg(not(feature = "humble"))]
+    MsgDef {
+        name: "visualization_msgs/Marker",
+        text: concat!(
+            marker_head!(),
+            "string texture_resource\nsensor_msgs/CompressedImage texture\nUVCoordinate[] uv_coordinates\n\
+             string text\nstring mesh_resource\nMeshFile mesh_file\nbool mesh_use_embedded_materials\n"
+        ),
+        deps: &[
+            "builtin_interfaces/Duration",
+            "geometry_msgs/Point",
+            "geometry_msgs/Pose",
+            "geometry_msgs/Vector3",
+            "sensor_msgs/CompressedImage",
+            "std_msgs/ColorRGBA",
+            "std_msgs/Header",
+            "visualization_msgs/MeshFile",
+            "visualization_msgs/UVCoordinate",
+        ],
+    },
+    #[cfg(feature = "humble")]
+    MsgDef {
+        name: "visualization_msgs/Marker",
+        text: concat!(marker_head!(), "string text\nstring mesh_resource\nbool mesh_use_embedded_materials\n"),
+        deps: &[
+            "builtin_interfaces/Duration",
+            "geometry_msgs/Point",
+            "geometry_msgs/Pose",
+            "geometry_msgs/Vector3",
+            "std_msgs/ColorRGBA",
+            "std_msgs/Header",
+        ],
+    },
+    MsgDef {
+        name: "visualization_msgs/MarkerArray",
+        text: "Marker[] markers\n",
+        deps: &["visualization_msgs/Marker"],
+    },
+    MsgDef { name: "diagnostic_msgs/KeyValue", text: "string key\nstring value\n", deps: &[] },
+    MsgDef {
+        name: "diagnostic_msgs/DiagnosticStatus",
+        text: "byte OK=0\nbyte WARN=1\nbyte ERROR=2\nbyte STALE=3\n\nbyte level\nstring name\nstring message\n\
+               string hardware_id\nKeyValue[] values\n",
+        deps: &["diagnostic_msgs/KeyValue"],
+    },
+    MsgDef {
+        name: "diagnostic_msgs/DiagnosticArray",
+        text: "std_msgs/Header header\nDiagnosticStatus[] status\n",
+        deps: &["diagnostic_msgs/DiagnosticStatus", "std_msgs/Header"],
+    },
+    // Our own package: the .msg files themselves (comments included, as rosbag2 stores them).
+    MsgDef {
+        name: "filament_qc_msgs/Filament",
+        text: include_str!("../../msg/msg/Filament.msg"),
+        deps: &["geometry_msgs/Point"],
+    },
+    MsgDef {
+        name: "filament_qc_msgs/FilamentArray",
+        text: include_str!("../../msg/msg/FilamentArray.msg"),
+        deps: &["filament_qc_msgs/Filament", "geometry_msgs/Point", "geometry_msgs/Vector3", "std_msgs/Header"],
+    },
+    MsgDef { name: "filament_qc_msgs/LayerQuality", text: include_str!("../../msg/msg/LayerQuality.msg"), deps: &[] },
+    MsgDef {
+        name: "filament_qc_msgs/QualityReport",
+        text: include_str!("../../msg/msg/QualityReport.msg"),
+        deps: &["filament_qc_msgs/LayerQuality", "std_msgs/Header"],
+    },
 ];
 
 fn def(name: &str) -> Option<&'static MsgDef> {
@@ -120,7 +212,7 @@ fn append(d: &'static MsgDef, seen: &mut Vec<&'static str>, out: &mut String) {
     }
 }
 
-/// The field names of one type in `.msg` order (constants and blank lines skipped), for
+/// The field names of one type in `.msg` order (constants, comments and blank lines skipped), for
 /// checking the serde mirrors against the definitions.
 pub fn field_names(short_name: &str) -> Option<Vec<&'static str>> {
     let d = def(short_name)?;
@@ -128,6 +220,7 @@ pub fn field_names(short_name: &str) -> Option<Vec<&'static str>> {
         .text
         .lines()
         .filter_map(|line| {
+            let line = line.split('#').next().unwrap_or_default();
             let mut parts = line.split_whitespace();
             let (_ty, name) = (parts.next()?, parts.next()?);
             (!line.contains('=')).then_some(name)

@@ -2,7 +2,8 @@
 
 pub mod error;
 pub mod outputs;
+pub mod results_mcap;
 pub mod run;
 
 pub use error::ReplayError;
-pub use run::{run, run_with, FailedScan, ProcessedScan, ReplayOptions, ReplayReport};
+pub use run::{run, run_full, run_with, Extras, FailedScan, ProcessedScan, Progress, ReplayOptions, ReplayReport};

@@ -1,16 +1,37 @@
-//! Files the replay writes: filaments.json and the deviation-map PNGs with interlayer lines.
+//! Files the replay writes: filaments.json; per scan the plain deviation PNG (one pixel per map
+//! cell: the image labels are drawn on in CVAT) and the deviation figure (scales, colour bar,
+//! layer numbers, boundaries); results.mcap ([`super::results_mcap`]) and report.html
+//! ([`crate::report`]). Each scan's outputs are written when it is done; nothing of it is kept.
 
+use crate::core::config::Config;
+use crate::core::pipeline::model::Verdict;
 use crate::core::pipeline::ScanResult;
-use crate::document::FilamentsDocument;
-use crate::render;
+use crate::core::scan::ScanError;
+use crate::document::{FilamentsDocument, ScanFilaments};
+use crate::eval::{self, EvalParams, Evaluation, PolygonSet};
+use crate::recording::{RecordingSummary, ScanMessage};
+use crate::render::figure::{self, Figure, LayerMark};
+use crate::render::plots::{self, LayerTrace, Scores};
+use crate::render::{self, RenderError};
+use crate::replay::results_mcap::{Counts, ResultsWriter, ScanRecord};
 use crate::replay::ReplayError;
-use std::path::Path;
+use crate::report::{self, EvalSection, ReportWriter, RunSummary, ScanSection};
+use image::RgbImage;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
 
-/// Colour range of the deviation PNG: +-15 mm saturates.
+/// Colour range of the plain deviation PNG: +-15 mm saturates (kept fixed so that labelling
+/// sessions see the same colours from scan to scan; the figure's range comes from the data).
 const PNG_RANGE: f64 = 0.015;
+/// Sampling step of the measured tops in the height plot: the boundaries' own vertex spacing.
+const TRACE_STEP: f64 = 0.005;
 
 fn write_err(path: &Path) -> impl FnOnce(std::io::Error) -> ReplayError + '_ {
     move |source| ReplayError::Write { path: path.display().to_string(), source }
+}
+
+fn render_err(path: &Path) -> impl FnOnce(RenderError) -> ReplayError + '_ {
+    move |e| ReplayError::Write { path: path.display().to_string(), source: std::io::Error::other(e.to_string()) }
 }
 
 pub fn write_json(path: &Path, document: &FilamentsDocument) -> Result<(), ReplayError> {
@@ -35,4 +56,227 @@ pub fn write_deviation_png(path: &Path, result: &ScanResult) -> Result<(), Repla
         render::draw_polyline(&mut img, &result.map, &top.upper, [0, 160, 0]);
     }
     img.save(path).map_err(|e| std::io::Error::other(e.to_string())).map_err(write_err(path))
+}
+
+/// The verdict of each planned layer that has a filament, by filament.
+fn verdict_of(result: &ScanResult, planned_layer: u32) -> Verdict {
+    let layer = planned_layer.checked_sub(1).and_then(|k| result.quality.layers.get(k as usize));
+    layer.map_or(Verdict::Uncertain, |l| Verdict::of(l.flags))
+}
+
+/// The deviation figure of a scan: detected boundaries (interlayer lines and the top of the
+/// material), the labelled ones if given, planned layer numbers at the side.
+pub fn deviation_figure(
+    title: &str,
+    result: &ScanResult,
+    labels: Option<&ScanFilaments>,
+) -> Result<RgbImage, RenderError> {
+    let mut detected: Vec<&[[f64; 2]]> = result.lines.iter().map(|l| l.polyline.as_slice()).collect();
+    if let Some(top) = result.filaments.last() {
+        detected.push(&top.upper);
+    }
+    let labelled: Vec<&[[f64; 2]]> =
+        labels.map(|l| l.filaments.iter().map(|f| f.upper.as_slice()).collect()).unwrap_or_default();
+    let layers: Vec<LayerMark> = result
+        .filaments
+        .iter()
+        .map(|f| LayerMark {
+            v: f.measures.mean_height,
+            text: format!("L{}", f.planned_layer),
+            rgb: verdict_of(result, f.planned_layer).rgb(),
+        })
+        .collect();
+    let fig = Figure {
+        map: &result.map,
+        title,
+        range: figure::data_range(&result.map),
+        detected: &detected,
+        labelled: &labelled,
+        layers: &layers,
+    };
+    figure::deviation_figure(&fig)
+}
+
+/// Each found layer's measured top along the wall against its planned top, and its thickness.
+pub fn layer_traces(result: &ScanResult) -> Vec<LayerTrace> {
+    let width = result.face.width;
+    let steps = (width / TRACE_STEP).ceil().max(1.0) as usize;
+    result
+        .filaments
+        .iter()
+        .filter_map(|f| {
+            let l = result.quality.layers.get(f.planned_layer.checked_sub(1)? as usize)?;
+            let measured_top = (0..=steps)
+                .map(|i| {
+                    let u = (i as f64 * TRACE_STEP).min(width);
+                    [u, crate::core::geometry::polyline_at(&f.upper, u)]
+                })
+                .collect();
+            Some(LayerTrace {
+                layer: l.layer,
+                planned_top: l.planned_top,
+                measured_top,
+                planned_thickness: l.planned_thickness,
+                measured_thickness: l.measured_thickness,
+                rgb: Verdict::of(l.flags).rgb(),
+            })
+        })
+        .collect()
+}
+
+/// Everything the replay writes besides filaments.json, scan by scan.
+pub struct ScanOutputs {
+    out: PathBuf,
+    results: ResultsWriter,
+    report: ReportWriter,
+    labels: Option<FilamentsDocument>,
+    eval_params: EvalParams,
+    pub written: Vec<PathBuf>,
+    pub counts: Counts,
+    /// Evaluations that could not be made (bad label polygons), one line each.
+    pub eval_problems: Vec<String>,
+}
+
+impl ScanOutputs {
+    pub fn create(
+        out: &Path,
+        config: &Config,
+        summary: &RecordingSummary,
+        labels: Option<FilamentsDocument>,
+    ) -> Result<Self, ReplayError> {
+        let tf = crate::msgs::tf2_msgs::TFMessage { transforms: summary.transforms.clone() };
+        let results_path = out.join("results.mcap");
+        let results = ResultsWriter::create(&results_path, config, tf, summary.path.clone())?;
+        let report_path = out.join("report.html");
+        let report = ReportWriter::create(&report_path).map_err(write_err(&report_path))?;
+        Ok(Self {
+            out: out.to_path_buf(),
+            results,
+            report,
+            labels,
+            eval_params: EvalParams::default(),
+            written: Vec::new(),
+            counts: Counts::default(),
+            eval_problems: Vec::new(),
+        })
+    }
+
+    fn labels_for(&self, stamp_ns: i64) -> Option<&ScanFilaments> {
+        self.labels.as_ref()?.scans.iter().find(|s| s.stamp_ns == stamp_ns)
+    }
+
+    /// A unique file name for this scan's `prefix_<stamp>[_<index>].png` (drivers that leave the
+    /// stamp at 0 must not have their scans overwrite each other).
+    fn png_path(&self, prefix: &str, stamp_ns: i64, index: usize) -> PathBuf {
+        let path = self.out.join(format!("{prefix}_{stamp_ns}.png"));
+        if self.written.contains(&path) {
+            self.out.join(format!("{prefix}_{stamp_ns}_{index}.png"))
+        } else {
+            path
+        }
+    }
+
+    /// Writes the PNGs, the scan's messages in results.mcap and its report section.
+    #[allow(clippy::too_many_arguments)]
+    pub fn processed(
+        &mut self,
+        index: usize,
+        scan: &ScanMessage,
+        result: &ScanResult,
+        detected: &ScanFilaments,
+        timings: &[(&'static str, Duration)],
+        dropped: (usize, usize),
+    ) -> Result<(), ReplayError> {
+        let stamp_ns = detected.stamp_ns;
+        let png = self.png_path("deviation", stamp_ns, index);
+        write_deviation_png(&png, result)?;
+        self.written.push(png);
+
+        let labels = self.labels_for(stamp_ns).cloned();
+        let evaluation = labels.as_ref().and_then(|l| self.evaluate(stamp_ns, l, detected));
+        let title = format!("scan {index}, stamp {stamp_ns} ns: deviation from the design");
+        let figure_path = self.png_path("figure", stamp_ns, index);
+        let fig = deviation_figure(&title, result, labels.as_ref())
+            .map_err(render_err(&figure_path))?;
+        fig.save(&figure_path).map_err(|e| std::io::Error::other(e.to_string())).map_err(write_err(&figure_path))?;
+        self.written.push(figure_path.clone());
+
+        self.counts.scans_processed += 1;
+        let record = ScanRecord { scan, result, view: &fig, timings, dropped };
+        self.results.scan(&record, self.counts)?;
+
+        let report_path = self.out.join("report.html");
+        let figure_png = render::png_bytes(&fig).map_err(render_err(&report_path))?;
+        drop(fig);
+        let heights = plots::layer_heights(&layer_traces(result), result.face.width).map_err(render_err(&report_path))?;
+        let heights_png = render::png_bytes(&heights).map_err(render_err(&report_path))?;
+        let chart_png = match &evaluation {
+            Some(e) => Some(render::png_bytes(&scores_chart(e)?).map_err(render_err(&report_path))?),
+            None => None,
+        };
+        let section = ScanSection {
+            index,
+            stamp_ns,
+            figure_png: &figure_png,
+            heights_png: &heights_png,
+            quality: &result.quality,
+            filaments: &result.filaments,
+            warnings: &result.warnings,
+            points_kept: result.c2m.kept,
+            evaluation: evaluation
+                .as_ref()
+                .zip(chart_png.as_deref())
+                .map(|(evaluation, chart_png)| EvalSection { evaluation, chart_png }),
+        };
+        self.report.scan(&section).map_err(write_err(&report_path))
+    }
+
+    fn evaluate(&mut self, stamp_ns: i64, labels: &ScanFilaments, detected: &ScanFilaments) -> Option<Evaluation> {
+        match eval::evaluate(&PolygonSet::from(labels), &PolygonSet::from(detected), &self.eval_params) {
+            Ok(e) => Some(e),
+            Err(e) => {
+                self.eval_problems.push(format!("scan {stamp_ns}: labels not evaluated: {e}"));
+                None
+            }
+        }
+    }
+
+    /// A scan that could not be processed: its input and an ERROR status in results.mcap, a
+    /// line in the report.
+    pub fn failed(&mut self, index: usize, scan: &ScanMessage, error: &ScanError) -> Result<(), ReplayError> {
+        self.counts.scans_failed += 1;
+        self.results.failed(scan, error, self.counts)?;
+        let report_path = self.out.join("report.html");
+        self.report.failed(index, scan.cloud.header.stamp.to_ns(), &error.to_string()).map_err(write_err(&report_path))
+    }
+
+    /// Closes results.mcap and writes report.html; returns every file written.
+    pub fn finish(mut self, summary: &RunSummary) -> Result<Vec<PathBuf>, ReplayError> {
+        let mut summary = summary.clone();
+        summary.notes.extend(self.eval_problems.iter().cloned());
+        self.written.push(self.results.finish()?);
+        let report_path = self.out.join("report.html");
+        self.written.push(self.report.finish(&summary).map_err(write_err(&report_path))?);
+        Ok(self.written)
+    }
+}
+
+fn scores_chart(e: &Evaluation) -> Result<RgbImage, ReplayError> {
+    let scores: Vec<Scores> = e
+        .pairs
+        .iter()
+        .map(|p| Scores { label: p.label, precision: p.precision, recall: p.recall, f1: p.f1 })
+        .collect();
+    plots::scores_chart(&scores).map_err(|e| ReplayError::Write { path: "report.html".into(), source: std::io::Error::other(e.to_string()) })
+}
+
+/// `filament-qc evaluate --report`: the evaluations of a run as their own page.
+pub fn write_evaluation_page(path: &Path, scans: &[(i64, Evaluation)]) -> Result<(), ReplayError> {
+    let mut charts = Vec::new();
+    for (_, e) in scans {
+        charts.push(render::png_bytes(&scores_chart(e)?).map_err(render_err(path))?);
+    }
+    let rows: Vec<(i64, &Evaluation, &[u8])> =
+        scans.iter().zip(&charts).map(|((stamp, e), png)| (*stamp, e, png.as_slice())).collect();
+    std::fs::write(path, report::evaluation_page(&rows)).map_err(write_err(path))
 }

@@ -1,6 +1,6 @@
-//! Offline replay: recording + design file in, filaments.json and one deviation-map PNG per
-//! scan out. Each scan's outputs are written as it is processed and its result is then
-//! dropped, so memory does not grow with the number of scans.
+//! Offline replay: recording + design file in, filaments.json, results.mcap, report.html and
+//! per scan a deviation PNG and figure out. Each scan's outputs are written as it is processed
+//! and its result is then dropped, so memory does not grow with the number of scans.
 
 use crate::core::config::Config;
 use crate::core::pipeline::{process_scan, ScanInput, ScanResult};
@@ -11,7 +11,9 @@ use crate::files;
 use crate::msgs::convert;
 use crate::msgs::schemas::{PATH, POINT_CLOUD2};
 use crate::recording::{self, RecordingError, RecordingSummary, SkippedMessage};
+use crate::replay::outputs::ScanOutputs;
 use crate::replay::ReplayError;
+use crate::report::RunSummary;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -89,6 +91,25 @@ fn check_topics(summary: &RecordingSummary, config: &Config) -> Result<(), Recor
     })
 }
 
+/// How far a replay is, after each scan message (processed, failed or skipped).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Progress {
+    /// Scan messages handled so far, of `total` in the recording.
+    pub done: usize,
+    pub total: usize,
+    /// Points in the scan message just handled (0 for one that did not decode).
+    pub points: usize,
+}
+
+/// What a replay may do besides its outputs.
+#[derive(Default)]
+pub struct Extras<'a> {
+    /// Labels (a filaments.json document): scans with the same stamp are evaluated, and the
+    /// figures and the report show the labels beside the detections.
+    pub labels: Option<FilamentsDocument>,
+    pub on_progress: Option<&'a mut dyn FnMut(Progress)>,
+}
+
 /// [`run_with`] without looking at the results.
 pub fn run(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
     run_with(options, &mut |_, _| {})
@@ -97,6 +118,15 @@ pub fn run(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
 /// Replays every scan; `on_scan(stamp_ns, result)` sees each result before it is dropped.
 pub fn run_with(
     options: &ReplayOptions,
+    on_scan: &mut dyn FnMut(i64, &ScanResult),
+) -> Result<ReplayReport, ReplayError> {
+    run_full(options, Extras::default(), on_scan)
+}
+
+/// [`run_with`], with labels to evaluate against and a progress callback.
+pub fn run_full(
+    options: &ReplayOptions,
+    mut extras: Extras<'_>,
     on_scan: &mut dyn FnMut(i64, &ScanResult),
 ) -> Result<ReplayReport, ReplayError> {
     let config = &options.config;
@@ -129,6 +159,12 @@ pub fn run_with(
         plan.layer_count(),
         plan.nominal_layer_height() * 1e3
     );
+    let mut outputs = ScanOutputs::create(&options.out, config, &summary, extras.labels.take())?;
+    let mut progress = |done: usize, points: usize| {
+        if let Some(f) = extras.on_progress.as_mut() {
+            f(Progress { done, total: summary.scan_count, points });
+        }
+    };
     let tf = tf_buffer(&summary);
     let tf_topics = format!("{} or {}", config.topics.tf_static, config.topics.tf);
 
@@ -149,9 +185,13 @@ pub fn run_with(
             Err(skipped) => {
                 tracing::warn!("scan message {index}: {skipped}");
                 report.skipped.push(skipped);
+                progress(index, 0);
                 continue;
             }
         };
+        outputs.counts.scans_read = index;
+        outputs.counts.messages_skipped = report.skipped.len();
+        let points_in = scan.cloud.width as usize * scan.cloud.height as usize;
         let started = Instant::now();
         let stamp_ns = scan.cloud.header.stamp.to_ns();
         let layout = scan.cloud.layout();
@@ -167,14 +207,16 @@ pub fn run_with(
             }
             let input = ScanInput { points: &located.points, scanner_to_design: located.scanner_to_design };
             let result = process_scan(input, &design, &plan, config)?;
-            Ok((located.decode_time, result))
+            Ok((located.decode_time, (located.non_finite, located.no_return), result))
         });
-        let (decode_time, result) = match outcome {
+        let (decode_time, dropped, result) = match outcome {
             Ok(done) => done,
             Err(error) => {
                 let reason = error.to_string();
                 tracing::error!("scan {index} (stamp {stamp_ns}, log time {}) not processed: {reason}", scan.log_time);
+                outputs.failed(index, &scan, &error)?;
                 report.failed.push(FailedScan { index, log_time: scan.log_time, stamp_ns, reason, error });
+                progress(index, points_in);
                 continue;
             }
         };
@@ -188,17 +230,12 @@ pub fn run_with(
             result.filaments.len(),
             started.elapsed().as_secs_f64() * 1e3
         );
-        // Scans sharing a stamp (a driver that leaves it at 0) must not overwrite each other.
-        let mut png = options.out.join(format!("deviation_{stamp_ns}.png"));
-        if report.written.contains(&png) {
-            png = options.out.join(format!("deviation_{stamp_ns}_{index}.png"));
-        }
-        super::outputs::write_deviation_png(&png, &result)?;
-        report.written.push(png);
-        report.document.scans.push(ScanFilaments::from_result(stamp_ns, &config.frames.design, &result));
-        on_scan(stamp_ns, &result);
+        let detected = ScanFilaments::from_result(stamp_ns, &config.frames.design, &result);
         let mut timings = vec![("decode", decode_time)];
         timings.extend(result.timings.iter().copied());
+        outputs.processed(index, &scan, &result, &detected, &timings, dropped)?;
+        report.document.scans.push(detected);
+        on_scan(stamp_ns, &result);
         report.processed.push(ProcessedScan {
             index,
             stamp_ns,
@@ -206,10 +243,23 @@ pub fn run_with(
             points_kept: result.c2m.kept,
             timings,
         });
+        progress(index, points_in);
     }
     if let (None, Some(why)) = (&report.truncated, stream.stopped()) {
         report.truncated = Some(why.to_string());
     }
+    let run = RunSummary {
+        recording: options.recording.display().to_string(),
+        design: design_path.display().to_string(),
+        method: format!("{:?}", config.method).to_lowercase(),
+        scans_read: summary.scan_count,
+        processed: report.processed.len(),
+        failed: report.failed.len(),
+        skipped: report.skipped.len(),
+        truncated: report.truncated.clone(),
+        notes: report.skipped.iter().map(ToString::to_string).collect(),
+    };
+    report.written.extend(outputs.finish(&run)?);
     let json_path = options.out.join("filaments.json");
     super::outputs::write_json(&json_path, &report.document)?;
     report.written.push(json_path);

@@ -9,7 +9,8 @@ pub mod launch;
 pub mod logger;
 pub mod names;
 pub mod node;
-pub mod outputs;
+#[cfg(test)]
+mod outputs_tests;
 pub mod padded;
 pub mod params;
 pub mod player;

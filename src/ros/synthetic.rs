@@ -2,7 +2,7 @@
 //! face is the plane z-up, x-along of the scanner frame, interlayers lie exactly at the planned
 //! heights, and each filament's deviation is the mean height of the scan points in it.
 
-use super::outputs::ScanOutcome;
+use crate::msgs::outputs::ScanOutcome;
 use crate::core::config::QualityConfig;
 use crate::core::geometry::{Face, Pose};
 use crate::core::pipeline::model::FilamentMeasures;

@@ -2,7 +2,7 @@
 //! print plan, runs the processor and turns the outcome into the messages to publish. It never
 //! touches DDS itself: what to do with the messages is the caller's sink.
 
-use super::outputs::{self, ScanOutcome};
+use crate::msgs::outputs::{self, ScanOutcome};
 use super::queue::LatestQueue;
 use crate::core::config::Config;
 use crate::core::design::DesignModel;

@@ -8,6 +8,7 @@ mod bench_speed;
 mod evaluate;
 mod node;
 mod params;
+mod progress;
 mod replay;
 mod simulate;
 

@@ -4,7 +4,8 @@
 use crate::params::ParamsArgs;
 use anyhow::{bail, Context, Result};
 use filament_qc::files;
-use filament_qc::replay::{self, ReplayOptions};
+use filament_qc::document::FilamentsDocument;
+use filament_qc::replay::{self, Extras, Progress, ReplayOptions};
 use filament_qc::ros::domain_id_from_env;
 use filament_qc::ros::player::{play, PlayOptions};
 use std::path::PathBuf;
@@ -18,9 +19,15 @@ pub struct ReplayArgs {
     /// else the recording's `<name>_design.stl` beside it.
     #[arg(long)]
     design: Option<PathBuf>,
-    /// Output folder.
+    /// Output folder: filaments.json, results.mcap, report.html, deviation_<stamp>.png (plain map,
+    /// one pixel per cell, for labelling) and figure_<stamp>.png (with scales) per scan.
     #[arg(long, default_value = "out")]
     out: PathBuf,
+    /// Labels (filaments.json schema, e.g. the simulator's ground truth): scans with the same
+    /// stamp are evaluated; figures show the labelled boundaries and the report the paper's
+    /// Table 1 and Figure 6 views.
+    #[arg(long, conflicts_with = "publish")]
+    labels: Option<PathBuf>,
     /// Instead of processing: play the recording onto ROS 2 topics (like `ros2 bag play`), to
     /// drive a live `filament-qc node`. Uses ROS_DOMAIN_ID and the params' topic names.
     #[arg(long)]
@@ -71,7 +78,21 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     let config = args.params.load()?;
     let design = files::design_path(args.design.as_deref(), &config, Some(&args.recording));
     let options = ReplayOptions { recording: args.recording.clone(), design, out: args.out.clone(), config };
-    let report = replay::run(&options)?;
+    let labels = match &args.labels {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+            let doc: FilamentsDocument = serde_json::from_str(&text)
+                .with_context(|| format!("{} is not a filaments.json document", path.display()))?;
+            Some(doc)
+        }
+        None => None,
+    };
+    let mut shown = crate::progress::ScanProgress::new();
+    let mut on_progress = |p: Progress| shown.update(p);
+    let extras = Extras { labels, on_progress: Some(&mut on_progress) };
+    let report = replay::run_full(&options, extras, &mut |_, _| {});
+    shown.finish();
+    let report = report?;
     for scan in &report.document.scans {
         println!("scan stamp {} ({} filaments):", scan.stamp_ns, scan.filaments.len());
         print!("{}", filament_qc::document::filament_table(scan));

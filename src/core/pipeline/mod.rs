@@ -57,6 +57,8 @@ pub struct ScanResult {
     pub pose: Pose,
     pub bed: register::BedFit,
     pub c2m: C2mStats,
+    /// The points kept on the face (u, v, deviation), for shells that show them as a cloud.
+    pub points: FacePoints,
     pub map: DeviationMap,
     pub smoothed: DeviationImage,
     /// The opened Canny edge map (paper method only).
@@ -148,6 +150,7 @@ pub fn process_scan(
         pose,
         bed,
         c2m,
+        points,
         map,
         smoothed,
         edges,

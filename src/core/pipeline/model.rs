@@ -112,6 +112,50 @@ impl LayerFlags {
     }
 }
 
+/// How a planned layer came out, for colouring its markers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// Measured and within every tolerance.
+    Good,
+    /// Within the geometric tolerances, but the measurement is weak: low coverage or a bridged
+    /// (not seen) interlayer, so the numbers deserve less trust.
+    Uncertain,
+    /// Off plan: thickness, height, deviation or bulging beyond its tolerance.
+    OffPlan,
+}
+
+impl Verdict {
+    /// The verdict of a layer's flags (NOT_FOUND is not about a found filament and is ignored).
+    pub fn of(flags: LayerFlags) -> Self {
+        let geometry = LayerFlags::THICKNESS | LayerFlags::HEIGHT | LayerFlags::DEVIATION | LayerFlags::BULGING;
+        if flags.bits() & geometry.bits() != 0 {
+            Verdict::OffPlan
+        } else if flags.without(LayerFlags::NOT_FOUND).is_empty() {
+            Verdict::Good
+        } else {
+            Verdict::Uncertain
+        }
+    }
+
+    /// Green, amber, red: the traffic-light reading print-cell staff expect.
+    pub fn rgb(self) -> [u8; 3] {
+        match self {
+            Verdict::Good => [20, 170, 60],
+            Verdict::Uncertain => [240, 160, 0],
+            Verdict::OffPlan => [220, 20, 20],
+        }
+    }
+
+    /// How a person reads it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Verdict::Good => "within tolerance",
+            Verdict::Uncertain => "uncertain measurement",
+            Verdict::OffPlan => "off plan",
+        }
+    }
+}
+
 impl std::ops::BitOr for LayerFlags {
     type Output = Self;
     fn bitor(self, rhs: Self) -> Self {
@@ -122,5 +166,21 @@ impl std::ops::BitOr for LayerFlags {
 impl std::ops::BitOrAssign for LayerFlags {
     fn bitor_assign(&mut self, rhs: Self) {
         self.0 |= rhs.0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn verdicts_follow_the_flags() {
+        assert_eq!(Verdict::of(LayerFlags::NONE), Verdict::Good);
+        assert_eq!(Verdict::of(LayerFlags::NOT_FOUND), Verdict::Good);
+        assert_eq!(Verdict::of(LayerFlags::LOW_COVERAGE | LayerFlags::DISCONTINUOUS), Verdict::Uncertain);
+        assert_eq!(Verdict::of(LayerFlags::DISCONTINUOUS | LayerFlags::BULGING), Verdict::OffPlan);
+        for f in [LayerFlags::THICKNESS, LayerFlags::HEIGHT, LayerFlags::DEVIATION] {
+            assert_eq!(Verdict::of(f), Verdict::OffPlan);
+        }
     }
 }

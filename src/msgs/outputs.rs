@@ -1,20 +1,21 @@
-//! The messages the node publishes for one processed scan: filaments, per-layer quality for the
-//! path planner, RViz markers and the deviation map, all in the design frame and stamped with
-//! the scan's stamp.
+//! The messages of one processed scan: filaments, per-layer quality for the path planner, RViz
+//! markers, the deviation map and the face points, all in the design frame and stamped with the
+//! scan's stamp. The node publishes them and the replay records them (results.mcap), from this
+//! one set of builders.
 
 use crate::core::config::QualityConfig;
-use crate::core::geometry::Face;
-use crate::core::pipeline::model::LayerFlags;
+use crate::core::geometry::{polyline_at, Face};
+use crate::core::pipeline::model::Verdict;
 use crate::core::pipeline::quality::QualityReport as CoreQuality;
-use crate::core::pipeline::{DeviationImage, Filament, InterlayerLine, ScanResult};
+use crate::core::pipeline::{DeviationImage, FacePoints, Filament, InterlayerLine, ScanResult};
 use crate::msgs::filament_qc::{Filament as FilamentMsg, FilamentArray, LayerQuality, QualityReport};
 use crate::msgs::geometry_msgs::{Point, Pose, Quaternion, Vector3};
-use crate::msgs::sensor_msgs::Image;
+use crate::msgs::sensor_msgs::{Image, PointCloud2, PointField};
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::{ColorRGBA, Marker, MarkerArray};
 use std::time::Duration;
 
-/// What the node needs of a processed scan (a [`ScanResult`] or a test's stand-in).
+/// What the messages need of a processed scan (a [`ScanResult`] or a test's stand-in).
 #[derive(Clone, Debug)]
 pub struct ScanOutcome {
     pub face: Face,
@@ -41,6 +42,23 @@ impl From<ScanResult> for ScanOutcome {
             warnings: r.warnings,
             points_kept: r.c2m.kept,
             quality: r.quality,
+        }
+    }
+}
+
+/// A copy of what the messages need, for a shell that keeps the result (the replay draws it too).
+impl From<&ScanResult> for ScanOutcome {
+    fn from(r: &ScanResult) -> Self {
+        Self {
+            face: r.face.clone(),
+            lines: r.lines.clone(),
+            filaments: r.filaments.clone(),
+            material_top: r.material_top,
+            deviation: Some(r.map.image.clone()),
+            timings: r.timings.clone(),
+            warnings: r.warnings.clone(),
+            points_kept: r.c2m.kept,
+            quality: r.quality.clone(),
         }
     }
 }
@@ -124,12 +142,19 @@ pub fn quality_report(o: &ScanOutcome, tol: &QualityConfig, header: &Header) -> 
     }
 }
 
-const LINE_COLOR: ColorRGBA = ColorRGBA { r: 1.0, g: 0.4, b: 0.0, a: 1.0 };
-const TEXT_COLOR: ColorRGBA = ColorRGBA { r: 1.0, g: 1.0, b: 1.0, a: 1.0 };
-const FLAGGED_COLOR: ColorRGBA = ColorRGBA { r: 1.0, g: 0.1, b: 0.1, a: 1.0 };
+fn color(v: Verdict) -> ColorRGBA {
+    let [r, g, b] = v.rgb();
+    ColorRGBA { r: f32::from(r) / 255.0, g: f32::from(g) / 255.0, b: f32::from(b) / 255.0, a: 1.0 }
+}
 
-/// DELETEALL, then one LINE_STRIP per interlayer line and one label per filament (red where
-/// its planned layer is flagged).
+/// The verdict of filament `index` (1-based), from its planned layer's flags in the report.
+fn filament_verdict(o: &ScanOutcome, fil: &Filament) -> Verdict {
+    let layer = fil.planned_layer.checked_sub(1).and_then(|k| o.quality.layers.get(k as usize));
+    layer.map_or(Verdict::Uncertain, |l| Verdict::of(l.flags))
+}
+
+/// DELETEALL, then one LINE_STRIP per interlayer line and one label per filament, each coloured
+/// by the verdict of the filament below the line / of the labelled filament (see [`Verdict`]).
 pub fn markers(o: &ScanOutcome, header: &Header) -> MarkerArray {
     let base = |ns: &str, id: i32, type_: i32| Marker {
         header: header.clone(),
@@ -142,22 +167,22 @@ pub fn markers(o: &ScanOutcome, header: &Header) -> MarkerArray {
     };
     let mut out = vec![Marker { action: Marker::DELETEALL, ..base("", 0, 0) }];
     for (i, line) in o.lines.iter().enumerate() {
+        // Line i is the upper edge of filament i + 1.
+        let below = o.filaments.iter().find(|f| f.index as usize == i + 1);
         let mut m = base("interlayers", i as i32, Marker::LINE_STRIP);
         m.scale = Vector3 { x: 0.003, y: 0.0, z: 0.0 };
-        m.color = LINE_COLOR;
+        m.color = color(below.map_or(Verdict::Uncertain, |f| filament_verdict(o, f)));
         m.points = line.polyline.iter().map(|&uv| point(&o.face, uv)).collect();
         out.push(m);
     }
     let normal = o.face.normal;
     for fil in &o.filaments {
         let m = &fil.measures;
-        let layer = fil.planned_layer.checked_sub(1).and_then(|k| o.quality.layers.get(k as usize));
-        let flagged = layer.is_some_and(|l| !l.flags.without(LayerFlags::NOT_FOUND).is_empty());
         let mut label = base("labels", fil.index as i32, Marker::TEXT_VIEW_FACING);
         let p = o.face.to_design(o.face.width + 0.03, m.mean_height);
         label.pose.position = Point { x: p.x + normal[0] * 0.01, y: p.y + normal[1] * 0.01, z: p.z + normal[2] * 0.01 };
         label.scale = Vector3 { x: 0.0, y: 0.0, z: 0.02 };
-        label.color = if flagged { FLAGGED_COLOR } else { TEXT_COLOR };
+        label.color = color(filament_verdict(o, fil));
         label.text = format!("#{} {:.1} mm, dev {:+.1} mm", fil.index, m.mean_thickness * 1e3, m.deviation_mean * 1e3);
         out.push(label);
     }
@@ -174,5 +199,54 @@ pub fn deviation_image(map: &DeviationImage, header: &Header) -> Image {
     Image { header: header.clone(), height: h, width: w, encoding: "32FC1".into(), is_bigendian: 0, step: w * 4, data }
 }
 
-#[cfg(test)]
-mod tests;
+/// An `rgb8` image (row 0 = top), e.g. the colour-mapped deviation map a person looks at.
+pub fn rgb8_image(width: u32, height: u32, rgb: Vec<u8>, header: &Header) -> Image {
+    Image { header: header.clone(), height, width, encoding: "rgb8".into(), is_bigendian: 0, step: width * 3, data: rgb }
+}
+
+/// Bytes per face point: x, y, z, deviation (FLOAT32) and filament (UINT32).
+const FACE_POINT_STEP: u32 = 20;
+
+/// The face points as a cloud in the design frame: x, y, z, `deviation` (metres, positive
+/// outside the design) and `filament` (1-based index of the filament the point lies in, 0 for
+/// none). A point sits at its face coordinates lifted by its deviation along the outward
+/// normal: C2M kept only points whose nearest design point is on the face, so that is where
+/// the scan measured it.
+pub fn face_cloud(points: &FacePoints, face: &Face, filaments: &[Filament], header: &Header) -> PointCloud2 {
+    let mut data = Vec::with_capacity(points.len() * FACE_POINT_STEP as usize);
+    let n = face.normal;
+    for ((&u, &v), &d) in points.u.iter().zip(&points.v).zip(&points.d) {
+        let p = face.to_design(f64::from(u), f64::from(v));
+        let d64 = f64::from(d);
+        for c in [p.x + n[0] * d64, p.y + n[1] * d64, p.z + n[2] * d64] {
+            data.extend_from_slice(&(c as f32).to_le_bytes());
+        }
+        data.extend_from_slice(&d.to_le_bytes());
+        data.extend_from_slice(&filament_at(filaments, f64::from(u), f64::from(v)).to_le_bytes());
+    }
+    let width = u32::try_from(points.len()).unwrap_or(u32::MAX);
+    let fields = [("x", 0, PointField::FLOAT32), ("y", 4, PointField::FLOAT32), ("z", 8, PointField::FLOAT32)]
+        .into_iter()
+        .chain([("deviation", 12, PointField::FLOAT32), ("filament", 16, PointField::UINT32)])
+        .map(|(name, offset, datatype)| PointField::new(name, offset, datatype, 1))
+        .collect();
+    PointCloud2 {
+        header: header.clone(),
+        height: 1,
+        width,
+        fields,
+        is_bigendian: false,
+        point_step: FACE_POINT_STEP,
+        row_step: width.saturating_mul(FACE_POINT_STEP),
+        data,
+        is_dense: true,
+    }
+}
+
+/// Index of the filament whose lower edge is at or below `v` and upper edge above it, at `u`.
+fn filament_at(filaments: &[Filament], u: f64, v: f64) -> u32 {
+    filaments
+        .iter()
+        .find(|f| polyline_at(&f.lower, u) <= v && v < polyline_at(&f.upper, u))
+        .map_or(0, |f| f.index)
+}
