@@ -11,6 +11,12 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
 export FQC_PYTHON="$PWD/$venv/bin/python"
+# The report's headless-browser test (tests/report_browser.rs) needs Debian's chromium; as root
+# (CI, a fresh machine) install it when it is missing.
+if ! command -v chromium >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
+fi
 # Interop tests must run (not skip) in CI and wherever we are root (the DDS test needs a
 # private network namespace, which needs root).
 if [ "${CI:-}" = true ] || [ "$(id -u)" = 0 ]; then
