@@ -134,7 +134,11 @@ fn report_is_self_contained_and_renders_in_a_headless_browser() {
     std::fs::write(&probe, html.replace("</body>", &format!("{marker}</body>"))).expect("probe");
     let dom = run_chromium(&browser, &probe, &["--dump-dom".into(), "--virtual-time-budget=5000".into()]);
     let expected = format!("data-decoded=\"{images} of {images}\"");
-    assert!(dom.contains(&expected), "not every image decoded; body says {:?}", dom.split("data-decoded").nth(1).map(|s| &s[..s.len().min(20)]));
+    assert!(
+        dom.contains(&expected),
+        "not every image decoded; body says {:?}",
+        dom.split("data-decoded").nth(1).map(|s| &s[..s.len().min(20)])
+    );
 
     // A screenshot of the report itself, checked to be a picture.
     let shot = dir.path().join("report.png");

@@ -216,8 +216,10 @@ fn results_mcap_decodes_independently_and_agrees_with_filaments_json() {
     }
 
     // The face points: every filament's points, at its height in the design frame.
-    for (scan, cloud) in
-        doc.scans.iter().zip(decoded["clouds"].as_array().expect("clouds").iter().filter(|c| c["topic"] == topics::FACE_POINTS))
+    for (scan, cloud) in doc
+        .scans
+        .iter()
+        .zip(decoded["clouds"].as_array().expect("clouds").iter().filter(|c| c["topic"] == topics::FACE_POINTS))
     {
         assert_eq!(cloud["fields"], serde_json::json!(["x", "y", "z", "deviation", "filament"]));
         assert_eq!(cloud["frame_id"], config.frames.design.as_str());

@@ -201,7 +201,15 @@ pub fn deviation_image(map: &DeviationImage, header: &Header) -> Image {
 
 /// An `rgb8` image (row 0 = top), e.g. the colour-mapped deviation map a person looks at.
 pub fn rgb8_image(width: u32, height: u32, rgb: Vec<u8>, header: &Header) -> Image {
-    Image { header: header.clone(), height, width, encoding: "rgb8".into(), is_bigendian: 0, step: width * 3, data: rgb }
+    Image {
+        header: header.clone(),
+        height,
+        width,
+        encoding: "rgb8".into(),
+        is_bigendian: 0,
+        step: width * 3,
+        data: rgb,
+    }
 }
 
 /// Bytes per face point: x, y, z, deviation (FLOAT32) and filament (UINT32).
@@ -245,8 +253,66 @@ pub fn face_cloud(points: &FacePoints, face: &Face, filaments: &[Filament], head
 
 /// Index of the filament whose lower edge is at or below `v` and upper edge above it, at `u`.
 fn filament_at(filaments: &[Filament], u: f64, v: f64) -> u32 {
-    filaments
-        .iter()
-        .find(|f| polyline_at(&f.lower, u) <= v && v < polyline_at(&f.upper, u))
-        .map_or(0, |f| f.index)
+    filaments.iter().find(|f| polyline_at(&f.lower, u) <= v && v < polyline_at(&f.upper, u)).map_or(0, |f| f.index)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::pipeline::model::FilamentMeasures;
+
+    fn filament(index: u32, lower: f64, upper: f64) -> Filament {
+        let m = FilamentMeasures {
+            mean_height: (lower + upper) / 2.0,
+            mean_thickness: upper - lower,
+            min_thickness: 0.0,
+            max_thickness: 0.0,
+            deviation_mean: 0.0,
+            deviation_min: 0.0,
+            deviation_max: 0.0,
+            deviation_p95: 0.0,
+            coverage: 1.0,
+        };
+        Filament {
+            index,
+            lower: vec![[0.0, lower], [1.0, lower + 0.01]],
+            upper: vec![[0.0, upper], [1.0, upper + 0.01]],
+            measures: m,
+            confidence: 1.0,
+            planned_layer: index,
+            flags: vec![],
+        }
+    }
+
+    #[test]
+    fn face_cloud_places_points_off_the_face_and_names_their_filament() {
+        // Face x along, z up, outward normal -y (as the node's synthetic face), origin at (1, 2, 0).
+        let face = Face {
+            origin: [1.0, 2.0, 0.0],
+            u_axis: [1.0, 0.0, 0.0],
+            v_axis: [0.0, 0.0, 1.0],
+            normal: [0.0, -1.0, 0.0],
+            width: 1.0,
+            height: 0.2,
+        };
+        let points = FacePoints {
+            u: vec![0.5, 0.5, 1.0, 0.2],
+            v: vec![0.03, 0.07, 0.059, 0.5],
+            d: vec![0.004, -0.002, 0.0, 0.0],
+        };
+        let fils = [filament(1, 0.0, 0.05), filament(2, 0.05, 0.1)];
+        let hdr = Header::new(crate::msgs::builtin_interfaces::Time { sec: 3, nanosec: 0 }, "wall");
+        let cloud = face_cloud(&points, &face, &fils, &hdr);
+        assert_eq!((cloud.width, cloud.height, cloud.point_step, cloud.row_step), (4, 1, 20, 80));
+        let names: Vec<&str> = cloud.fields.iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(names, ["x", "y", "z", "deviation", "filament"]);
+        let f32_at = |i: usize, off: usize| f32::from_le_bytes(cloud.data[i * 20 + off..][..4].try_into().expect("4"));
+        let u32_at = |i: usize| u32::from_le_bytes(cloud.data[i * 20 + 16..][..4].try_into().expect("4"));
+        // Point 0: 4 mm proud of the face, i.e. towards -y.
+        assert_eq!([f32_at(0, 0), f32_at(0, 4), f32_at(0, 8), f32_at(0, 12)], [1.5, 1.996, 0.03, 0.004]);
+        assert_eq!(f32_at(1, 4), 2.002);
+        // Filament membership follows the sloped boundaries: at u = 1 filament 1 ends at 0.06.
+        assert_eq!([u32_at(0), u32_at(1), u32_at(2), u32_at(3)], [1, 2, 1, 0]);
+        assert!(cloud.is_dense && cloud.header == hdr);
+    }
 }

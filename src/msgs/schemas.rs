@@ -144,11 +144,7 @@ const DEFS: &[MsgDef] = &[
             "std_msgs/Header",
         ],
     },
-    MsgDef {
-        name: "visualization_msgs/MarkerArray",
-        text: "Marker[] markers\n",
-        deps: &["visualization_msgs/Marker"],
-    },
+    MsgDef { name: "visualization_msgs/MarkerArray", text: "Marker[] markers\n", deps: &["visualization_msgs/Marker"] },
     MsgDef { name: "diagnostic_msgs/KeyValue", text: "string key\nstring value\n", deps: &[] },
     MsgDef {
         name: "diagnostic_msgs/DiagnosticStatus",

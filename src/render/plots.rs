@@ -77,7 +77,8 @@ fn rgb(c: [u8; 3]) -> RGBColor {
 
 /// Extent of `values` padded by 10 % (at least `min_span`), for an axis.
 fn padded(values: impl Iterator<Item = f64>, min_span: f64) -> std::ops::Range<f64> {
-    let (lo, hi) = values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) =
+        values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     if !lo.is_finite() {
         return -min_span / 2.0..min_span / 2.0;
     }
@@ -105,6 +106,7 @@ pub fn layer_heights(layers: &[LayerTrace], wall_width: f64) -> Result<RgbImage,
             .label_style(font(TEXT_PX - 2))
             .axis_desc_style(font(TEXT_PX - 1))
             .light_line_style(RGBColor(235, 235, 235))
+            .max_light_lines(2)
             .draw()?;
         chart.draw_series(LineSeries::new([(0.0, 0.0), (wall_width * 1e3, 0.0)], BLACK.stroke_width(1)))?;
         for l in layers {
@@ -147,6 +149,7 @@ fn thickness_chart(area: &Area<'_>, layers: &[LayerTrace]) -> PlotResult {
         .label_style(font(TEXT_PX - 2))
         .axis_desc_style(font(TEXT_PX - 1))
         .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(2)
         .draw()?;
     chart.draw_series(
         layers.iter().map(|l| Circle::new((f64::from(l.layer), l.planned_thickness * 1e3), 5, BLACK.stroke_width(1))),
@@ -162,7 +165,8 @@ fn thickness_chart(area: &Area<'_>, layers: &[LayerTrace]) -> PlotResult {
 
 /// The paper's Figure 6: precision, recall and F1 per matched filament, as grouped bars.
 pub fn scores_chart(scores: &[Scores]) -> Result<RgbImage, RenderError> {
-    const BARS: [(&str, [u8; 3]); 3] = [("precision", [66, 133, 244]), ("recall", [244, 160, 0]), ("F1", [15, 157, 88])];
+    const BARS: [(&str, [u8; 3]); 3] =
+        [("precision", [66, 133, 244]), ("recall", [244, 160, 0]), ("F1", [15, 157, 88])];
     canvas(W, H, |root| {
         let n = scores.len().max(1) as f64;
         let mut chart = ChartBuilder::on(root)
@@ -170,7 +174,7 @@ pub fn scores_chart(scores: &[Scores]) -> Result<RgbImage, RenderError> {
             .margin(8)
             .x_label_area_size(40)
             .y_label_area_size(48)
-            .build_cartesian_2d(0.0..n, 0.0..1.05)?;
+            .build_cartesian_2d(0.0..n, 0.0..1.3)?;
         let labels: Vec<String> = scores.iter().map(|s| s.label.to_string()).collect();
         let label_of = |x: &f64| labels.get(x.floor() as usize).cloned().unwrap_or_default();
         chart
@@ -178,6 +182,8 @@ pub fn scores_chart(scores: &[Scores]) -> Result<RgbImage, RenderError> {
             .disable_x_mesh()
             .x_desc("labelled filament")
             .y_desc("score")
+            .y_max_light_lines(1)
+            .y_label_formatter(&|y| if *y <= 1.0 + 1e-9 { format!("{y:.1}") } else { String::new() })
             .x_labels(scores.len().max(1) * 2 + 1)
             .x_label_formatter(&|x| if (x.fract() - 0.5).abs() < 0.01 { label_of(x) } else { String::new() })
             .label_style(font(TEXT_PX - 2))
@@ -199,7 +205,7 @@ pub fn scores_chart(scores: &[Scores]) -> Result<RgbImage, RenderError> {
             .label_font(font(TEXT_PX - 2))
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(200, 200, 200))
-            .position(SeriesLabelPosition::LowerRight)
+            .position(SeriesLabelPosition::UpperRight)
             .draw()?;
         Ok(())
     })

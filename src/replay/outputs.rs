@@ -196,8 +196,7 @@ impl ScanOutputs {
         let evaluation = labels.as_ref().and_then(|l| self.evaluate(stamp_ns, l, detected));
         let title = format!("scan {index}, stamp {stamp_ns} ns: deviation from the design");
         let figure_path = self.png_path("figure", stamp_ns, index);
-        let fig = deviation_figure(&title, result, labels.as_ref())
-            .map_err(render_err(&figure_path))?;
+        let fig = deviation_figure(&title, result, labels.as_ref()).map_err(render_err(&figure_path))?;
         fig.save(&figure_path).map_err(|e| std::io::Error::other(e.to_string())).map_err(write_err(&figure_path))?;
         self.written.push(figure_path.clone());
 
@@ -208,7 +207,8 @@ impl ScanOutputs {
         let report_path = self.out.join("report.html");
         let figure_png = render::png_bytes(&fig).map_err(render_err(&report_path))?;
         drop(fig);
-        let heights = plots::layer_heights(&layer_traces(result), result.face.width).map_err(render_err(&report_path))?;
+        let heights =
+            plots::layer_heights(&layer_traces(result), result.face.width).map_err(render_err(&report_path))?;
         let heights_png = render::png_bytes(&heights).map_err(render_err(&report_path))?;
         let chart_png = match &evaluation {
             Some(e) => Some(render::png_bytes(&scores_chart(e)?).map_err(render_err(&report_path))?),
@@ -262,12 +262,10 @@ impl ScanOutputs {
 }
 
 fn scores_chart(e: &Evaluation) -> Result<RgbImage, ReplayError> {
-    let scores: Vec<Scores> = e
-        .pairs
-        .iter()
-        .map(|p| Scores { label: p.label, precision: p.precision, recall: p.recall, f1: p.f1 })
-        .collect();
-    plots::scores_chart(&scores).map_err(|e| ReplayError::Write { path: "report.html".into(), source: std::io::Error::other(e.to_string()) })
+    let scores: Vec<Scores> =
+        e.pairs.iter().map(|p| Scores { label: p.label, precision: p.precision, recall: p.recall, f1: p.f1 }).collect();
+    plots::scores_chart(&scores)
+        .map_err(|e| ReplayError::Write { path: "report.html".into(), source: std::io::Error::other(e.to_string()) })
 }
 
 /// `filament-qc evaluate --report`: the evaluations of a run as their own page.

@@ -87,7 +87,10 @@ mod tests {
     #[test]
     fn escapes_and_formats() {
         assert_eq!(esc("<a href=\"x\">&'</a>"), "&lt;a href=&quot;x&quot;&gt;&amp;&#39;&lt;/a&gt;");
-        assert_eq!((mm(0.0581), mm(f64::NAN), signed_mm(0.0021), pct(0.434)), ("58.1".into(), "-".into(), "+2.1".into(), "43 %".into()));
+        assert_eq!(
+            (mm(0.0581), mm(f64::NAN), signed_mm(0.0021), pct(0.434)),
+            ("58.1".into(), "-".into(), "+2.1".into(), "43 %".into())
+        );
         assert_eq!(data_uri(b"ab"), "data:image/png;base64,YWI=");
         assert!(!head("t").contains("http"), "the page fetches nothing");
     }

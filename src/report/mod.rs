@@ -247,8 +247,10 @@ pub fn layer_table(q: &QualityReport, filaments: &[Filament]) -> String {
             if names.is_empty() { "-".into() } else { esc(&names) },
         );
     }
-    out.push_str("</table><p class=\"meta\">Lengths in mm. Rows: green within tolerance, amber an uncertain \
-                  measurement (low coverage, bridged interlayer), red off plan, grey not found.</p>");
+    out.push_str(
+        "</table><p class=\"meta\">Lengths in mm. Rows: green within tolerance, amber an uncertain \
+                  measurement (low coverage, bridged interlayer), red off plan, grey not found.</p>",
+    );
     out
 }
 
@@ -346,4 +348,113 @@ pub fn evaluation_page(scans: &[(i64, &Evaluation, &[u8])]) -> String {
     }
     out.push_str(&html::foot());
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::pipeline::model::{FilamentMeasures, LayerFlags};
+    use crate::core::pipeline::quality::LayerQuality;
+
+    fn layer(k: u32, flags: LayerFlags, measured: f64) -> LayerQuality {
+        LayerQuality {
+            layer: k,
+            planned_top: 0.05 * f64::from(k),
+            measured_top: measured,
+            top_error: measured - 0.05 * f64::from(k),
+            planned_thickness: 0.05,
+            measured_thickness: 0.049,
+            thickness_error: -0.001,
+            min_thickness: 0.045,
+            max_thickness: 0.052,
+            deviation_mean: 0.002,
+            deviation_min: -0.001,
+            deviation_max: 0.004,
+            coverage: 0.9,
+            flags,
+        }
+    }
+
+    fn filament(k: u32) -> Filament {
+        let m = FilamentMeasures {
+            mean_height: 0.05 * f64::from(k) - 0.025,
+            mean_thickness: 0.049,
+            min_thickness: 0.045,
+            max_thickness: 0.052,
+            deviation_mean: 0.002,
+            deviation_min: -0.001,
+            deviation_max: 0.004,
+            deviation_p95: 0.003,
+            coverage: 0.9,
+        };
+        Filament {
+            index: k,
+            lower: vec![],
+            upper: vec![],
+            measures: m,
+            confidence: 0.75,
+            planned_layer: k,
+            flags: vec![],
+        }
+    }
+
+    #[test]
+    fn layer_table_shows_planned_measured_and_flags() {
+        let q = QualityReport {
+            planned_layers: 2,
+            measured_layers: 1,
+            material_top: 0.1,
+            flags: LayerFlags::NOT_FOUND | LayerFlags::THICKNESS,
+            layers: vec![layer(1, LayerFlags::THICKNESS, 0.0512), layer(2, LayerFlags::NOT_FOUND, f64::NAN)],
+        };
+        let table = layer_table(&q, &[filament(1)]);
+        assert!(
+            table.contains("<tr class=\"bad\"><td>1</td><td>1</td><td>50.0</td><td>51.2</td><td>+1.2</td>"),
+            "{table}"
+        );
+        assert!(table.contains("75 %") && table.contains("THICKNESS"), "confidence and flag names: {table}");
+        assert!(table.contains("<tr class=\"missing\"><td>2</td><td>-</td><td>100.0</td><td>-</td>"), "{table}");
+    }
+
+    #[test]
+    fn report_puts_the_summary_first_and_keeps_every_section() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let path = dir.path().join("report.html");
+        let mut w = ReportWriter::create(&path).expect("create");
+        let q = QualityReport {
+            planned_layers: 1,
+            measured_layers: 1,
+            material_top: 0.05,
+            flags: LayerFlags::NONE,
+            layers: vec![layer(1, LayerFlags::NONE, 0.05)],
+        };
+        let warnings = vec!["sparse <scan>".to_string()];
+        let section = ScanSection {
+            index: 1,
+            stamp_ns: 7,
+            figure_png: b"fig",
+            heights_png: b"hts",
+            quality: &q,
+            filaments: &[filament(1)],
+            warnings: &warnings,
+            points_kept: 1234,
+            evaluation: None,
+        };
+        w.scan(&section).expect("scan");
+        w.failed(2, 9, "no transform from wall to scanner").expect("failed");
+        let summary =
+            RunSummary { recording: "r.mcap".into(), scans_read: 2, processed: 1, failed: 1, ..Default::default() };
+        assert_eq!(w.finish(&summary).expect("finish"), path);
+        let html = std::fs::read_to_string(&path).expect("read");
+        let at = |s: &str| html.find(s).unwrap_or_else(|| panic!("{s:?} missing"));
+        assert!(at("Inspection report") < at("<table class=\"overview\">"));
+        assert!(at("<table class=\"overview\">") < at("id=\"scan-1\"") && at("id=\"scan-1\"") < at("id=\"scan-2\""));
+        assert!(html.contains("sparse &lt;scan&gt;"), "warnings are escaped");
+        assert!(html.contains(&data_uri(b"fig")) && html.contains(&data_uri(b"hts")));
+        assert!(html.contains("Not processed: no transform from wall to scanner"));
+        assert!(html.trim_end().ends_with("</html>"));
+        // The scratch files were anonymous: only the report is left in the folder.
+        let names: Vec<_> = std::fs::read_dir(dir.path()).expect("dir").map(|e| e.expect("e").file_name()).collect();
+        assert_eq!(names, ["report.html"]);
+    }
 }

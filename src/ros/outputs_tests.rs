@@ -1,11 +1,11 @@
 //! The node's messages ([`crate::msgs::outputs`]) on the synthetic stand-in for the pipeline.
 
-use crate::msgs::outputs::*;
 use crate::core::pipeline::model::LayerFlags;
-use crate::msgs::geometry_msgs::Point;
-use crate::msgs::std_msgs::Header;
 use crate::core::plan::PrintPlan;
 use crate::msgs::filament_qc::LayerQuality as LQ;
+use crate::msgs::geometry_msgs::Point;
+use crate::msgs::outputs::*;
+use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::Marker;
 
 fn plan4() -> PrintPlan {

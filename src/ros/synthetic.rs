@@ -2,12 +2,12 @@
 //! face is the plane z-up, x-along of the scanner frame, interlayers lie exactly at the planned
 //! heights, and each filament's deviation is the mean height of the scan points in it.
 
-use crate::msgs::outputs::ScanOutcome;
 use crate::core::config::QualityConfig;
 use crate::core::geometry::{Face, Pose};
 use crate::core::pipeline::model::FilamentMeasures;
 use crate::core::pipeline::{quality, FaceContext, Filament, InterlayerLine};
 use crate::core::plan::PrintPlan;
+use crate::msgs::outputs::ScanOutcome;
 use image::{ImageBuffer, Luma};
 
 /// Width of the synthetic face.

@@ -2,7 +2,6 @@
 //! print plan, runs the processor and turns the outcome into the messages to publish. It never
 //! touches DDS itself: what to do with the messages is the caller's sink.
 
-use crate::msgs::outputs::{self, ScanOutcome};
 use super::queue::LatestQueue;
 use crate::core::config::Config;
 use crate::core::design::DesignModel;
@@ -13,6 +12,7 @@ use crate::core::scan::{self, RawScan, ScanError};
 use crate::core::tf::TfBuffer;
 use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msgs::filament_qc::{FilamentArray, QualityReport};
+use crate::msgs::outputs::{self, ScanOutcome};
 use crate::msgs::sensor_msgs::{Image, PointCloud2};
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::MarkerArray;

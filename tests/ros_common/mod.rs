@@ -4,9 +4,9 @@
 
 use filament_qc::core::config::Config;
 use filament_qc::msgs::builtin_interfaces::Time;
+use filament_qc::msgs::outputs::{self, ScanOutcome};
 use filament_qc::msgs::std_msgs::Header;
 use filament_qc::replay::{self, ReplayOptions};
-use filament_qc::msgs::outputs::{self, ScanOutcome};
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};

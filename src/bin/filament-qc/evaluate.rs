@@ -23,6 +23,10 @@ pub struct EvaluateArgs {
     /// Also write the full evaluation as JSON here.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Also write the paper's Table 1 and Figure 6 views as a self-contained HTML page here
+    /// (`replay --labels` puts them in report.html beside the deviation maps).
+    #[arg(long)]
+    report: Option<PathBuf>,
     /// IoU at which a label counts as detected.
     #[arg(long, default_value_t = 0.5)]
     match_iou: f64,
@@ -60,6 +64,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
     let detections = read_document(&args.detections)?;
     let params = EvalParams { match_iou: args.match_iou, ..EvalParams::default() };
     let mut all = Vec::new();
+    let mut for_report = Vec::new();
     for scan in &detections.scans {
         let Some((_, label_set)) = labels.iter().find(|(stamp, _)| *stamp == scan.stamp_ns) else {
             eprintln!("warning: no labels for scan {}", scan.stamp_ns);
@@ -69,9 +74,16 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
         println!("== scan {}", scan.stamp_ns);
         print!("{}", eval::format_report(&evaluation));
         all.push(serde_json::json!({"stamp_ns": scan.stamp_ns, "evaluation": evaluation}));
+        if args.report.is_some() {
+            for_report.push((scan.stamp_ns, evaluation));
+        }
     }
     if all.is_empty() {
         bail!("no scan of {} has labels", args.detections.display());
+    }
+    if let Some(path) = &args.report {
+        filament_qc::replay::outputs::write_evaluation_page(path, &for_report)?;
+        println!("wrote {}", path.display());
     }
     if let Some(path) = &args.json {
         std::fs::write(path, serde_json::to_string_pretty(&all)? + "\n")

@@ -3,8 +3,8 @@
 
 use crate::params::ParamsArgs;
 use anyhow::{bail, Context, Result};
-use filament_qc::files;
 use filament_qc::document::FilamentsDocument;
+use filament_qc::files;
 use filament_qc::replay::{self, Extras, Progress, ReplayOptions};
 use filament_qc::ros::domain_id_from_env;
 use filament_qc::ros::player::{play, PlayOptions};
