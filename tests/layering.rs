@@ -87,3 +87,12 @@ fn the_checker_sees_a_violation() {
     // The rule itself must be able to fail: our own node uses ros2-client.
     assert!(!violations("src/ros", &["ros2_client"]).is_empty());
 }
+
+#[test]
+fn report_and_pictures_know_no_messages_or_recordings() {
+    let below = ["crate::msgs", "crate::recording", "crate::replay", "crate::ros", "mcap::", "ros2_client", "tokio"];
+    for dir in ["src/report", "src/render"] {
+        let found = violations(dir, &below);
+        assert!(found.is_empty(), "{dir} draws from core values only (ARCHITECTURE.md):\n{}", found.join("\n"));
+    }
+}

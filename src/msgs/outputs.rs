@@ -223,6 +223,9 @@ const FACE_POINT_STEP: u32 = 20;
 pub fn face_cloud(points: &FacePoints, face: &Face, filaments: &[Filament], header: &Header) -> PointCloud2 {
     let mut data = Vec::with_capacity(points.len() * FACE_POINT_STEP as usize);
     let n = face.normal;
+    // Scans come in scan-line order, so a point is mostly in its predecessor's filament: try
+    // that one first (a third of the replay's time for this cloud went to the search before).
+    let mut last: Option<&Filament> = None;
     for ((&u, &v), &d) in points.u.iter().zip(&points.v).zip(&points.d) {
         let p = face.to_design(f64::from(u), f64::from(v));
         let d64 = f64::from(d);
@@ -230,7 +233,10 @@ pub fn face_cloud(points: &FacePoints, face: &Face, filaments: &[Filament], head
             data.extend_from_slice(&(c as f32).to_le_bytes());
         }
         data.extend_from_slice(&d.to_le_bytes());
-        data.extend_from_slice(&filament_at(filaments, f64::from(u), f64::from(v)).to_le_bytes());
+        let (u, v) = (f64::from(u), f64::from(v));
+        let inside = |f: &&Filament| polyline_at(&f.lower, u) <= v && v < polyline_at(&f.upper, u);
+        last = last.filter(inside).or_else(|| filaments.iter().find(inside));
+        data.extend_from_slice(&last.map_or(0, |f| f.index).to_le_bytes());
     }
     let width = u32::try_from(points.len()).unwrap_or(u32::MAX);
     let fields = [("x", 0, PointField::FLOAT32), ("y", 4, PointField::FLOAT32), ("z", 8, PointField::FLOAT32)]
@@ -249,11 +255,6 @@ pub fn face_cloud(points: &FacePoints, face: &Face, filaments: &[Filament], head
         data,
         is_dense: true,
     }
-}
-
-/// Index of the filament whose lower edge is at or below `v` and upper edge above it, at `u`.
-fn filament_at(filaments: &[Filament], u: f64, v: f64) -> u32 {
-    filaments.iter().find(|f| polyline_at(&f.lower, u) <= v && v < polyline_at(&f.upper, u)).map_or(0, |f| f.index)
 }
 
 #[cfg(test)]

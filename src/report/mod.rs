@@ -107,10 +107,10 @@ impl ReportWriter {
              <td colspan=\"5\">not processed: {}</td></tr>",
             esc(reason)
         )?;
-        write!(
+        writeln!(
             self.sections,
             "<section id=\"scan-{index}\"><h2>Scan {index} <small>stamp {stamp_ns}</small></h2>\
-             <p class=\"bad\">Not processed: {}</p></section>\n",
+             <p class=\"bad\">Not processed: {}</p></section>",
             esc(reason)
         )
     }
