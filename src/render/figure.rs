@@ -40,11 +40,14 @@ pub struct Figure<'a> {
 
 // Margins in pixels around the map: room for the axis labels (left, bottom), the title (top)
 // and the layer numbers plus colour bar (right). Sized for 14 px text.
-const LEFT: u32 = 80;
+const LEFT: u32 = 84;
 const RIGHT: u32 = 170;
 const TOP: u32 = 34;
 const BOTTOM: u32 = 80;
 const TEXT_PX: u32 = 14;
+/// Of LEFT and BOTTOM: the axis label areas (tick labels and axis title).
+const Y_LABELS: u32 = 74;
+const X_LABELS: u32 = 52;
 /// Room under the colour bar for its five caption lines.
 const BAR_CAPTION: u32 = 90;
 
@@ -103,11 +106,15 @@ fn draw(root: &Area<'_>, fig: &Figure<'_>, map_img: RgbImage, bar: u32, text: bo
     if text {
         root.draw(&Text::new(fig.title.to_string(), (LEFT as i32, 8), style(TEXT_PX + 2).style(FontStyle::Bold)))?;
     }
+    // Label areas plus margins add up to LEFT and BOTTOM, so the plotting area is the map's
+    // pixels exactly; the margins keep the axis titles off the image edge and the legend below.
     let mut chart = ChartBuilder::on(root)
         .margin_top(TOP)
         .margin_right(RIGHT)
-        .x_label_area_size(BOTTOM)
-        .y_label_area_size(LEFT)
+        .margin_left(LEFT - Y_LABELS)
+        .margin_bottom(BOTTOM - X_LABELS)
+        .x_label_area_size(X_LABELS)
+        .y_label_area_size(Y_LABELS)
         .build_cartesian_2d(0.0..width_mm, 0.0..height_mm)?;
     if text {
         chart
@@ -138,7 +145,7 @@ fn draw(root: &Area<'_>, fig: &Figure<'_>, map_img: RgbImage, bar: u32, text: bo
             let pos = (plot_right + 6, to_y(mark.v) - (TEXT_PX as i32) / 2);
             root.draw(&Text::new(mark.text.clone(), pos, style(TEXT_PX).style(FontStyle::Bold).color(&rgb(mark.rgb))))?;
         }
-        legend(root, fig, (LEFT as i32, (TOP + mh) as i32 + 60))?;
+        legend(root, fig, (LEFT as i32, (TOP + mh + X_LABELS) as i32 + 8))?;
     }
     colour_bar(root, fig.range, (plot_right + 62, TOP as i32), bar, text)
 }
