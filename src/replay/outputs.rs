@@ -133,7 +133,7 @@ pub struct ScanOutputs {
     eval_params: EvalParams,
     pub written: Vec<PathBuf>,
     pub counts: Counts,
-    /// Evaluations that could not be made (bad label polygons), one line each.
+    /// Evaluations that could not be made (no labels for the stamp, bad polygons), one line each.
     pub eval_problems: Vec<String>,
 }
 
@@ -193,6 +193,9 @@ impl ScanOutputs {
         self.written.push(png);
 
         let labels = self.labels_for(stamp_ns).cloned();
+        if self.labels.is_some() && labels.is_none() {
+            self.eval_problems.push(format!("scan {index} (stamp {stamp_ns}): no labels with this stamp"));
+        }
         let evaluation = labels.as_ref().and_then(|l| self.evaluate(stamp_ns, l, detected));
         let title = format!("scan {index}, stamp {stamp_ns} ns: deviation from the design");
         let figure_path = self.png_path("figure", stamp_ns, index);
