@@ -11,7 +11,8 @@ pub mod logger;
 pub mod malloc;
 pub mod names;
 pub mod node;
-pub mod outputs;
+#[cfg(test)]
+mod outputs_tests;
 pub mod padded;
 pub mod params;
 pub mod player;

@@ -9,6 +9,7 @@ mod evaluate;
 mod logging;
 mod node;
 mod params;
+mod progress;
 mod replay;
 mod simulate;
 
