@@ -276,6 +276,8 @@ mod tests {
         };
         Filament {
             index,
+            lower_sigma: Vec::new(),
+            upper_sigma: Vec::new(),
             lower: vec![[0.0, lower], [1.0, lower + 0.01]],
             upper: vec![[0.0, upper], [1.0, upper + 0.01]],
             measures: m,

@@ -389,6 +389,8 @@ mod tests {
         };
         Filament {
             index: k,
+            lower_sigma: Vec::new(),
+            upper_sigma: Vec::new(),
             lower: vec![],
             upper: vec![],
             measures: m,
