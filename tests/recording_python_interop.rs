@@ -203,8 +203,10 @@ fn python_reads_what_we_write_and_we_read_what_python_rewrites() {
     let topics = TopicsConfig::default();
     let (sa, sb) = (summarize(&a, &topics).expect("ours"), summarize(&b, &topics).expect("theirs"));
     assert!(sb.skipped.is_empty() && sb.truncated.is_none(), "{sb:?}");
-    assert_eq!(sb.transforms, sa.transforms);
-    assert_eq!(sb.transforms, written.transforms);
+    assert_eq!((&sb.transforms, &sb.dynamic_transforms), (&sa.transforms, &sa.dynamic_transforms));
+    // /tf_static's, then /tf's: the file holds one message on each.
+    let all: Vec<_> = sb.transforms.iter().chain(&sb.dynamic_transforms).cloned().collect();
+    assert_eq!(all, written.transforms);
     assert_eq!(sb.path.as_ref(), Some(&written.path));
     assert_eq!(sb.scan_count, 3);
     assert_eq!(sb.topics, sa.topics);
