@@ -310,6 +310,12 @@ pub struct WorkerConfig {
 pub struct PlanConfig {
     /// Path poses closer than this in z belong to one layer.
     pub layer_z_tolerance: f64,
+    /// What a layer's z on the path is: `auto` (the offset to the layer tops is estimated from
+    /// each scan), `top` (the layer top), `centre` (half a layer below the top) or `offset`
+    /// (`z_offset` above the top).
+    pub z_reference: String,
+    /// Path z minus layer top (metres) when `z_reference` is `offset`.
+    pub z_offset: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -354,7 +360,14 @@ impl Default for WorkerConfig {
 
 impl Default for PlanConfig {
     fn default() -> Self {
-        Self { layer_z_tolerance: 0.005 }
+        Self { layer_z_tolerance: 0.005, z_reference: "auto".into(), z_offset: 0.0 }
+    }
+}
+
+impl PlanConfig {
+    /// The path's z reference (auto when the name is not one: `Config::validate` refuses those).
+    pub fn reference(&self) -> crate::plan::ZReference {
+        crate::plan::ZReference::from_config(&self.z_reference, self.z_offset).unwrap_or(crate::plan::ZReference::Auto)
     }
 }
 
@@ -406,6 +419,12 @@ impl Config {
         ] {
             check(v > 0.0 && v.is_finite(), name, v, "must be > 0")?;
         }
+        check(
+            crate::plan::ZReference::from_config(&c.plan.z_reference, c.plan.z_offset).is_some(),
+            "plan.z_reference",
+            format!("{} (z_offset {})", c.plan.z_reference, c.plan.z_offset),
+            "must be auto, top, centre or offset (with a finite plan.z_offset)",
+        )?;
         check(
             (0.0..=1.0).contains(&c.quality.min_coverage),
             "quality.min_coverage",

@@ -1,15 +1,57 @@
 //! The print plan: layer heights taken from the printing path (`nav_msgs/Path` in the design
-//! frame). Each layer's poses share one nozzle height z; that z is the planned top of the layer,
-//! so the planned interlayer between layers k and k+1 lies at layer k's z and the difference of
-//! consecutive z is the layer height the paper's sliding window uses.
+//! frame). Each layer's poses share one height z, but what that z is differs between cells: the
+//! nozzle tip at the layer top, the layer's centre, or a tool centre point some standoff above
+//! the material. So the path gives the number of layers and their heights (differences of
+//! consecutive z), and the constant offset between the path's z and the layer tops is a
+//! [`ZReference`]: assumed (`top`, `centre`, an explicit offset) or estimated from the scan
+//! (`auto`). Once resolved, layer k's top is `z_k - offset` and the planned interlayer between
+//! layers k and k+1 lies there.
 
 use crate::error::PipelineError;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PrintPlan {
-    /// Planned top of each layer in metres above the bed, strictly increasing, bottom first.
+    /// Height of each layer in metres, strictly increasing, bottom first: the path's z as
+    /// received, or the planned layer tops above the bed once the reference is resolved
+    /// ([`PrintPlan::shifted`]).
     pub layer_tops: Vec<f64>,
+}
+
+/// What the path's z of a layer is, relative to that layer's top.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ZReference {
+    /// Estimated from the scan (the offset that aligns the path's interlayers with the grooves).
+    Auto,
+    /// The path's z is the layer top.
+    Top,
+    /// The path's z is the layer's centre (half a nominal layer below its top).
+    Centre,
+    /// The path's z lies this far above the layer top (metres; negative: below it).
+    Offset(f64),
+}
+
+impl ZReference {
+    /// From `plan.z_reference` (auto, top, centre or offset) and `plan.z_offset`.
+    pub fn from_config(name: &str, offset: f64) -> Option<Self> {
+        match name {
+            "auto" => Some(Self::Auto),
+            "top" => Some(Self::Top),
+            "centre" => Some(Self::Centre),
+            "offset" if offset.is_finite() => Some(Self::Offset(offset)),
+            _ => None,
+        }
+    }
+
+    /// The offset (path z minus layer top) this reference fixes; None for `Auto`.
+    pub fn fixed_offset(&self, plan: &PrintPlan) -> Option<f64> {
+        match *self {
+            Self::Auto => None,
+            Self::Top => Some(0.0),
+            Self::Centre => Some(-0.5 * plan.nominal_step()),
+            Self::Offset(c) => Some(c),
+        }
+    }
 }
 
 impl PrintPlan {
@@ -30,6 +72,7 @@ impl PrintPlan {
         if !group.is_empty() {
             layer_tops.push(group.iter().sum::<f64>() / group.len() as f64);
         }
+        // Poses at or below the bed's height are moves on the bed, not layers.
         layer_tops.retain(|z| *z > 0.0);
         if layer_tops.is_empty() {
             return Err(PipelineError::EmptyPlan);
@@ -43,6 +86,28 @@ impl PrintPlan {
         let up = face.v_axis[2];
         let scale = if up.abs() > 1e-6 { 1.0 / up } else { 1.0 };
         Self { layer_tops: self.layer_tops.iter().map(|z| (z - face.origin[2]) * scale).collect() }
+    }
+
+    /// The plan with every height lowered by `offset`: path heights to layer tops.
+    pub fn shifted(&self, offset: f64) -> Self {
+        Self { layer_tops: self.layer_tops.iter().map(|z| z - offset).collect() }
+    }
+
+    /// Median difference of consecutive heights: the nominal layer height, whatever the path's
+    /// reference. A single layer has no difference: its own height then.
+    pub fn nominal_step(&self) -> f64 {
+        let mut steps: Vec<f64> = self.layer_tops.windows(2).map(|w| w[1] - w[0]).collect();
+        if steps.is_empty() {
+            return self.layer_tops.first().copied().unwrap_or(0.0);
+        }
+        steps.sort_by(f64::total_cmp);
+        steps[steps.len() / 2]
+    }
+
+    /// Planned thickness of every layer when the first one is `first` thick: the rest are the
+    /// differences of consecutive heights, so no reference is needed for them.
+    pub fn thicknesses(&self, first: f64) -> Vec<f64> {
+        std::iter::once(first).chain(self.layer_tops.windows(2).map(|w| w[1] - w[0])).take(self.layer_count()).collect()
     }
 
     /// Planned thickness of layer `k` (0-based): its top minus the one below (the bed for k = 0).
@@ -96,5 +161,19 @@ mod tests {
     fn empty_path_is_an_error() {
         assert_eq!(PrintPlan::from_path_heights(&[], 0.005), Err(PipelineError::EmptyPlan));
         assert_eq!(PrintPlan::from_path_heights(&[f64::NAN, 0.0], 0.005), Err(PipelineError::EmptyPlan));
+    }
+
+    #[test]
+    fn references_fix_the_offset() {
+        let plan = PrintPlan { layer_tops: vec![0.13, 0.19, 0.25] };
+        assert_eq!(ZReference::from_config("auto", 0.0), Some(ZReference::Auto));
+        assert_eq!(ZReference::from_config("offset", 0.1), Some(ZReference::Offset(0.1)));
+        assert_eq!(ZReference::from_config("middle", 0.0), None);
+        assert_eq!(ZReference::Auto.fixed_offset(&plan), None);
+        assert!((ZReference::Centre.fixed_offset(&plan).unwrap_or(0.0) + 0.03).abs() < 1e-12);
+        let tops = plan.shifted(0.07);
+        assert!((tops.layer_tops[0] - 0.06).abs() < 1e-12);
+        let t = plan.thicknesses(0.05);
+        assert!((t[0] - 0.05).abs() < 1e-12 && (t[2] - 0.06).abs() < 1e-12 && t.len() == 3);
     }
 }

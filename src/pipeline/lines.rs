@@ -15,6 +15,8 @@ use image::GrayImage;
 pub struct InterlayerLine {
     pub boundary: u32,
     pub polyline: Vec<[f64; 2]>,
+    /// 1-sigma uncertainty of each polyline point's v (metres).
+    pub sigma: Vec<f64>,
     /// v = slope * u + intercept of the fitted model.
     pub slope: f64,
     pub intercept: f64,
@@ -84,9 +86,14 @@ pub fn paper_interlayers(
             ));
             continue;
         }
+        let polyline = contour_polyline(&inliers, &fit.line, width);
+        // The paper gives no uncertainty: the scatter of the line's inliers about it stands in
+        // (not calibrated; the profile method's sigmas are).
+        let scatter = rms_distance(&inliers, &fit.line);
         lines.push(InterlayerLine {
             boundary: lines.len() as u32 + 1,
-            polyline: contour_polyline(&inliers, &fit.line, width),
+            sigma: vec![scatter; polyline.len()],
+            polyline,
             slope: fit.line.slope,
             intercept: fit.line.intercept,
             inliers: inliers.len(),
@@ -96,6 +103,14 @@ pub fn paper_interlayers(
         });
     }
     lines
+}
+
+/// Root-mean-square vertical distance of points from a line.
+fn rms_distance(points: &[[f64; 2]], line: &Line) -> f64 {
+    if points.is_empty() {
+        return 0.0;
+    }
+    (points.iter().map(|p| (p[1] - line.at(p[0])).powi(2)).sum::<f64>() / points.len() as f64).sqrt()
 }
 
 /// Fraction of the face's pixel columns that hold at least one point.

@@ -2,16 +2,22 @@
 //! interlayer lines -> filaments. Every stage is a function of its inputs and the [`Config`];
 //! nothing here knows about ROS, MCAP, files or threads other than rayon's.
 
+pub mod bands;
 pub mod c2m;
 pub mod denoise;
 pub mod edges;
 pub mod filaments;
+pub mod groove;
 pub mod lines;
 pub mod msac;
+pub mod noise;
 pub mod profile;
 pub mod quality;
 pub mod raster;
+pub mod refine;
 pub mod register;
+pub mod track;
+pub mod zref;
 
 use crate::config::{Config, Method};
 use crate::design::DesignModel;
@@ -50,6 +56,8 @@ pub struct ScanResult {
     pub quality: quality::QualityReport,
     /// Top of the printed material on the face (v, metres).
     pub material_top: f64,
+    /// The path's z minus the layer tops (metres): estimated when `plan.z_reference` is auto.
+    pub path_z_offset: f64,
     /// Wall-clock time per stage: diagnostics only, never part of results.
     pub timings: Vec<(&'static str, Duration)>,
     /// Conditions a person should know about (sparse sampling, lines not found...).
@@ -87,8 +95,14 @@ pub fn process_scan(
         total: scan.points.len(),
         max_distance_mm: config.c2m.max_distance * 1e3,
     })?;
-    let face_plan = plan.on_face(&face);
-    let plan = &face_plan;
+    // The path's heights on the face; which height of a layer they are is resolved below.
+    let path = plan.on_face(&face);
+    let reference = config.plan.reference();
+    let fixed_offset = reference.fixed_offset(&path);
+    // Planned thicknesses: the first one from the reference when it is fixed; from the path's
+    // own layer height otherwise, so the detectors never depend on the unknown offset.
+    let first = fixed_offset.map_or(path.nominal_step(), |c| path.layer_tops[0] - c);
+    let heights = path.thicknesses(first);
     let (points, c2m) = c2m::face_points(scan.points, &pose, design, &face, &config.c2m)?;
     lap("c2m", &mut timings);
 
@@ -106,34 +120,70 @@ pub fn process_scan(
     );
     lap("denoise", &mut timings);
 
-    let (edges, lines) = match config.method {
+    let (edges, lines, estimate) = match config.method {
         Method::Paper => {
+            // The paper's windows sit at the planned interlayers, so the offset comes first:
+            // from the coarse troughs of the profile method.
+            let estimate = match fixed_offset {
+                Some(_) => None,
+                None => {
+                    let coarse = profile::coarse_interlayers(&smoothed, map.pixel_size, &heights, material_top, &config.profile);
+                    let seen: Vec<(usize, f64)> = coarse.iter().filter(|g| !g.predicted_only).map(|g| (g.planned, g.v)).collect();
+                    zref::estimate(&path, &seen)
+                }
+            };
+            let offset = fixed_offset.or(estimate.map(|e| e.offset)).unwrap_or(0.0);
+            let tops = path.shifted(offset);
             let canny = edges::canny(&smoothed, map.pixel_size, config.edges.canny_low, config.edges.canny_high);
             let edges = edges::open_horizontal(&canny, config.edges.opening_length);
             lap("edges", &mut timings);
             let lines =
-                lines::paper_interlayers(&edges, &map, plan, material_top, face.width, &config.lines, &mut warnings);
-            (Some(edges), lines)
+                lines::paper_interlayers(&edges, &map, &tops, material_top, face.width, &config.lines, &mut warnings);
+            (Some(edges), lines, estimate)
         }
         Method::Profile => {
             let found = profile::profile_interlayers(
+                &map,
                 &smoothed,
-                map.pixel_size,
-                plan,
+                &heights,
                 material_top,
                 face.width,
                 &config.profile,
                 &mut warnings,
             );
-            (None, found)
+            let estimate = match fixed_offset {
+                Some(_) => None,
+                None => {
+                    let seen: Vec<(usize, f64)> = found
+                        .iter()
+                        .filter(|l| l.confidence >= 0.5)
+                        .map(|l| (l.planned, quality::mean_v(&l.polyline, face.width)))
+                        .collect();
+                    zref::estimate(&path, &seen)
+                }
+            };
+            (None, found, estimate)
         }
     };
     lap("lines", &mut timings);
+    let path_z_offset = match (fixed_offset, estimate) {
+        (Some(c), _) => c,
+        (None, Some(e)) => e.offset,
+        (None, None) => {
+            warnings.push(
+                "path z reference not estimated: no interlayer visible; layer tops taken at the path's z (set plan.z_reference to top, centre or offset)"
+                    .into(),
+            );
+            0.0
+        }
+    };
+    let tops = path.shifted(path_z_offset);
+    let plan = &tops;
 
     let mut filaments = filaments::between_lines(&lines, &map, material_top, face.width);
     lap("filaments", &mut timings);
 
-    let quality = quality::assess(
+    let mut quality = quality::assess(
         &filaments,
         &lines,
         plan,
@@ -142,6 +192,7 @@ pub fn process_scan(
         map.sampling.measured_fraction,
         &config.quality,
     );
+    quality.path_z_offset = path_z_offset;
     for (i, filament) in filaments.iter_mut().enumerate() {
         let k = quality::planned_layer_of(&lines, i);
         filament.planned_layer = k as u32 + 1;
@@ -164,6 +215,7 @@ pub fn process_scan(
         filaments,
         quality,
         material_top,
+        path_z_offset,
         timings,
         warnings,
     })

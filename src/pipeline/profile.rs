@@ -8,8 +8,9 @@
 use crate::config::ProfileConfig;
 use crate::pipeline::lines::InterlayerLine;
 use crate::pipeline::msac;
-use crate::pipeline::raster::DeviationImage;
-use crate::plan::PrintPlan;
+use crate::pipeline::bands::Bands;
+use crate::pipeline::raster::{DeviationImage, DeviationMap};
+use crate::pipeline::refine::{self, CoarseGroove};
 
 /// Trough strength per band and row (row 0 = bottom of the face): how far the profile at a row
 /// lies below the mean of its neighbours at several scales, in metres.
@@ -131,17 +132,17 @@ pub fn global_profile(troughs: &TroughMap, config: &ProfileConfig) -> Vec<f32> {
 pub fn find_boundaries(
     profile: &[f32],
     pixel_size: f64,
-    plan: &PrintPlan,
+    heights: &[f64],
     material_top: f64,
     config: &ProfileConfig,
 ) -> Vec<GlobalBoundary> {
     let mut found = Vec::new();
     let mut prev = 0.0;
-    for k in 0..plan.layer_count().saturating_sub(1) {
-        let h = plan.layer_height(k);
+    for k in 0..heights.len().saturating_sub(1) {
+        let h = heights[k];
         let predicted = prev + h;
         // The next layer must fit below the material top: otherwise this is the top layer.
-        if predicted + (1.0 - config.search) * plan.layer_height(k + 1) > material_top {
+        if predicted + (1.0 - config.search) * heights[k + 1] > material_top {
             break;
         }
         let lo = (((prev + (1.0 - config.search) * h) / pixel_size).floor().max(0.0)) as usize;
@@ -325,38 +326,86 @@ pub fn merge_spans(spans: Vec<[f64; 2]>, min_gap: f64) -> Vec<[f64; 2]> {
     out
 }
 
-/// The adaptive detector: interlayer lines from tracked troughs, each with the spans where it
-/// was bridged.
-pub fn profile_interlayers(
-    image: &DeviationImage,
+/// The interlayers of the global profile alone (no tracking): where the grooves are on
+/// average, walked up from the bed with the planned thicknesses `heights`.
+pub fn coarse_interlayers(
+    smoothed: &DeviationImage,
     pixel_size: f64,
-    plan: &PrintPlan,
+    heights: &[f64],
+    material_top: f64,
+    config: &ProfileConfig,
+) -> Vec<GlobalBoundary> {
+    let troughs = trough_map(smoothed, pixel_size, config);
+    let profile = global_profile(&troughs, config);
+    find_boundaries(&profile, pixel_size, heights, material_top, config)
+}
+
+/// The adaptive detector: coarse troughs walked up from the bed and tracked across the width,
+/// then refined by whole-groove matching ([`refine`]); each line carries its per-point sigma
+/// and the spans where it was bridged. `heights[k]` is the planned thickness of layer k.
+#[allow(clippy::too_many_arguments)]
+pub fn profile_interlayers(
+    map: &DeviationMap,
+    smoothed: &DeviationImage,
+    heights: &[f64],
     material_top: f64,
     width: f64,
     config: &ProfileConfig,
     warnings: &mut Vec<String>,
 ) -> Vec<InterlayerLine> {
-    let width_px = image.width() as usize;
-    let troughs = trough_map(image, pixel_size, config);
+    let pixel_size = map.pixel_size;
+    let width_px = smoothed.width() as usize;
+    let troughs = trough_map(smoothed, pixel_size, config);
     let profile = global_profile(&troughs, config);
-    let boundaries = find_boundaries(&profile, pixel_size, plan, material_top, config);
+    let boundaries = find_boundaries(&profile, pixel_size, heights, material_top, config);
+    if boundaries.is_empty() {
+        return Vec::new();
+    }
     let band_width = troughs.band_width_px as f64 * pixel_size;
+    let coarse: Vec<CoarseGroove> = boundaries
+        .iter()
+        .map(|g| {
+            let search = config.track * heights[g.planned];
+            let tracked = track_boundary(&troughs, g.v, search, width_px, config);
+            CoarseGroove { track: tracked.iter().map(|t| t.0[1]).collect(), search }
+        })
+        .collect();
+    let mut levels = vec![0.0];
+    levels.extend(boundaries.iter().map(|g| g.v));
+    levels.push(material_top);
+    let bands = Bands::from_map(map, config.band_width);
+    let (mut refined, _model) = refine::refine(&bands, &coarse, &levels, config.fade_fraction);
+    if std::env::var("FQC_COARSE").is_ok() {
+        for (r, c) in refined.iter_mut().zip(&coarse) {
+            r.v = c.track.clone();
+        }
+    }
     let mut out = Vec::with_capacity(boundaries.len());
-    for (i, g) in boundaries.iter().enumerate() {
+    for (i, (g, r)) in boundaries.iter().zip(&refined).enumerate() {
         if g.predicted_only {
             warnings.push(format!(
                 "interlayer {} not visible in the profile; placed {:.1} mm above the one below as planned",
                 i + 1,
-                plan.layer_height(g.planned) * 1e3
+                heights[g.planned] * 1e3
             ));
         }
-        let half = config.track * plan.layer_height(g.planned);
-        let tracked = track_boundary(&troughs, g.v, half, width_px, config);
-        let seen = tracked.iter().filter(|t| t.1).count();
-        let mut polyline: Vec<[f64; 2]> = tracked.iter().map(|t| t.0).filter(|p| p[0] < width).collect();
+        let tracked: Vec<([f64; 2], bool)> =
+            (0..bands.count).map(|b| ([bands.centre_u(b, width_px), r.v[b]], r.seen[b])).collect();
+        let seen = r.seen.iter().filter(|s| **s).count();
+        let mut polyline = Vec::with_capacity(tracked.len() + 2);
+        let mut sigma = Vec::with_capacity(tracked.len() + 2);
+        for (b, t) in tracked.iter().enumerate() {
+            if t.0[0] < width {
+                polyline.push(t.0);
+                sigma.push(r.sigma[b]);
+            }
+        }
         if let (Some(&[_, v0]), Some(&[_, v1])) = (polyline.first(), polyline.last()) {
+            let (s0, s1) = (sigma[0], sigma[sigma.len() - 1]);
             polyline.insert(0, [0.0, v0]);
+            sigma.insert(0, s0);
             polyline.push([width, v1]);
+            sigma.push(s1);
         }
         let fit = msac::least_squares(&polyline).unwrap_or(msac::Line { slope: 0.0, intercept: g.v });
         let mut spans = merge_spans(unseen_spans(&tracked, band_width, band_width), config.min_fade_length);
@@ -364,6 +413,7 @@ pub fn profile_interlayers(
         out.push(InterlayerLine {
             boundary: i as u32 + 1,
             polyline,
+            sigma,
             slope: fit.slope,
             intercept: fit.intercept,
             inliers: seen,

@@ -48,6 +48,8 @@ pub struct QualityReport {
     pub planned_layers: u32,
     pub measured_layers: u32,
     pub material_top: f64,
+    /// The path's z minus the layer tops (metres) the planned tops were computed with.
+    pub path_z_offset: f64,
     /// OR of all layers' flags.
     pub flags: u16,
     pub layers: Vec<LayerQuality>,
@@ -61,7 +63,7 @@ impl QualityReport {
 }
 
 /// Mean of a polyline's v across the width.
-fn mean_v(polyline: &[[f64; 2]], width: f64) -> f64 {
+pub fn mean_v(polyline: &[[f64; 2]], width: f64) -> f64 {
     const SAMPLES: usize = 64;
     let sum: f64 = (0..SAMPLES).map(|i| polyline_at(polyline, (i as f64 + 0.5) / SAMPLES as f64 * width)).sum();
     sum / SAMPLES as f64
@@ -156,6 +158,7 @@ pub fn assess(
         planned_layers: plan.layer_count() as u32,
         measured_layers: measured,
         material_top,
+        path_z_offset: 0.0,
         flags: layers.iter().fold(0, |acc, l| acc | l.flags),
         layers,
     }
@@ -200,6 +203,7 @@ mod tests {
         InterlayerLine {
             boundary: planned as u32 + 1,
             polyline: flat(v),
+            sigma: vec![0.0; 2],
             slope: 0.0,
             intercept: v,
             inliers: 100,

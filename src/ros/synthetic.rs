@@ -39,6 +39,7 @@ pub fn outcome(points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> ScanOutcom
         .map(|k| InterlayerLine {
             boundary: k as u32 + 1,
             polyline: flat(plan.layer_tops[k]),
+            sigma: vec![0.0; 2],
             slope: 0.0,
             intercept: plan.layer_tops[k],
             inliers: 100,

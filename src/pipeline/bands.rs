@@ -1,0 +1,145 @@
+//! Vertical profiles of the deviation map, one per band of columns: the raw material the groove
+//! estimator matches its templates against. Only measured pixels count (hole-filled ones are
+//! copies of their neighbours and would fake agreement); short runs of rows without a measured
+//! pixel, as a scan sparser than the pixel grid leaves them, are bridged linearly.
+
+use crate::pipeline::raster::DeviationMap;
+
+/// `values[b * rows + r]`: median deviation of band `b` at row `r` (row 0 = bottom of the face),
+/// NaN where nothing was measured nearby.
+#[derive(Clone, Debug)]
+pub struct Bands {
+    pub count: usize,
+    pub rows: usize,
+    pub band_width_px: usize,
+    pub pixel_size: f64,
+    pub values: Vec<f32>,
+}
+
+impl Bands {
+    /// Bands `band_width` wide across the map (the last one may be narrower).
+    pub fn from_map(map: &DeviationMap, band_width: f64) -> Self {
+        use rayon::prelude::*;
+        let (w, h) = (map.image.width() as usize, map.image.height() as usize);
+        let px = map.pixel_size;
+        let band_width_px = ((band_width / px).round() as usize).clamp(1, w.max(1));
+        let count = w.div_ceil(band_width_px).max(1);
+        // Rows without a measured pixel are bridged over at most about two point spacings: the
+        // gaps a scan sparser than the pixel grid leaves, not holes where the wall is missing.
+        let spacing_px = if map.sampling.mean_spacing.is_finite() { map.sampling.mean_spacing / px } else { 1.0 };
+        let max_gap = (2.0 * spacing_px).ceil().max(2.0) as usize;
+        let raw = map.image.as_raw();
+        let measured = map.measured.as_raw();
+        let values: Vec<f32> = (0..count)
+            .into_par_iter()
+            .flat_map_iter(|b| {
+                let x0 = b * band_width_px;
+                let x1 = (x0 + band_width_px).min(w);
+                let mut buf = Vec::with_capacity(band_width_px);
+                let mut profile: Vec<f32> = (0..h)
+                    .map(|r| {
+                        let y = h - 1 - r;
+                        buf.clear();
+                        for x in x0..x1 {
+                            let d = raw[y * w + x];
+                            if measured[y * w + x] != 0 && d.is_finite() {
+                                buf.push(d);
+                            }
+                        }
+                        median(&mut buf)
+                    })
+                    .collect();
+                bridge_short_gaps(&mut profile, max_gap);
+                profile
+            })
+            .collect();
+        Self { count, rows: h, band_width_px, pixel_size: px, values }
+    }
+
+    pub fn band(&self, b: usize) -> &[f32] {
+        &self.values[b * self.rows..(b + 1) * self.rows]
+    }
+
+    /// u of band `b`'s centre on a face `width_px` pixels wide.
+    pub fn centre_u(&self, b: usize, width_px: usize) -> f64 {
+        let x0 = b * self.band_width_px;
+        let x1 = ((b + 1) * self.band_width_px).min(width_px);
+        0.5 * (x0 + x1) as f64 * self.pixel_size
+    }
+
+    /// Band `b` at height v (metres), linear between row centres; NaN outside or next to a gap.
+    pub fn at(&self, b: usize, v: f64) -> f32 {
+        at(self.band(b), v / self.pixel_size - 0.5)
+    }
+}
+
+/// A profile at fractional row `x`, linear between rows; NaN outside or next to a NaN.
+pub fn at(profile: &[f32], x: f64) -> f32 {
+    if !(x >= 0.0) {
+        return f32::NAN;
+    }
+    let i = x.floor() as usize;
+    let t = (x - i as f64) as f32;
+    match (profile.get(i), profile.get(i + 1)) {
+        (Some(&a), Some(&b)) => a + (b - a) * t,
+        (Some(&a), None) if t < 1e-6 => a,
+        _ => f32::NAN,
+    }
+}
+
+fn median(buf: &mut [f32]) -> f32 {
+    if buf.is_empty() {
+        return f32::NAN;
+    }
+    let mid = buf.len() / 2;
+    buf.select_nth_unstable_by(mid, f32::total_cmp);
+    if buf.len() % 2 == 1 {
+        buf[mid]
+    } else {
+        let below = buf[..mid].iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        0.5 * (below + buf[mid])
+    }
+}
+
+/// Runs of at most `max_gap` NaN rows between two finite rows become their linear interpolation.
+fn bridge_short_gaps(profile: &mut [f32], max_gap: usize) {
+    let mut last: Option<usize> = None;
+    for i in 0..profile.len() {
+        if !profile[i].is_finite() {
+            continue;
+        }
+        if let Some(j) = last {
+            let gap = i - j - 1;
+            if gap > 0 && gap <= max_gap {
+                let (a, b) = (profile[j], profile[i]);
+                for k in j + 1..i {
+                    let t = (k - j) as f32 / (i - j) as f32;
+                    profile[k] = a + (b - a) * t;
+                }
+            }
+        }
+        last = Some(i);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn short_gaps_are_bridged_long_ones_kept() {
+        let n = f32::NAN;
+        let mut p = vec![1.0, n, 3.0, n, n, n, 7.0];
+        bridge_short_gaps(&mut p, 2);
+        assert_eq!(&p[..3], &[1.0, 2.0, 3.0]);
+        assert!(p[3].is_nan() && p[5].is_nan() && p[6] == 7.0);
+    }
+
+    #[test]
+    fn interpolates_between_rows() {
+        let p = [0.0, 1.0, f32::NAN];
+        assert!((at(&p, 0.25) - 0.25).abs() < 1e-6);
+        assert!(at(&p, 1.5).is_nan() && at(&p, -0.1).is_nan());
+        assert_eq!(median(&mut [3.0, 1.0, 2.0, 10.0]), 2.5);
+    }
+}

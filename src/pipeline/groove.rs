@@ -1,0 +1,276 @@
+//! One interlayer groove as the data show it: a template of the vertical profile from the middle
+//! of the layer below to the middle of the layer above (both flanks, both neighbouring layers),
+//! estimated per groove from the bands themselves, and the evidence each band gives for the
+//! groove's position (a whitened matched filter against that template).
+
+use crate::pipeline::bands::Bands;
+
+/// A groove's mean profile at offsets `tau_j = (j - below) * pixel` from its centre.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Template {
+    pub below: usize,
+    pub values: Vec<f64>,
+    pub pixel_size: f64,
+}
+
+/// Samples the whitening filter needs below each window (it looks two rows back).
+pub const WHITEN_LAG: usize = 2;
+
+impl Template {
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+    pub fn tau(&self, j: usize) -> f64 {
+        (j as f64 - self.below as f64) * self.pixel_size
+    }
+
+    /// Contrast of the groove: the lower of the two rims (highest point on each side) above the
+    /// lowest point near the centre.
+    pub fn depth(&self) -> f64 {
+        let Some((m, low)) = self.lowest_near_centre() else { return 0.0 };
+        let left = self.values[..=m].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let right = self.values[m..].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (left.min(right) - low).max(0.0)
+    }
+
+    /// Lowest sample within the inner half of the window on each side.
+    fn lowest_near_centre(&self) -> Option<(usize, f64)> {
+        let above = self.len().checked_sub(self.below + 1)?;
+        let lo = self.below - self.below / 2;
+        let hi = self.below + above / 2;
+        (lo..=hi).filter(|&j| self.values[j].is_finite()).map(|j| (j, self.values[j])).min_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
+    /// The groove's centre relative to the window's: the midpoint of its two flanks where they
+    /// cross one level, half the depth below the lower rim. Both flanks place it, so a flat or
+    /// wandering bottom does not; one level for both, so neighbouring layers standing out by
+    /// different amounts do not tilt it; half depth is where V and rounded flanks are steepest,
+    /// so residual texture moves the crossings least.
+    pub fn centre(&self) -> Option<f64> {
+        let (m, low) = self.lowest_near_centre()?;
+        let v = &self.values;
+        let left_rim = v[..=m].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let right_rim = v[m..].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let y = low + 0.5 * (left_rim.min(right_rim) - low);
+        // Left flank: walking down from the bottom, the first sample at or above the level.
+        let left = (1..=m).rev().find(|&j| v[j - 1] >= y && v[j] < y).map(|j| {
+            let t = (y - v[j]) / (v[j - 1] - v[j]);
+            j as f64 - t
+        })?;
+        let right = (m..v.len() - 1).find(|&j| v[j + 1] >= y && v[j] < y).map(|j| {
+            let t = (y - v[j]) / (v[j + 1] - v[j]);
+            j as f64 + t
+        })?;
+        Some((0.5 * (left + right) - self.below as f64) * self.pixel_size)
+    }
+
+    /// Half the distance between the half-depth crossings: the groove's own half-width.
+    pub fn half_width(&self) -> Option<f64> {
+        let (m, low) = self.lowest_near_centre()?;
+        let v = &self.values;
+        let rim = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let y = 0.5 * (low + rim);
+        let left = (0..m).rev().find(|&j| v[j] >= y).unwrap_or(0);
+        let right = (m..v.len()).find(|&j| v[j] >= y).unwrap_or(v.len() - 1);
+        Some((right - left) as f64 * self.pixel_size)
+    }
+}
+
+/// The median over `use_band` bands of their profiles around `track` (one v per band), each with
+/// its own mean over the window removed; `below`/`above` samples on either side.
+pub fn template(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, above: usize) -> Option<Template> {
+    let px = bands.pixel_size;
+    let len = below + above + 1;
+    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); len];
+    let mut window = vec![f64::NAN; len];
+    for b in 0..bands.count.min(track.len()) {
+        if !use_band[b] {
+            continue;
+        }
+        let mut sum = 0.0;
+        let mut n = 0usize;
+        for (j, w) in window.iter_mut().enumerate() {
+            *w = bands.at(b, track[b] + (j as f64 - below as f64) * px) as f64;
+            if w.is_finite() {
+                sum += *w;
+                n += 1;
+            }
+        }
+        // A band seeing less than half of the window would bias the mean level it is
+        // compared at.
+        if 2 * n < len {
+            continue;
+        }
+        let mean = sum / n as f64;
+        for (c, w) in columns.iter_mut().zip(&window) {
+            if w.is_finite() {
+                c.push(w - mean);
+            }
+        }
+    }
+    let mut values = Vec::with_capacity(len);
+    for mut c in columns {
+        if c.is_empty() {
+            return None;
+        }
+        let mid = c.len() / 2;
+        c.select_nth_unstable_by(mid, f64::total_cmp);
+        values.push(c[mid]);
+    }
+    Some(Template { below, values, pixel_size: px })
+}
+
+/// The AR(2) whitening filter: e_j = x_j - phi1 x_{j-1} - phi2 x_{j-2}.
+fn whiten(x: &[f64], phi: [f64; 2], out: &mut Vec<f64>) {
+    out.clear();
+    out.extend((WHITEN_LAG..x.len()).map(|j| x[j] - phi[0] * x[j - 1] - phi[1] * x[j - 2]));
+}
+
+/// Candidate groove centres of one boundary: `v0 + s * step`, s in 0..states.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StateGrid {
+    pub v0: f64,
+    pub step: f64,
+    pub states: usize,
+}
+
+impl StateGrid {
+    pub fn v(&self, s: usize) -> f64 {
+        self.v0 + s as f64 * self.step
+    }
+}
+
+/// The band's profile at the template's samples around centre `v`.
+fn sample(bands: &Bands, b: usize, t: &Template, v: f64, out: &mut Vec<f64>) {
+    out.clear();
+    out.extend((0..t.len()).map(|j| bands.at(b, v + t.tau(j)) as f64));
+}
+
+/// Sums of a whitened matched filter over the finite samples.
+#[derive(Default)]
+struct Sums {
+    n: f64,
+    p: f64,
+    g: f64,
+    pg: f64,
+    gg: f64,
+}
+
+fn sums(p: &[f64], g: &[f64]) -> Sums {
+    let mut s = Sums::default();
+    for (&a, &b) in p.iter().zip(g) {
+        if a.is_finite() && b.is_finite() {
+            s.n += 1.0;
+            s.p += a;
+            s.g += b;
+            s.pg += a * b;
+            s.gg += b * b;
+        }
+    }
+    s
+}
+
+/// Log-likelihood ratio, per band and state, of "this groove is centred here" against "no
+/// groove here", for whitened residuals of variance `sigma2` (each band with its own level):
+/// `[2 <p - p_mean, g - g_mean> - |g - g_mean|^2] / (2 sigma2)`. Bands that see less than half
+/// of the window at a state get 0 there (no evidence either way). `llr[b * states + s]`.
+pub fn log_likelihood_ratios(bands: &Bands, t: &Template, grid: &StateGrid, phi: [f64; 2], sigma2: f64) -> Vec<f32> {
+    use rayon::prelude::*;
+    let mut g = Vec::new();
+    whiten(&t.values, phi, &mut g);
+    let needed = 0.5 * g.len() as f64;
+    (0..bands.count)
+        .into_par_iter()
+        .flat_map_iter(|b| {
+            let (mut raw, mut white) = (Vec::new(), Vec::new());
+            let g = &g;
+            (0..grid.states).map(move |s| {
+                sample(bands, b, t, grid.v(s), &mut raw);
+                whiten(&raw, phi, &mut white);
+                let m = sums(&white, g);
+                if m.n < needed {
+                    return 0.0;
+                }
+                let cross = m.pg - m.p * m.g / m.n;
+                let energy = m.gg - m.g * m.g / m.n;
+                ((2.0 * cross - energy) / (2.0 * sigma2)) as f32
+            })
+        })
+        .collect()
+}
+
+/// Whitened residuals of band `b` against the template centred at `v` (NaN where unmeasured),
+/// each band at its own best level.
+pub fn residuals(bands: &Bands, b: usize, t: &Template, v: f64, phi: [f64; 2]) -> Vec<f64> {
+    let (mut raw, mut white, mut g) = (Vec::new(), Vec::new(), Vec::new());
+    sample(bands, b, t, v, &mut raw);
+    whiten(&raw, phi, &mut white);
+    whiten(&t.values, phi, &mut g);
+    let m = sums(&white, &g);
+    if m.n < 1.0 {
+        return vec![f64::NAN; g.len()];
+    }
+    let level = (m.p - m.g) / m.n;
+    white.iter().zip(&g).map(|(p, g)| p - g - level).collect()
+}
+
+/// Least-squares amplitude of the template in band `b` at centre `v` (1: as deep as the
+/// template, 0: no groove), on the unwhitened profile; None when too little is measured.
+pub fn amplitude(bands: &Bands, b: usize, t: &Template, v: f64) -> Option<f64> {
+    let mut raw = Vec::new();
+    sample(bands, b, t, v, &mut raw);
+    let m = sums(&raw, &t.values);
+    if m.n < 0.5 * t.len() as f64 {
+        return None;
+    }
+    let energy = m.gg - m.g * m.g / m.n;
+    (energy > 0.0).then(|| (m.pg - m.p * m.g / m.n) / energy)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn template_of(f: impl Fn(f64) -> f64, below: usize, above: usize) -> Template {
+        let px = 0.001;
+        Template {
+            below,
+            values: (0..=below + above).map(|j| f((j as f64 - below as f64) * px)).collect(),
+            pixel_size: px,
+        }
+    }
+
+    #[test]
+    fn centre_of_a_flat_bottomed_groove_is_between_its_flanks() {
+        // Flat bottom 10 mm wide centred at +3.3 mm, flanks 5 mm long, rims at different heights.
+        let c = 0.0033;
+        let t = template_of(
+            |tau: f64| {
+                let d = (tau - c).abs();
+                let rim = if tau < c { 0.004 } else { 0.006 };
+                if d < 0.005 {
+                    0.0
+                } else {
+                    rim * ((d - 0.005) / 0.005).min(1.0)
+                }
+            },
+            25,
+            25,
+        );
+        let got = t.centre().expect("centre");
+        assert!((got - c).abs() < 2e-4, "{got}");
+        assert!((t.depth() - 0.004).abs() < 1e-9);
+        let hw = t.half_width().expect("half width");
+        assert!(hw > 0.012 && hw < 0.016, "{hw}");
+    }
+
+    #[test]
+    fn no_groove_has_no_centre_or_depth() {
+        let t = template_of(|tau| 0.1 * tau, 10, 10);
+        assert!(t.centre().is_none());
+        assert!(t.depth() < 1e-3);
+    }
+}

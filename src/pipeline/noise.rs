@@ -1,0 +1,110 @@
+//! What the map's texture and noise look like, estimated from the residuals of the groove fit:
+//! how strongly consecutive rows are correlated (an AR(2) model along v, used to whiten the
+//! profiles before matching) and over how many bands the residuals stay correlated along u (so
+//! that neighbouring bands are not counted as independent evidence).
+
+/// Autocovariance at lags 0..=max_lag, pooled over sequences with NaN gaps (only pairs of
+/// finite values count). Sequences are taken as zero-mean (they are fit residuals).
+pub fn autocovariance<'a>(sequences: impl Iterator<Item = &'a [f64]>, max_lag: usize) -> Vec<f64> {
+    let mut sum = vec![0.0; max_lag + 1];
+    let mut count = vec![0usize; max_lag + 1];
+    for s in sequences {
+        for lag in 0..=max_lag.min(s.len().saturating_sub(1)) {
+            for i in 0..s.len() - lag {
+                let (a, b) = (s[i], s[i + lag]);
+                if a.is_finite() && b.is_finite() {
+                    sum[lag] += a * b;
+                    count[lag] += 1;
+                }
+            }
+        }
+    }
+    sum.iter().zip(&count).map(|(s, &n)| if n > 0 { s / n as f64 } else { 0.0 }).collect()
+}
+
+/// AR(2) coefficients by Yule-Walker from an autocovariance, kept inside the stationary region;
+/// zero when the sequences carry no usable variance.
+pub fn ar2(acov: &[f64]) -> [f64; 2] {
+    let c0 = acov.first().copied().unwrap_or(0.0);
+    if !(c0 > 0.0) || acov.len() < 3 {
+        return [0.0, 0.0];
+    }
+    let (r1, r2) = (acov[1] / c0, acov[2] / c0);
+    let det = 1.0 - r1 * r1;
+    if det <= 1e-9 {
+        return [r1.clamp(-0.99, 0.99), 0.0];
+    }
+    let phi1 = r1 * (1.0 - r2) / det;
+    let phi2 = (r2 - r1 * r1) / det;
+    // Stationarity triangle of AR(2): |phi2| < 1, phi2 + phi1 < 1, phi2 - phi1 < 1 (kept a
+    // little inside so the whitening filter never divides by nothing).
+    let phi2 = phi2.clamp(-0.98, 0.98);
+    let phi1 = phi1.clamp(phi2 - 0.98, 0.98 - phi2);
+    [phi1, phi2]
+}
+
+/// How many lags of a sequence carry the same information: 1 + 2 * sum of the autocorrelations
+/// up to the first one that is not positive (Geyer's initial positive sequence), at least 1.
+pub fn integrated_correlation(acov: &[f64]) -> f64 {
+    let c0 = acov.first().copied().unwrap_or(0.0);
+    if !(c0 > 0.0) {
+        return 1.0;
+    }
+    let mut sum = 0.0;
+    for c in &acov[1..] {
+        let r = c / c0;
+        if r <= 0.0 {
+            break;
+        }
+        sum += r;
+    }
+    (1.0 + 2.0 * sum).max(1.0)
+}
+
+/// Robust variance of zero-mean residuals: the squared MAD-scale of the finite values.
+pub fn robust_variance(values: impl Iterator<Item = f64>) -> Option<f64> {
+    let mut abs: Vec<f64> = values.filter(|v| v.is_finite()).map(f64::abs).collect();
+    if abs.len() < 8 {
+        return None;
+    }
+    let mid = abs.len() / 2;
+    abs.select_nth_unstable_by(mid, f64::total_cmp);
+    // 1.4826 * MAD is the standard deviation of a Gaussian.
+    let s = 1.4826 * abs[mid];
+    (s > 0.0).then_some(s * s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn recovers_an_ar2_process() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let (p1, p2) = (1.2, -0.4);
+        let mut x = vec![0.0f64; 20000];
+        for i in 2..x.len() {
+            let e: f64 = rng.random_range(-1.0..1.0);
+            x[i] = p1 * x[i - 1] + p2 * x[i - 2] + e;
+        }
+        let acov = autocovariance(std::iter::once(&x[100..]), 4);
+        let [a, b] = ar2(&acov);
+        assert!((a - p1).abs() < 0.03 && (b - p2).abs() < 0.03, "{a} {b}");
+        assert!(integrated_correlation(&acov) > 3.0);
+    }
+
+    #[test]
+    fn white_noise_is_independent() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        let x: Vec<f64> = (0..5000).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let acov = autocovariance(std::iter::once(x.as_slice()), 6);
+        assert!(integrated_correlation(&acov) < 1.1);
+        let [a, b] = ar2(&acov);
+        assert!(a.abs() < 0.05 && b.abs() < 0.05);
+        let v = robust_variance(x.iter().copied()).unwrap();
+        // Uniform(-1, 1): variance 1/3; the MAD scale of a uniform is 0.74.
+        assert!((v - 0.5 * 0.5 * 1.4826 * 1.4826).abs() < 0.05, "{v}");
+        assert!(robust_variance([f64::NAN; 20].into_iter()).is_none());
+    }
+}

@@ -1,0 +1,273 @@
+//! Interlayers refined from coarse troughs to whole-groove matches with an uncertainty.
+//!
+//! For each interlayer: a template of its groove (both flanks and the neighbouring layers'
+//! profiles, from the data) is built around the coarse track and centred on its flanks; every
+//! band's evidence for every candidate centre is a whitened matched filter against it; a hidden
+//! Markov model follows the groove across the bands. What is not a geometric definition comes
+//! from the scan itself: the texture's correlation along v (the whitening filter) and along u
+//! (how much one band counts), the noise level per groove, the fraction of bands without a
+//! visible groove, and the smoothness of the interlayers (the random-walk step under which the
+//! evidence of all grooves together is most probable).
+
+use crate::pipeline::bands::Bands;
+use crate::pipeline::groove::{self, StateGrid, Template, WHITEN_LAG};
+use crate::pipeline::noise;
+use crate::pipeline::track::{self, TrackModel};
+
+/// One interlayer to refine: its coarse position per band and how far to search around it.
+#[derive(Clone, Debug)]
+pub struct CoarseGroove {
+    pub track: Vec<f64>,
+    pub search: f64,
+}
+
+/// A refined interlayer: per band, the boundary's v, its 1-sigma and whether the groove was
+/// visible there.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RefinedGroove {
+    pub v: Vec<f64>,
+    pub sigma: Vec<f64>,
+    pub seen: Vec<bool>,
+    /// Groove contrast of the template (metres) and its half-width at half depth.
+    pub depth: f64,
+    pub half_width: f64,
+}
+
+/// What the refinement learnt about the scan (for logs and tests).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RefineModel {
+    pub phi: [f64; 2],
+    /// Bands per independent piece of texture along u.
+    pub bands_per_texture: f64,
+    pub step_sigma: f64,
+    pub not_visible: f64,
+}
+
+/// Candidate slopes of an interlayer between bands (the random walk's step over the band width),
+/// from practically rigid to more than a sprayed layer bends (0.25 is 14 degrees); the data pick
+/// one. Doubling steps: a factor of two in smoothness is the resolution that matters.
+const SLOPE_CANDIDATES: [f64; 8] = [0.002, 0.004, 0.008, 0.016, 0.032, 0.064, 0.128, 0.256];
+/// Candidate centres every quarter pixel: finer than any posterior spread the map supports.
+const STATES_PER_PIXEL: f64 = 4.0;
+/// Bounds on the fraction of bands without a visible groove: no data can make a groove
+/// certain everywhere, and beyond one half the "groove" is not the rule.
+const NOT_VISIBLE_RANGE: [f64; 2] = [0.01, 0.5];
+
+/// Refines every interlayer. `levels` are the coarse positions of the bed (0), every
+/// interlayer, and the material top, so each groove's window reaches halfway to its neighbours.
+pub fn refine(
+    bands: &Bands,
+    grooves: &[CoarseGroove],
+    levels: &[f64],
+    fade_fraction: f64,
+) -> (Vec<RefinedGroove>, RefineModel) {
+    let px = bands.pixel_size;
+    let n = bands.count;
+    let band_width = bands.band_width_px as f64 * px;
+    let mut tracks: Vec<Vec<f64>> = grooves.iter().map(|g| g.track.clone()).collect();
+    let windows: Vec<(usize, usize)> = (0..grooves.len())
+        .map(|k| {
+            // The groove owns the half of each adjacent layer nearer to it.
+            let below = 0.5 * (levels[k + 1] - levels[k]);
+            let above = 0.5 * (levels[k + 2] - levels[k + 1]);
+            let px_of = |x: f64| ((x / px).floor() as usize).max(3);
+            (px_of(below) + WHITEN_LAG, px_of(above))
+        })
+        .collect();
+    let all = vec![true; n];
+    let mut seen: Vec<Vec<bool>> = vec![all.clone(); grooves.len()];
+    let mut templates: Vec<Option<Template>> = vec![None; grooves.len()];
+    let mut grids: Vec<StateGrid> = Vec::new();
+    let mut model = RefineModel::default();
+    let mut result: Vec<RefinedGroove> = Vec::new();
+    for pass in 0..2 {
+        // Templates centred on their flanks around the current tracks; after the first pass
+        // only from bands where the groove was seen (when there are enough of them).
+        for k in 0..grooves.len() {
+            let (below, above) = windows[k];
+            let use_band = if seen[k].iter().filter(|s| **s).count() * 4 >= n { &seen[k] } else { &all };
+            if let Some(t) = centred_template(bands, &mut tracks[k], use_band, below, above) {
+                templates[k] = Some(t);
+            }
+        }
+        if pass == 0 {
+            grids = tracks.iter().zip(grooves).map(|(t, g)| grid_around(t, g.search, px)).collect();
+            // The first noise estimate is taken at each band's own best match.
+            tracks = (0..grooves.len())
+                .map(|k| match &templates[k] {
+                    Some(t) => {
+                        let llr = groove::log_likelihood_ratios(bands, t, &grids[k], [0.0, 0.0], 1.0);
+                        best_per_band(&llr, &grids[k])
+                    }
+                    None => tracks[k].clone(),
+                })
+                .collect();
+        }
+        let raw_residuals = residual_rows(bands, &templates, &tracks, [0.0, 0.0]);
+        let phi = noise::ar2(&noise::autocovariance(raw_residuals.iter().map(Vec::as_slice), 2));
+        model = noise_model(bands, &templates, &tracks, phi, fade_fraction);
+        let prepared: Vec<Option<Prepared>> = (0..grooves.len())
+            .map(|k| {
+                let template = templates[k].clone()?;
+                let sigma2 = groove_variance(bands, &template, &tracks[k], phi)?;
+                let llr = groove::log_likelihood_ratios(bands, &template, &grids[k], phi, sigma2);
+                Some(Prepared { template, grid: grids[k], llr })
+            })
+            .collect();
+        let weight = 1.0 / model.bands_per_texture;
+        let track_model = |slope: f64| TrackModel { step_sigma: slope * band_width, weight, not_visible: model.not_visible };
+        let mut best_ll = f64::NEG_INFINITY;
+        for slope in SLOPE_CANDIDATES {
+            let m = track_model(slope);
+            let ll: f64 = prepared.iter().flatten().map(|p| track::track(&p.llr, &p.grid, &m).log_likelihood).sum();
+            if ll > best_ll {
+                best_ll = ll;
+                model.step_sigma = m.step_sigma;
+            }
+        }
+        let m = TrackModel { step_sigma: model.step_sigma, weight, not_visible: model.not_visible };
+        result = prepared
+            .iter()
+            .enumerate()
+            .map(|(k, p)| match p {
+                Some(p) => {
+                    let t = track::track(&p.llr, &p.grid, &m);
+                    let seen = visible(bands, &p.template, &t.median, model.bands_per_texture, fade_fraction);
+                    RefinedGroove {
+                        v: t.median,
+                        sigma: t.sigma,
+                        seen,
+                        depth: p.template.depth(),
+                        half_width: p.template.half_width().unwrap_or(0.0),
+                    }
+                }
+                None => RefinedGroove {
+                    v: tracks[k].clone(),
+                    sigma: vec![0.5 * grooves[k].search; n],
+                    seen: vec![false; n],
+                    depth: 0.0,
+                    half_width: 0.0,
+                },
+            })
+            .collect();
+        for (k, r) in result.iter().enumerate() {
+            tracks[k] = r.v.clone();
+            seen[k] = r.seen.clone();
+        }
+    }
+    (result, model)
+}
+
+struct Prepared {
+    template: Template,
+    grid: StateGrid,
+    llr: Vec<f32>,
+}
+
+/// A template around `track`, whose centre is moved onto the groove's flank midpoint (the track
+/// moves with it); two rounds, since the template sharpens as the alignment improves.
+fn centred_template(
+    bands: &Bands,
+    track: &mut [f64],
+    use_band: &[bool],
+    below: usize,
+    above: usize,
+) -> Option<Template> {
+    for _ in 0..2 {
+        let t = groove::template(bands, track, use_band, below, above)?;
+        let c = t.centre()?;
+        track.iter_mut().for_each(|v| *v += c);
+    }
+    groove::template(bands, track, use_band, below, above)
+}
+
+/// Candidate centres: the coarse track's range widened by the search distance.
+fn grid_around(track: &[f64], search: f64, px: f64) -> StateGrid {
+    let lo = track.iter().copied().fold(f64::INFINITY, f64::min) - search;
+    let hi = track.iter().copied().fold(f64::NEG_INFINITY, f64::max) + search;
+    let step = px / STATES_PER_PIXEL;
+    if !(hi > lo) {
+        return StateGrid { v0: 0.0, step, states: 1 };
+    }
+    StateGrid { v0: lo, step, states: ((hi - lo) / step).ceil() as usize + 1 }
+}
+
+fn best_per_band(llr: &[f32], grid: &StateGrid) -> Vec<f64> {
+    llr.chunks(grid.states.max(1))
+        .map(|row| {
+            let s = row.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map_or(0, |(s, _)| s);
+            grid.v(s)
+        })
+        .collect()
+}
+
+/// Every band's residual window of every groove (for the correlation along v).
+fn residual_rows(bands: &Bands, templates: &[Option<Template>], at: &[Vec<f64>], phi: [f64; 2]) -> Vec<Vec<f64>> {
+    let mut rows = Vec::new();
+    for (t, v) in templates.iter().zip(at) {
+        let Some(t) = t else { continue };
+        for (b, &v) in v.iter().enumerate() {
+            rows.push(groove::residuals(bands, b, t, v, phi));
+        }
+    }
+    rows
+}
+
+/// Variance of one groove's whitened residuals at the bands' best matches.
+fn groove_variance(bands: &Bands, t: &Template, at: &[f64], phi: [f64; 2]) -> Option<f64> {
+    let values = at.iter().enumerate().flat_map(|(b, &v)| groove::residuals(bands, b, t, v, phi));
+    noise::robust_variance(values)
+}
+
+/// Correlation across bands (residuals at the same offset from the groove centre in
+/// consecutive bands) and the fraction of bands where the groove is not visible.
+fn noise_model(
+    bands: &Bands,
+    templates: &[Option<Template>],
+    at: &[Vec<f64>],
+    phi: [f64; 2],
+    fade_fraction: f64,
+) -> RefineModel {
+    let mut sequences: Vec<Vec<f64>> = Vec::new();
+    let (mut faded, mut total) = (0usize, 0usize);
+    for (t, v) in templates.iter().zip(at) {
+        let Some(t) = t else { continue };
+        let per_band: Vec<Vec<f64>> = v.iter().enumerate().map(|(b, &v)| groove::residuals(bands, b, t, v, phi)).collect();
+        let len = per_band.first().map_or(0, Vec::len);
+        for j in 0..len {
+            sequences.push(per_band.iter().map(|r| r.get(j).copied().unwrap_or(f64::NAN)).collect());
+        }
+        for (b, &v) in v.iter().enumerate() {
+            if let Some(a) = groove::amplitude(bands, b, t, v) {
+                total += 1;
+                if a < fade_fraction {
+                    faded += 1;
+                }
+            }
+        }
+    }
+    // Correlation beyond a quarter of the wall cannot be told from the groove's own shape.
+    let max_lag = (bands.count / 4).max(1);
+    let acov = noise::autocovariance(sequences.iter().map(Vec::as_slice), max_lag);
+    let not_visible = if total > 0 { faded as f64 / total as f64 } else { NOT_VISIBLE_RANGE[1] };
+    RefineModel {
+        phi,
+        bands_per_texture: noise::integrated_correlation(&acov),
+        step_sigma: 0.0,
+        not_visible: not_visible.clamp(NOT_VISIBLE_RANGE[0], NOT_VISIBLE_RANGE[1]),
+    }
+}
+
+/// Bands where the groove's amplitude, averaged over one texture correlation length, reaches
+/// `fade_fraction` of the template's.
+fn visible(bands: &Bands, t: &Template, track: &[f64], bands_per_texture: f64, fade_fraction: f64) -> Vec<bool> {
+    let amp: Vec<Option<f64>> = track.iter().enumerate().map(|(b, &v)| groove::amplitude(bands, b, t, v)).collect();
+    let half = (0.5 * bands_per_texture).round().max(1.0) as usize;
+    (0..amp.len())
+        .map(|b| {
+            let w = &amp[b.saturating_sub(half)..(b + half + 1).min(amp.len())];
+            let (sum, count) = w.iter().flatten().fold((0.0, 0usize), |(s, c), a| (s + a, c + 1));
+            count > 0 && sum / count as f64 >= fade_fraction
+        })
+        .collect()
+}

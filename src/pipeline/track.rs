@@ -1,0 +1,192 @@
+//! A groove followed across the wall: a hidden Markov model over candidate centres, one step
+//! per band. The prior is a random walk whose step size is chosen by the data (the one under
+//! which the observed evidence is most probable), each band's evidence is its matched-filter
+//! likelihood, tempered by how many bands share one piece of texture, and mixed with a "groove
+//! not visible here" outcome so that a band without a groove neither pulls the track nor breaks
+//! it. Forward-backward gives every band a posterior over the centre: its median is the
+//! boundary, its spread the uncertainty, and across fades the posterior is the bridge between
+//! the ends that were seen (linear in the mean, widest in the middle).
+
+use crate::pipeline::groove::StateGrid;
+
+/// The prior and the likelihood weights of one tracking run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackModel {
+    /// Standard deviation of the centre's change from one band to the next (metres).
+    pub step_sigma: f64,
+    /// Tempering of each band's log-likelihood: the fraction of a band that is independent
+    /// evidence (1 / bands per texture correlation length).
+    pub weight: f64,
+    /// Prior probability that a band does not show the groove.
+    pub not_visible: f64,
+}
+
+/// Per band: the posterior median and 1-sigma of the centre; and the log marginal likelihood.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Track {
+    pub median: Vec<f64>,
+    pub sigma: Vec<f64>,
+    pub log_likelihood: f64,
+}
+
+/// Normalised Gaussian weights over state offsets -r..=r.
+fn kernel(step_sigma: f64, grid_step: f64) -> Vec<f64> {
+    let s = (step_sigma / grid_step).max(0.25);
+    // Four standard deviations hold all but 6e-5 of the mass.
+    let r = (4.0 * s).ceil() as i64;
+    let mut k: Vec<f64> = (-r..=r).map(|d| (-0.5 * (d as f64 / s).powi(2)).exp()).collect();
+    let total: f64 = k.iter().sum();
+    k.iter_mut().for_each(|w| *w /= total);
+    k
+}
+
+fn convolve(x: &[f64], k: &[f64], out: &mut [f64]) {
+    let r = (k.len() / 2) as i64;
+    let n = x.len() as i64;
+    for (s, o) in out.iter_mut().enumerate() {
+        let mut acc = 0.0;
+        for (i, w) in k.iter().enumerate() {
+            let t = s as i64 + i as i64 - r;
+            if (0..n).contains(&t) {
+                acc += w * x[t as usize];
+            }
+        }
+        *o = acc;
+    }
+}
+
+/// Emission of every state of band `b`, divided by exp(scale): returns the scale.
+fn emission(llr: &[f32], model: &TrackModel, out: &mut [f64]) -> f64 {
+    let peak = llr.iter().map(|&l| model.weight * l as f64).fold(0.0f64, f64::max);
+    let floor = model.not_visible * (-peak).exp();
+    for (o, &l) in out.iter_mut().zip(llr) {
+        *o = (1.0 - model.not_visible) * (model.weight * l as f64 - peak).exp() + floor;
+    }
+    peak
+}
+
+/// Forward-backward over the bands; `llr[b * grid.states + s]` from
+/// [`crate::pipeline::groove::log_likelihood_ratios`].
+pub fn track(llr: &[f32], grid: &StateGrid, model: &TrackModel) -> Track {
+    let n = grid.states;
+    let bands = if n == 0 { 0 } else { llr.len() / n };
+    if bands == 0 {
+        return Track { median: Vec::new(), sigma: Vec::new(), log_likelihood: 0.0 };
+    }
+    let k = kernel(model.step_sigma, grid.step);
+    let mut alpha = vec![0.0; bands * n];
+    let mut e = vec![0.0; n];
+    let mut pred = vec![1.0 / n as f64; n];
+    let mut log_likelihood = 0.0;
+    for b in 0..bands {
+        let scale = emission(&llr[b * n..(b + 1) * n], model, &mut e);
+        let a = &mut alpha[b * n..(b + 1) * n];
+        for s in 0..n {
+            a[s] = pred[s] * e[s];
+        }
+        let c: f64 = a.iter().sum();
+        let c = c.max(f64::MIN_POSITIVE);
+        a.iter_mut().for_each(|x| *x /= c);
+        log_likelihood += scale + c.ln();
+        convolve(a, &k, &mut pred);
+    }
+    // Backward pass: beta_b = K^T (e_{b+1} * beta_{b+1}); the kernel is symmetric.
+    let mut beta = vec![1.0; n];
+    let mut tmp = vec![0.0; n];
+    let mut median = vec![0.0; bands];
+    let mut sigma = vec![0.0; bands];
+    let mut post = vec![0.0; n];
+    for b in (0..bands).rev() {
+        for s in 0..n {
+            post[s] = alpha[b * n + s] * beta[s];
+        }
+        let (m, sd) = summarise(&post, grid);
+        median[b] = m;
+        sigma[b] = sd;
+        if b > 0 {
+            emission(&llr[b * n..(b + 1) * n], model, &mut e);
+            for s in 0..n {
+                tmp[s] = e[s] * beta[s];
+            }
+            convolve(&tmp, &k, &mut beta);
+            let c: f64 = beta.iter().sum();
+            let c = c.max(f64::MIN_POSITIVE);
+            beta.iter_mut().for_each(|x| *x /= c);
+        }
+    }
+    Track { median, sigma, log_likelihood }
+}
+
+/// Posterior median and 1-sigma (a quarter of the central 95.45 % interval, the 2-sigma range
+/// of a Gaussian, so that heavy tails widen it honestly). Each state's mass is spread evenly
+/// over its grid cell.
+fn summarise(post: &[f64], grid: &StateGrid) -> (f64, f64) {
+    let total: f64 = post.iter().sum();
+    if !(total > 0.0) {
+        let mid = grid.v(grid.states / 2);
+        return (mid, grid.step * grid.states as f64 / 12f64.sqrt());
+    }
+    let quantile = |q: f64| {
+        let target = q * total;
+        let mut acc = 0.0;
+        for (s, &p) in post.iter().enumerate() {
+            if acc + p >= target && p > 0.0 {
+                let t = (target - acc) / p;
+                return grid.v(s) + (t - 0.5) * grid.step;
+            }
+            acc += p;
+        }
+        grid.v(grid.states - 1) + 0.5 * grid.step
+    };
+    let median = quantile(0.5);
+    let spread = 0.25 * (quantile(0.977_25) - quantile(0.022_75));
+    // A posterior inside one grid cell is still uncertain by the cell (uniform: step / sqrt 12).
+    (median, spread.max(grid.step / 12f64.sqrt()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid() -> StateGrid {
+        StateGrid { v0: 0.0, step: 0.00025, states: 81 }
+    }
+
+    /// Gaussian log-likelihood around `centre` per band with precision 1 / sd^2.
+    fn llr_for(centres: &[Option<f64>], sd: f64) -> Vec<f32> {
+        let g = grid();
+        centres
+            .iter()
+            .flat_map(|c| {
+                (0..g.states).map(move |s| match c {
+                    Some(c) => (-0.5 * ((g.v(s) - c) / sd).powi(2) + 10.0) as f32,
+                    None => 0.0,
+                })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn bridges_a_gap_linearly_and_widens_there() {
+        let mut centres: Vec<Option<f64>> = (0..40).map(|b| Some(0.005 + 0.0001 * b as f64)).collect();
+        for c in centres.iter_mut().take(30).skip(10) {
+            *c = None;
+        }
+        let model = TrackModel { step_sigma: 0.0003, weight: 1.0, not_visible: 0.01 };
+        let t = track(&llr_for(&centres, 0.0005), &grid(), &model);
+        for b in 0..40 {
+            let truth = 0.005 + 0.0001 * b as f64;
+            assert!((t.median[b] - truth).abs() < 5e-4, "band {b}: {} vs {truth}", t.median[b]);
+        }
+        assert!(t.sigma[20] > 2.0 * t.sigma[5], "{} {}", t.sigma[20], t.sigma[5]);
+    }
+
+    #[test]
+    fn data_prefer_their_own_smoothness() {
+        // A straight groove: a stiff prior explains it better than a loose one.
+        let centres: Vec<Option<f64>> = (0..60).map(|_| Some(0.01)).collect();
+        let llr = llr_for(&centres, 0.001);
+        let run = |step| track(&llr, &grid(), &TrackModel { step_sigma: step, weight: 1.0, not_visible: 0.01 });
+        assert!(run(0.0001).log_likelihood > run(0.002).log_likelihood);
+    }
+}
