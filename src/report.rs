@@ -161,7 +161,7 @@ impl ScanFilaments {
             face: FaceFrame::from(&result.face),
             filaments: result.filaments.iter().map(FilamentRecord::from_filament).collect(),
             missing_layers: result.quality.missing_layers(),
-            path_z_offset: None,
+            path_z_offset: Some(result.path_z_offset),
         }
     }
 }

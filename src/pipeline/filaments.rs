@@ -31,24 +31,44 @@ const TOP_STEP: f64 = 0.005;
 /// One edge between filaments, as the filaments need it.
 struct Boundary {
     polyline: Vec<[f64; 2]>,
+    /// 1-sigma of v along u, as [u, sigma] points.
+    sigma: Vec<[f64; 2]>,
     confidence: f64,
     bridged: Vec<[f64; 2]>,
 }
 
+impl Boundary {
+    /// Sigma at each vertex of the polyline.
+    fn sigma_at_vertices(&self) -> Vec<f64> {
+        self.polyline.iter().map(|p| polyline_at(&self.sigma, p[0])).collect()
+    }
+}
+
 pub fn between_lines(lines: &[InterlayerLine], map: &DeviationMap, material_top: f64, width: f64) -> Vec<Filament> {
-    let measured = |polyline: Vec<[f64; 2]>| Boundary { polyline, confidence: 1.0, bridged: Vec::new() };
-    let mut boundaries = vec![measured(vec![[0.0, 0.0], [width, 0.0]])];
+    // The bed is the face's bottom edge by construction: uncertain by the pixel it falls in.
+    let pixel_sigma = map.pixel_size / 12f64.sqrt();
+    let bed = Boundary {
+        polyline: vec![[0.0, 0.0], [width, 0.0]],
+        sigma: vec![[0.0, pixel_sigma], [width, pixel_sigma]],
+        confidence: 1.0,
+        bridged: Vec::new(),
+    };
+    let mut boundaries = vec![bed];
     boundaries.extend(lines.iter().map(|l| Boundary {
         polyline: l.polyline.clone(),
+        sigma: l.polyline.iter().zip(&l.sigma).map(|(p, s)| [p[0], *s]).collect(),
         confidence: l.confidence,
         bridged: l.bridged.clone(),
     }));
-    boundaries.push(measured(material_top_polyline(map, material_top, width)));
+    let (top, top_sigma) = material_top_polyline(map, material_top, width);
+    boundaries.push(Boundary { polyline: top, sigma: top_sigma, confidence: 1.0, bridged: Vec::new() });
     // Boundaries never dip below the one beneath them, so filaments neither overlap nor invert;
     // each is raised once, and filament k's upper edge is exactly filament k+1's lower edge.
+    // Where one is raised onto the other, it is as uncertain as the more uncertain of the two.
     for i in 1..boundaries.len() {
-        let raised = at_least(&boundaries[i].polyline, &boundaries[i - 1].polyline);
+        let (raised, sigma) = at_least(&boundaries[i], &boundaries[i - 1]);
         boundaries[i].polyline = raised;
+        boundaries[i].sigma = sigma;
     }
     boundaries
         .windows(2)
@@ -66,10 +86,10 @@ pub fn between_lines(lines: &[InterlayerLine], map: &DeviationMap, material_top:
             let confidence = pair[0].confidence.min(pair[1].confidence);
             Filament {
                 index: i as u32 + 1,
+                lower_sigma: pair[0].sigma_at_vertices(),
+                upper_sigma: pair[1].sigma_at_vertices(),
                 lower,
                 upper,
-                lower_sigma: Vec::new(),
-                upper_sigma: Vec::new(),
                 measures,
                 confidence,
                 planned_layer: 0,
@@ -80,17 +100,28 @@ pub fn between_lines(lines: &[InterlayerLine], map: &DeviationMap, material_top:
 }
 
 /// `upper` raised to at least `lower`, sampled at the vertices of both so that it holds between
-/// vertices too.
-fn at_least(upper: &[[f64; 2]], lower: &[[f64; 2]]) -> Vec<[f64; 2]> {
-    let mut us: Vec<f64> = upper.iter().chain(lower).map(|p| p[0]).collect();
+/// vertices too; with its sigma at those vertices (the larger of the two where raised).
+fn at_least(upper: &Boundary, lower: &Boundary) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
+    let mut us: Vec<f64> = upper.polyline.iter().chain(&lower.polyline).map(|p| p[0]).collect();
     us.sort_by(f64::total_cmp);
     us.dedup();
-    us.into_iter().map(|u| [u, polyline_at(upper, u).max(polyline_at(lower, u))]).collect()
+    let mut polyline = Vec::with_capacity(us.len());
+    let mut sigma = Vec::with_capacity(us.len());
+    for u in us {
+        let (vu, vl) = (polyline_at(&upper.polyline, u), polyline_at(&lower.polyline, u));
+        let su = polyline_at(&upper.sigma, u);
+        let s = if vl > vu { su.max(polyline_at(&lower.sigma, u)) } else { su };
+        polyline.push([u, vu.max(vl)]);
+        sigma.push([u, s]);
+    }
+    (polyline, sigma)
 }
 
 /// The top of the material per bin of u: the v of the top edge of the highest known pixel,
-/// median over the bin's columns; `material_top` where a bin has no data.
-pub fn material_top_polyline(map: &DeviationMap, material_top: f64, width: f64) -> Vec<[f64; 2]> {
+/// median over the bin's columns; `material_top` where a bin has no data. With its sigma per
+/// point: the standard error of that median from the spread of the bin's column tops, and the
+/// pixel the top falls in.
+pub fn material_top_polyline(map: &DeviationMap, material_top: f64, width: f64) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
     let (w, h) = map.image.dimensions();
     let column_top: Vec<Option<f64>> = (0..w)
         .map(|x| {
@@ -100,26 +131,40 @@ pub fn material_top_polyline(map: &DeviationMap, material_top: f64, width: f64) 
         })
         .collect();
     let per_bin = ((TOP_STEP / map.pixel_size).round() as usize).max(1);
+    let pixel_sigma = map.pixel_size / 12f64.sqrt();
     let mut polyline = Vec::new();
+    let mut sigma = Vec::new();
     for (b, chunk) in column_top.chunks(per_bin).enumerate() {
         let mut tops: Vec<f64> = chunk.iter().flatten().copied().collect();
-        let v = if tops.is_empty() {
-            material_top
+        let (v, s) = if tops.is_empty() {
+            // No column of the bin reaches the material: the map's top row stands in for it,
+            // uncertain by about the bin it should have come from.
+            (material_top, TOP_STEP)
         } else {
             let mid = tops.len() / 2;
             tops.select_nth_unstable_by(mid, f64::total_cmp);
-            tops[mid].min(material_top + map.pixel_size)
+            let v = tops[mid].min(material_top + map.pixel_size);
+            let mut dev: Vec<f64> = tops.iter().map(|t| (t - v).abs()).collect();
+            let dmid = dev.len() / 2;
+            dev.select_nth_unstable_by(dmid, f64::total_cmp);
+            // Standard error of a median: 1.25 times that of a mean (1.4826 MAD / sqrt n).
+            let spread = 1.25 * 1.4826 * dev[dmid] / (tops.len() as f64).sqrt();
+            (v, spread.hypot(pixel_sigma))
         };
         let u = ((b * per_bin) as f64 + 0.5 * chunk.len() as f64) * map.pixel_size;
         if u < width {
             polyline.push([u, v]);
+            sigma.push([u, s]);
         }
     }
     if let (Some(&[_, v0]), Some(&[_, v1])) = (polyline.first(), polyline.last()) {
         polyline.insert(0, [0.0, v0]);
         polyline.push([width, v1]);
+        let (s0, s1) = (sigma[0][1], sigma[sigma.len() - 1][1]);
+        sigma.insert(0, [0.0, s0]);
+        sigma.push([width, s1]);
     }
-    polyline
+    (polyline, sigma)
 }
 
 fn measure(map: &DeviationMap, lower: &[[f64; 2]], upper: &[[f64; 2]]) -> FilamentMeasures {
@@ -177,11 +222,20 @@ fn measure(map: &DeviationMap, lower: &[[f64; 2]], upper: &[[f64; 2]]) -> Filame
 mod tests {
     use super::*;
 
+    fn boundary(polyline: Vec<[f64; 2]>, sigma: f64) -> Boundary {
+        let s = polyline.iter().map(|p| [p[0], sigma]).collect();
+        Boundary { polyline, sigma: s, confidence: 1.0, bridged: Vec::new() }
+    }
+
     #[test]
     fn raised_boundary_holds_between_vertices() {
-        let lower = [[0.0, 0.03], [0.43, 0.03]];
-        let upper = [[0.0, 0.02], [0.43, 0.06]];
-        let raised = at_least(&upper, &lower);
+        let lower = boundary(vec![[0.0, 0.03], [0.43, 0.03]], 0.002);
+        let upper = boundary(vec![[0.0, 0.02], [0.43, 0.06]], 0.001);
+        let (raised, sigma) = at_least(&upper, &lower);
+        // Where raised onto the lower boundary it takes the larger sigma; elsewhere its own.
+        assert_eq!(polyline_at(&sigma, 0.0), 0.002);
+        assert_eq!(polyline_at(&sigma, 0.43), 0.001);
+        let upper = upper.polyline;
         for k in 0..=43 {
             let u = k as f64 * 0.01;
             let want = polyline_at(&upper, u).max(0.03);

@@ -123,10 +123,25 @@ pub fn template(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, a
     Some(Template { below, values, pixel_size: px })
 }
 
-/// The AR(2) whitening filter: e_j = x_j - phi1 x_{j-1} - phi2 x_{j-2}.
-fn whiten(x: &[f64], phi: [f64; 2], out: &mut Vec<f64>) {
-    out.clear();
-    out.extend((WHITEN_LAG..x.len()).map(|j| x[j] - phi[0] * x[j - 1] - phi[1] * x[j - 2]));
+impl Template {
+    /// The template at offset `tau` from its centre: cubic (Catmull-Rom) between samples, so a
+    /// shifted template is as smooth as the groove; NaN outside.
+    pub fn at(&self, tau: f64) -> f64 {
+        let x = tau / self.pixel_size + self.below as f64;
+        let n = self.values.len();
+        if !(x >= 0.0) || x > (n - 1) as f64 || n < 2 {
+            return f64::NAN;
+        }
+        let i = (x.floor() as usize).min(n - 2);
+        let t = x - i as f64;
+        let v = |k: i64| self.values[k.clamp(0, n as i64 - 1) as usize];
+        let (p0, p1, p2, p3) = (v(i as i64 - 1), v(i as i64), v(i as i64 + 1), v(i as i64 + 2));
+        p1 + 0.5 * t * (p2 - p0 + t * (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3 + t * (3.0 * (p1 - p2) + p3 - p0)))
+    }
+
+    fn extent(&self) -> (f64, f64) {
+        (-(self.below as f64) * self.pixel_size, (self.len() - 1 - self.below) as f64 * self.pixel_size)
+    }
 }
 
 /// Candidate groove centres of one boundary: `v0 + s * step`, s in 0..states.
@@ -143,13 +158,80 @@ impl StateGrid {
     }
 }
 
-/// The band's profile at the template's samples around centre `v`.
-fn sample(bands: &Bands, b: usize, t: &Template, v: f64, out: &mut Vec<f64>) {
-    out.clear();
-    out.extend((0..t.len()).map(|j| bands.at(b, v + t.tau(j)) as f64));
+/// The band's measured rows inside the template's window around centre `v`, beside the
+/// template shifted there (the data are never interpolated: resampling a textured profile at
+/// sub-pixel shifts smooths it, and the match would lock onto whole pixels). Both whitened by
+/// the AR(2) filter `e_j = x_j - phi1 x_{j-1} - phi2 x_{j-2}`; each sample weighted by a taper
+/// that lets rows enter and leave the window gradually, so the evidence is continuous in `v`.
+struct Window {
+    p: Vec<f64>,
+    g: Vec<f64>,
+    w: Vec<f64>,
+    /// Template sample nearest to each row.
+    j: Vec<usize>,
 }
 
-/// Sums of a whitened matched filter over the finite samples.
+impl Window {
+    fn new() -> Self {
+        Self { p: Vec::new(), g: Vec::new(), w: Vec::new(), j: Vec::new() }
+    }
+
+    fn fill(&mut self, profile: &[f32], t: &Template, v: f64, phi: [f64; 2]) {
+        self.p.clear();
+        self.g.clear();
+        self.w.clear();
+        self.j.clear();
+        let px = t.pixel_size;
+        let (lo, hi) = t.extent();
+        // The whitening filter looks two rows back, so the first two rows only feed it.
+        let first = (((v + lo) / px - 0.5).ceil().max(0.0) as usize) + WHITEN_LAG;
+        let last = ((v + hi) / px - 0.5).floor();
+        if last < 0.0 {
+            return;
+        }
+        let last = (last as usize).min(profile.len().saturating_sub(1));
+        let taper_len = TAPER_FRACTION * (hi - lo);
+        for r in first..=last {
+            let tau = (r as f64 + 0.5) * px - v;
+            let g0 = t.at(tau);
+            let g1 = t.at(tau - px);
+            let g2 = t.at(tau - 2.0 * px);
+            let (p0, p1, p2) = (profile[r] as f64, profile[r - 1] as f64, profile[r - 2] as f64);
+            let pw = p0 - phi[0] * p1 - phi[1] * p2;
+            let gw = g0 - phi[0] * g1 - phi[1] * g2;
+            if !(pw.is_finite() && gw.is_finite()) {
+                continue;
+            }
+            let edge = (tau - 2.0 * px - lo).min(hi - tau);
+            let w = if taper_len > 0.0 { (edge / taper_len).clamp(0.0, 1.0) } else { 1.0 };
+            let w = w * w * (3.0 - 2.0 * w);
+            if w > 0.0 {
+                self.p.push(pw);
+                self.g.push(gw);
+                self.w.push(w);
+                self.j.push((tau / px + t.below as f64).round().max(0.0) as usize);
+            }
+        }
+    }
+
+    /// Weighted sums over the window.
+    fn sums(&self) -> Sums {
+        let mut s = Sums::default();
+        for ((&a, &b), &w) in self.p.iter().zip(&self.g).zip(&self.w) {
+            s.n += w;
+            s.p += w * a;
+            s.g += w * b;
+            s.pg += w * a * b;
+            s.gg += w * b * b;
+        }
+        s
+    }
+}
+
+/// Fraction of the window, at each end, over which rows fade in and out.
+const TAPER_FRACTION: f64 = 0.1;
+
+/// Weighted sums of a matched filter.
 #[derive(Default)]
 struct Sums {
     n: f64,
@@ -159,18 +241,18 @@ struct Sums {
     gg: f64,
 }
 
-fn sums(p: &[f64], g: &[f64]) -> Sums {
-    let mut s = Sums::default();
-    for (&a, &b) in p.iter().zip(g) {
-        if a.is_finite() && b.is_finite() {
-            s.n += 1.0;
-            s.p += a;
-            s.g += b;
-            s.pg += a * b;
-            s.gg += b * b;
-        }
+impl Sums {
+    /// Covariance of data and template, and the template's energy, each about its own mean
+    /// (every band at its own level).
+    fn centred(&self) -> (f64, f64) {
+        (self.pg - self.p * self.g / self.n, self.gg - self.g * self.g / self.n)
     }
-    s
+}
+
+/// Full window weight of a template (for the "half the window measured" rule).
+fn full_weight(t: &Template) -> f64 {
+    let (lo, hi) = t.extent();
+    (hi - lo) / t.pixel_size * (1.0 - TAPER_FRACTION)
 }
 
 /// Log-likelihood ratio, per band and state, of "this groove is centred here" against "no
@@ -179,55 +261,55 @@ fn sums(p: &[f64], g: &[f64]) -> Sums {
 /// of the window at a state get 0 there (no evidence either way). `llr[b * states + s]`.
 pub fn log_likelihood_ratios(bands: &Bands, t: &Template, grid: &StateGrid, phi: [f64; 2], sigma2: f64) -> Vec<f32> {
     use rayon::prelude::*;
-    let mut g = Vec::new();
-    whiten(&t.values, phi, &mut g);
-    let needed = 0.5 * g.len() as f64;
+    let needed = 0.5 * full_weight(t);
     (0..bands.count)
         .into_par_iter()
         .flat_map_iter(|b| {
-            let (mut raw, mut white) = (Vec::new(), Vec::new());
-            let g = &g;
+            let mut win = Window::new();
+            let profile = bands.band(b);
             (0..grid.states).map(move |s| {
-                sample(bands, b, t, grid.v(s), &mut raw);
-                whiten(&raw, phi, &mut white);
-                let m = sums(&white, g);
+                win.fill(profile, t, grid.v(s), phi);
+                let m = win.sums();
                 if m.n < needed {
                     return 0.0;
                 }
-                let cross = m.pg - m.p * m.g / m.n;
-                let energy = m.gg - m.g * m.g / m.n;
+                let (cross, energy) = m.centred();
                 ((2.0 * cross - energy) / (2.0 * sigma2)) as f32
             })
         })
         .collect()
 }
 
-/// Whitened residuals of band `b` against the template centred at `v` (NaN where unmeasured),
-/// each band at its own best level.
+/// Whitened residuals of band `b` against the template centred at `v`, each band at its own
+/// best level, indexed like the template's samples (NaN where no row was measured).
 pub fn residuals(bands: &Bands, b: usize, t: &Template, v: f64, phi: [f64; 2]) -> Vec<f64> {
-    let (mut raw, mut white, mut g) = (Vec::new(), Vec::new(), Vec::new());
-    sample(bands, b, t, v, &mut raw);
-    whiten(&raw, phi, &mut white);
-    whiten(&t.values, phi, &mut g);
-    let m = sums(&white, &g);
+    let mut win = Window::new();
+    win.fill(bands.band(b), t, v, phi);
+    let mut out = vec![f64::NAN; t.len()];
+    let m = win.sums();
     if m.n < 1.0 {
-        return vec![f64::NAN; g.len()];
+        return out;
     }
     let level = (m.p - m.g) / m.n;
-    white.iter().zip(&g).map(|(p, g)| p - g - level).collect()
+    for ((p, g), &j) in win.p.iter().zip(&win.g).zip(&win.j) {
+        if let Some(o) = out.get_mut(j) {
+            *o = p - g - level;
+        }
+    }
+    out
 }
 
 /// Least-squares amplitude of the template in band `b` at centre `v` (1: as deep as the
 /// template, 0: no groove), on the unwhitened profile; None when too little is measured.
 pub fn amplitude(bands: &Bands, b: usize, t: &Template, v: f64) -> Option<f64> {
-    let mut raw = Vec::new();
-    sample(bands, b, t, v, &mut raw);
-    let m = sums(&raw, &t.values);
-    if m.n < 0.5 * t.len() as f64 {
+    let mut win = Window::new();
+    win.fill(bands.band(b), t, v, [0.0, 0.0]);
+    let m = win.sums();
+    if m.n < 0.5 * full_weight(t) {
         return None;
     }
-    let energy = m.gg - m.g * m.g / m.n;
-    (energy > 0.0).then(|| (m.pg - m.p * m.g / m.n) / energy)
+    let (cross, energy) = m.centred();
+    (energy > 0.0).then(|| cross / energy)
 }
 
 #[cfg(test)]

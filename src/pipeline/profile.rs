@@ -358,6 +358,13 @@ pub fn profile_interlayers(
     let troughs = trough_map(smoothed, pixel_size, config);
     let profile = global_profile(&troughs, config);
     let boundaries = find_boundaries(&profile, pixel_size, heights, material_top, config);
+    if std::env::var("FQC_DEBUG").is_ok() {
+        eprintln!("heights {:?}", heights.iter().map(|h| (h * 1e4).round() / 10.0).collect::<Vec<_>>());
+        eprintln!("coarse {:?}", boundaries.iter().map(|b| ((b.v * 1e4).round() / 10.0, b.predicted_only, (b.strength * 1e5).round() / 100.0)).collect::<Vec<_>>());
+        for (r, v) in profile.iter().enumerate().take(200).step_by(2) {
+            eprintln!("row {r} {:.2}", v * 1e3);
+        }
+    }
     if boundaries.is_empty() {
         return Vec::new();
     }
@@ -374,7 +381,10 @@ pub fn profile_interlayers(
     levels.extend(boundaries.iter().map(|g| g.v));
     levels.push(material_top);
     let bands = Bands::from_map(map, config.band_width);
-    let (mut refined, _model) = refine::refine(&bands, &coarse, &levels, config.fade_fraction);
+    let (mut refined, model) = refine::refine(&bands, &coarse, &levels, config.fade_fraction);
+    if std::env::var("FQC_MODEL").is_ok() {
+        eprintln!("model {model:?} depths {:?} hw {:?}", refined.iter().map(|r| (r.depth * 1e4).round() / 10.0).collect::<Vec<_>>(), refined.iter().map(|r| (r.half_width * 1e4).round() / 10.0).collect::<Vec<_>>());
+    }
     if std::env::var("FQC_COARSE").is_ok() {
         for (r, c) in refined.iter_mut().zip(&coarse) {
             r.v = c.track.clone();

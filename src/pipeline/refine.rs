@@ -41,6 +41,8 @@ pub struct RefineModel {
     pub bands_per_texture: f64,
     pub step_sigma: f64,
     pub not_visible: f64,
+    /// Tempering of each band's evidence (see [`TrackModel::weight`]).
+    pub weight: f64,
 }
 
 /// Candidate slopes of an interlayer between bands (the random walk's step over the band width),
@@ -114,17 +116,15 @@ pub fn refine(
                 Some(Prepared { template, grid: grids[k], llr })
             })
             .collect();
-        let weight = 1.0 / model.bands_per_texture;
-        let track_model = |slope: f64| TrackModel { step_sigma: slope * band_width, weight, not_visible: model.not_visible };
-        let mut best_ll = f64::NEG_INFINITY;
-        for slope in SLOPE_CANDIDATES {
-            let m = track_model(slope);
-            let ll: f64 = prepared.iter().flatten().map(|p| track::track(&p.llr, &p.grid, &m).log_likelihood).sum();
-            if ll > best_ll {
-                best_ll = ll;
-                model.step_sigma = m.step_sigma;
-            }
+        // Evidence weight: first from the residuals' correlation across bands, then from the
+        // evidence itself (the sandwich: how much the matched filter's slope scatters at the
+        // tracked centres, against how sharp it claims to be), and the smoothness chosen for it.
+        if let Some(t) = texture_bands(bands, levels) {
+            model.bands_per_texture = t;
         }
+        let weight = 1.0 / model.bands_per_texture;
+        model.step_sigma = choose_step(&prepared, weight, model.not_visible, band_width);
+        model.weight = weight;
         let m = TrackModel { step_sigma: model.step_sigma, weight, not_visible: model.not_visible };
         result = prepared
             .iter()
@@ -162,6 +162,129 @@ struct Prepared {
     template: Template,
     grid: StateGrid,
     llr: Vec<f32>,
+}
+
+/// The random-walk step under which all grooves' evidence together is most probable.
+fn choose_step(prepared: &[Option<Prepared>], weight: f64, not_visible: f64, band_width: f64) -> f64 {
+    let mut best = (f64::NEG_INFINITY, SLOPE_CANDIDATES[0] * band_width);
+    for slope in SLOPE_CANDIDATES {
+        let m = TrackModel { step_sigma: slope * band_width, weight, not_visible };
+        let ll: f64 = prepared.iter().flatten().map(|p| track::track(&p.llr, &p.grid, &m).log_likelihood).sum();
+        if ll > best.0 {
+            best = (ll, m.step_sigma);
+        }
+    }
+    best.1
+}
+
+/// Bands per independent piece of texture along u, measured where the grooves cannot
+/// interfere: in the middle third of every layer, where the profile is flat so a bending
+/// interlayer does not change it. The robust variogram across bands of those rows,
+/// `g(d) = n + a (1 - exp(-d / L)) + c d^2` (n: noise of single bands, c: slow trends such as
+/// end bulking), gives the texture's correlation length L in bands; one independent piece of
+/// texture then spans `1 + 2 sum exp(-d / L)` bands.
+fn texture_bands(bands: &Bands, levels: &[f64]) -> Option<f64> {
+    let px = bands.pixel_size;
+    let mut sequences: Vec<Vec<f64>> = Vec::new();
+    for w in levels.windows(2) {
+        let third = (w[1] - w[0]) / 3.0;
+        let (r0, r1) = (((w[0] + third) / px).ceil() as usize, ((w[1] - third) / px).floor() as usize);
+        for r in r0..=r1.min(bands.rows.saturating_sub(1)) {
+            sequences.push((0..bands.count).map(|b| bands.band(b)[r] as f64).collect());
+        }
+    }
+    let max_lag = (bands.count / 4).clamp(2, MAX_VARIOGRAM_LAG);
+    let variogram = robust_variogram(&sequences, max_lag);
+    let length = fit_variogram(&variogram)?;
+    let r = (-1.0 / length).exp();
+    Some((1.0 + r) / (1.0 - r))
+}
+
+/// Lags beyond this many bands say nothing more about texture (and cost time).
+const MAX_VARIOGRAM_LAG: usize = 40;
+
+/// Half the median squared difference of finite pairs at each lag 1..=max_lag, scaled to a
+/// variance (the median of a chi-square with one degree of freedom is 0.455), and the number
+/// of pairs; robust to bands whose best centre jumped to a texture dip.
+fn robust_variogram(sequences: &[Vec<f64>], max_lag: usize) -> Vec<(f64, usize)> {
+    (1..=max_lag)
+        .map(|d| {
+            let mut sq: Vec<f64> = sequences
+                .iter()
+                .flat_map(|s| s.windows(d + 1).map(|w| w[d] - w[0]))
+                .filter(|x| x.is_finite())
+                .map(|x| x * x)
+                .collect();
+            if sq.is_empty() {
+                return (f64::NAN, 0);
+            }
+            let mid = sq.len() / 2;
+            sq.select_nth_unstable_by(mid, f64::total_cmp);
+            (0.5 * sq[mid] / 0.455, sq.len())
+        })
+        .collect()
+}
+
+/// Non-negative least squares `g(d) = n + a (1 - exp(-d / L)) + c d^2` over a grid of L,
+/// weighted by the pairs per lag; returns the L of the best fit (None when no fit has a > 0).
+fn fit_variogram(variogram: &[(f64, usize)]) -> Option<f64> {
+    let points: Vec<(f64, f64, f64)> = variogram
+        .iter()
+        .enumerate()
+        .filter(|(_, (y, n))| y.is_finite() && *n > 0)
+        .map(|(k, &(y, n))| ((k + 1) as f64, y, n as f64))
+        .collect();
+    let mut best: Option<(f64, f64)> = None;
+    // Correlation lengths from a quarter band to 64 bands, a quarter octave apart.
+    for i in 0..=32 {
+        let length = 0.25 * 2f64.powf(i as f64 / 4.0);
+        let basis = |d: f64| [1.0, 1.0 - (-d / length).exp(), d * d];
+        let Some((sse, coef)) = nnls3(&points, &basis) else { continue };
+        if coef[1] > 0.0 && best.is_none_or(|b| sse < b.0) {
+            best = Some((sse, length));
+        }
+    }
+    best.map(|b| b.1)
+}
+
+/// Weighted non-negative least squares with three basis functions, by trying every subset of
+/// them (eight small solves): returns the residual and the coefficients.
+fn nnls3(points: &[(f64, f64, f64)], basis: &dyn Fn(f64) -> [f64; 3]) -> Option<(f64, [f64; 3])> {
+    let mut best: Option<(f64, [f64; 3])> = None;
+    for mask in 1u8..8 {
+        let idx: Vec<usize> = (0..3).filter(|i| mask & (1 << i) != 0).collect();
+        let k = idx.len();
+        let mut ata = nalgebra::DMatrix::<f64>::zeros(k, k);
+        let mut atb = nalgebra::DVector::<f64>::zeros(k);
+        for &(d, y, w) in points {
+            let f = basis(d);
+            for (a, &i) in idx.iter().enumerate() {
+                atb[a] += w * f[i] * y;
+                for (b, &j) in idx.iter().enumerate() {
+                    ata[(a, b)] += w * f[i] * f[j];
+                }
+            }
+        }
+        let Some(x) = ata.lu().solve(&atb) else { continue };
+        if x.iter().any(|&v| v < 0.0) {
+            continue;
+        }
+        let mut coef = [0.0; 3];
+        for (a, &i) in idx.iter().enumerate() {
+            coef[i] = x[a];
+        }
+        let sse: f64 = points
+            .iter()
+            .map(|&(d, y, w)| {
+                let f = basis(d);
+                w * (y - f[0] * coef[0] - f[1] * coef[1] - f[2] * coef[2]).powi(2)
+            })
+            .sum();
+        if best.is_none_or(|b| sse < b.0) {
+            best = Some((sse, coef));
+        }
+    }
+    best
 }
 
 /// A template around `track`, whose centre is moved onto the groove's flank midpoint (the track
@@ -255,6 +378,7 @@ fn noise_model(
         bands_per_texture: noise::integrated_correlation(&acov),
         step_sigma: 0.0,
         not_visible: not_visible.clamp(NOT_VISIBLE_RANGE[0], NOT_VISIBLE_RANGE[1]),
+        weight: 1.0,
     }
 }
 
