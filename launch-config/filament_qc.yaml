@@ -100,6 +100,10 @@ filament_qc:
     plan:
       # Printing-path poses closer than this in z belong to one layer.
       layer_z_tolerance: 0.005
+      # What a layer's z on the path is (ROS does not define it): auto (estimated from each
+      # scan, reported as path_z_offset), top, centre, or path z minus layer top in metres,
+      # quoted (e.g. "0.1" for a tool centre point 100 mm above the material).
+      z_reference: auto
     quality:
       # A layer is flagged when |measured - planned| thickness, interlayer height or mean
       # deviation from the design exceeds these, or when it is measured less than min_coverage

@@ -323,6 +323,11 @@ pub struct WorkerConfig {
 pub struct PlanConfig {
     /// Path poses closer than this in z belong to one layer.
     pub layer_z_tolerance: f64,
+    /// What a layer's z on the path is. ROS does not say, and cells differ (nozzle tip at the
+    /// layer top, layer centre, a tool centre point above the material): `auto` (the offset to
+    /// the layer tops is estimated from each scan and reported), `top`, `centre` (half a layer
+    /// below the top), or the offset in metres (path z minus layer top, e.g. `0.1`).
+    pub z_reference: String,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -387,7 +392,14 @@ impl Default for WorkerConfig {
 
 impl Default for PlanConfig {
     fn default() -> Self {
-        Self { layer_z_tolerance: 0.005 }
+        Self { layer_z_tolerance: 0.005, z_reference: "auto".into() }
+    }
+}
+
+impl PlanConfig {
+    /// The path's z reference (auto when the name is not one: `Config::validate` refuses those).
+    pub fn reference(&self) -> crate::core::plan::ZReference {
+        crate::core::plan::ZReference::from_config(&self.z_reference).unwrap_or(crate::core::plan::ZReference::Auto)
     }
 }
 
@@ -442,6 +454,12 @@ impl Config {
         ] {
             check(v > 0.0 && v.is_finite(), name, v, "must be > 0")?;
         }
+        check(
+            crate::core::plan::ZReference::from_config(&c.plan.z_reference).is_some(),
+            "plan.z_reference",
+            format!("{:?}", c.plan.z_reference),
+            "must be auto, top, centre, or the path's z minus the layer top in metres (e.g. 0.1)",
+        )?;
         check(
             (0.0..=1.0).contains(&c.quality.min_coverage),
             "quality.min_coverage",

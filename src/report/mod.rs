@@ -406,6 +406,7 @@ mod tests {
             planned_layers: 2,
             measured_layers: 1,
             material_top: 0.1,
+            path_z_offset: 0.0,
             flags: LayerFlags::NOT_FOUND | LayerFlags::THICKNESS,
             layers: vec![layer(1, LayerFlags::THICKNESS, 0.0512), layer(2, LayerFlags::NOT_FOUND, f64::NAN)],
         };
@@ -427,6 +428,7 @@ mod tests {
             planned_layers: 1,
             measured_layers: 1,
             material_top: 0.05,
+            path_z_offset: 0.0,
             flags: LayerFlags::NONE,
             layers: vec![layer(1, LayerFlags::NONE, 0.05)],
         };

@@ -2,17 +2,23 @@
 //! interlayer lines -> filaments. Every stage is a function of its inputs and the [`Config`];
 //! nothing here knows about ROS, MCAP, files or threads other than rayon's.
 
+pub mod bands;
 pub mod c2m;
 pub mod denoise;
 pub mod edges;
 pub mod filaments;
+pub mod groove;
 pub mod lines;
 pub mod model;
 pub mod msac;
+pub mod noise;
 pub mod profile;
 pub mod quality;
 pub mod raster;
+pub mod refine;
 pub mod register;
+pub mod track;
+pub mod zref;
 
 use crate::core::config::{Config, Method};
 use crate::core::design::DesignModel;
@@ -69,6 +75,8 @@ pub struct ScanResult {
     pub quality: quality::QualityReport,
     /// Top of the printed material on the face (v, metres).
     pub material_top: f64,
+    /// The path's z minus the layer tops (metres): estimated when `plan.z_reference` is auto.
+    pub path_z_offset: f64,
     /// Wall-clock time per stage: diagnostics only, never part of results.
     pub timings: Vec<(&'static str, Duration)>,
     /// Conditions a person should know about (sparse sampling, lines not found...).
@@ -104,8 +112,13 @@ pub fn process_scan(
     let face = design
         .scanned_face([scanner.x, scanner.y, scanner.z])
         .map_err(|e| PipelineError::NoScannedFace(e.to_string()))?;
-    let face_plan = plan.on_face(&face);
-    let plan = &face_plan;
+    // The path's heights on the face; which height of a layer they are is resolved below.
+    let path = plan.on_face(&face);
+    let fixed_offset = config.plan.reference().fixed_offset(&path);
+    // Planned thicknesses: the first one from the reference when it is fixed; from the path's
+    // own layer height otherwise, so the detectors never depend on the unknown offset.
+    let first = fixed_offset.map_or(path.nominal_step(), |c| path.layer_tops[0] - c);
+    let heights = path.thicknesses(first);
     let (points, c2m) = c2m::face_points(scan.points, &pose, design, &face, &config.c2m)?;
     lap("c2m", &mut timings);
 
@@ -123,25 +136,69 @@ pub fn process_scan(
     );
     lap("denoise", &mut timings);
 
-    let context = FaceContext { plan, material_top, width: face.width };
-    let (edges, found) = match config.method {
+    let (edges, found, estimate) = match config.method {
         Method::Paper => {
+            // The paper's windows sit at the planned interlayers, so the offset comes first:
+            // from the coarse troughs of the profile method.
+            let estimate = match fixed_offset {
+                Some(_) => None,
+                None => {
+                    let coarse =
+                        profile::coarse_interlayers(&smoothed, map.pixel_size, &heights, material_top, &config.profile);
+                    let seen: Vec<(usize, f64)> =
+                        coarse.iter().filter(|g| !g.predicted_only).map(|g| (g.planned, g.v)).collect();
+                    zref::estimate(&path, &seen)
+                }
+            };
+            let offset = fixed_offset.or(estimate.map(|e| e.offset)).unwrap_or(0.0);
+            let tops = path.shifted(offset);
             let canny = edges::canny(&smoothed, map.pixel_size, config.edges.canny_low, config.edges.canny_high);
             let edges = edges::open_horizontal(&canny, config.edges.opening_length);
             lap("edges", &mut timings);
+            let context = FaceContext { plan: &tops, material_top, width: face.width };
             let found = lines::paper_interlayers(&edges, &map, &context, &config.lines);
-            (Some(edges), found)
+            (Some(edges), found, estimate)
         }
-        Method::Profile => (None, profile::profile_interlayers(&smoothed, map.pixel_size, &context, &config.profile)),
+        Method::Profile => {
+            let found =
+                profile::profile_interlayers(&map, &smoothed, &heights, material_top, face.width, &config.profile);
+            let estimate = match fixed_offset {
+                Some(_) => None,
+                None => {
+                    let seen: Vec<(usize, f64)> = found
+                        .lines
+                        .iter()
+                        .filter(|l| l.confidence >= 0.5)
+                        .map(|l| (l.planned, quality::mean_v(&l.polyline, face.width)))
+                        .collect();
+                    zref::estimate(&path, &seen)
+                }
+            };
+            (None, found, estimate)
+        }
     };
     let lines = found.lines;
     warnings.extend(found.warnings);
     lap("lines", &mut timings);
+    let path_z_offset = match (fixed_offset, estimate) {
+        (Some(c), _) => c,
+        (None, Some(e)) => e.offset,
+        (None, None) => {
+            warnings.push(
+                "path z reference not estimated: no interlayer visible; layer tops taken at the path's z (set plan.z_reference to top, centre or offset)"
+                    .into(),
+            );
+            0.0
+        }
+    };
+    let tops = path.shifted(path_z_offset);
+    let context = FaceContext { plan: &tops, material_top, width: face.width };
 
     let mut filaments = filaments::between_lines(&lines, &map, material_top, face.width);
     lap("filaments", &mut timings);
 
-    let quality = quality::assess(&filaments, &context, map.sampling.measured_fraction, &config.quality);
+    let mut quality = quality::assess(&filaments, &context, map.sampling.measured_fraction, &config.quality);
+    quality.path_z_offset = path_z_offset;
     quality::attach_flags(&mut filaments, &quality);
     lap("quality", &mut timings);
 
@@ -158,6 +215,7 @@ pub fn process_scan(
         filaments,
         quality,
         material_top,
+        path_z_offset,
         timings,
         warnings,
     })

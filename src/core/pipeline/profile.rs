@@ -6,11 +6,12 @@
 //! fades are bridged and flagged instead of invented.
 
 use crate::core::config::ProfileConfig;
+use crate::core::pipeline::bands::Bands;
 use crate::core::pipeline::lines::InterlayerLine;
 use crate::core::pipeline::msac;
-use crate::core::pipeline::raster::DeviationImage;
-use crate::core::pipeline::{FaceContext, Interlayers};
-use crate::core::plan::PrintPlan;
+use crate::core::pipeline::raster::{DeviationImage, DeviationMap};
+use crate::core::pipeline::refine::{self, CoarseGroove};
+use crate::core::pipeline::Interlayers;
 
 /// Trough strength per band and row (row 0 = bottom of the face): how far the profile at a row
 /// lies below the mean of its neighbours at several scales, in metres.
@@ -132,17 +133,17 @@ pub fn global_profile(troughs: &TroughMap, config: &ProfileConfig) -> Vec<f32> {
 pub fn find_boundaries(
     profile: &[f32],
     pixel_size: f64,
-    plan: &PrintPlan,
+    heights: &[f64],
     material_top: f64,
     config: &ProfileConfig,
 ) -> Vec<GlobalBoundary> {
     let mut found = Vec::new();
     let mut prev = 0.0;
-    for k in 0..plan.layer_count().saturating_sub(1) {
-        let h = plan.layer_height(k);
+    for k in 0..heights.len().saturating_sub(1) {
+        let h = heights[k];
         let predicted = prev + h;
         // The next layer must fit below the material top: otherwise this is the top layer.
-        if predicted + (1.0 - config.search) * plan.layer_height(k + 1) > material_top {
+        if predicted + (1.0 - config.search) * heights[k + 1] > material_top {
             break;
         }
         let lo = (((prev + (1.0 - config.search) * h) / pixel_size).floor().max(0.0)) as usize;
@@ -326,33 +327,77 @@ pub fn merge_spans(spans: Vec<[f64; 2]>, min_gap: f64) -> Vec<[f64; 2]> {
     out
 }
 
-/// The adaptive detector: interlayer lines from tracked troughs, each with the spans where it
-/// was bridged.
-pub fn profile_interlayers(
-    image: &DeviationImage,
+/// The interlayers of the global profile alone (no tracking): where the grooves are on
+/// average, walked up from the bed with the planned thicknesses `heights`.
+pub fn coarse_interlayers(
+    smoothed: &DeviationImage,
     pixel_size: f64,
-    face: &FaceContext<'_>,
+    heights: &[f64],
+    material_top: f64,
+    config: &ProfileConfig,
+) -> Vec<GlobalBoundary> {
+    let troughs = trough_map(smoothed, pixel_size, config);
+    let profile = global_profile(&troughs, config);
+    find_boundaries(&profile, pixel_size, heights, material_top, config)
+}
+
+/// The adaptive detector: coarse troughs walked up from the bed and tracked across the width,
+/// then refined by whole-groove matching ([`refine`]); each line carries its per-point sigma
+/// and the spans where it was bridged. `heights[k]` is the planned thickness of layer k.
+#[allow(clippy::too_many_arguments)]
+pub fn profile_interlayers(
+    map: &DeviationMap,
+    smoothed: &DeviationImage,
+    heights: &[f64],
+    material_top: f64,
+    width: f64,
     config: &ProfileConfig,
 ) -> Interlayers {
-    let (plan, material_top, width) = (face.plan, face.material_top, face.width);
-    let width_px = image.width() as usize;
-    let troughs = trough_map(image, pixel_size, config);
+    let pixel_size = map.pixel_size;
+    let width_px = smoothed.width() as usize;
+    let troughs = trough_map(smoothed, pixel_size, config);
     let profile = global_profile(&troughs, config);
-    let boundaries = find_boundaries(&profile, pixel_size, plan, material_top, config);
+    let boundaries = find_boundaries(&profile, pixel_size, heights, material_top, config);
+    if boundaries.is_empty() {
+        return Interlayers::default();
+    }
     let band_width = troughs.band_width_px as f64 * pixel_size;
+    let coarse: Vec<CoarseGroove> = boundaries
+        .iter()
+        .map(|g| {
+            let search = config.track * heights[g.planned];
+            let tracked = track_boundary(&troughs, g.v, search, width_px, config);
+            CoarseGroove { track: tracked.iter().map(|t| t.0[1]).collect(), search }
+        })
+        .collect();
+    let mut levels = vec![0.0];
+    levels.extend(boundaries.iter().map(|g| g.v));
+    levels.push(material_top);
+    let bands = Bands::from_map(map, config.band_width);
+    let (refined, _model) = refine::refine(&bands, &coarse, &levels, config.fade_fraction);
     let mut out = Vec::with_capacity(boundaries.len());
     let mut not_visible = Vec::new();
-    for (i, g) in boundaries.iter().enumerate() {
+    for (i, (g, r)) in boundaries.iter().zip(&refined).enumerate() {
         if g.predicted_only {
             not_visible.push(i + 1);
         }
-        let half = config.track * plan.layer_height(g.planned);
-        let tracked = track_boundary(&troughs, g.v, half, width_px, config);
-        let seen = tracked.iter().filter(|t| t.1).count();
-        let mut polyline: Vec<[f64; 2]> = tracked.iter().map(|t| t.0).filter(|p| p[0] < width).collect();
+        let tracked: Vec<([f64; 2], bool)> =
+            (0..bands.count).map(|b| ([bands.centre_u(b, width_px), r.v[b]], r.seen[b])).collect();
+        let seen = r.seen.iter().filter(|s| **s).count();
+        let mut polyline = Vec::with_capacity(tracked.len() + 2);
+        let mut sigma = Vec::with_capacity(tracked.len() + 2);
+        for (b, t) in tracked.iter().enumerate() {
+            if t.0[0] < width {
+                polyline.push(t.0);
+                sigma.push(r.sigma[b]);
+            }
+        }
         if let (Some(&[_, v0]), Some(&[_, v1])) = (polyline.first(), polyline.last()) {
+            let (s0, s1) = (sigma[0], sigma[sigma.len() - 1]);
             polyline.insert(0, [0.0, v0]);
+            sigma.insert(0, s0);
             polyline.push([width, v1]);
+            sigma.push(s1);
         }
         let fit = msac::least_squares(&polyline).unwrap_or(msac::Line { slope: 0.0, intercept: g.v });
         let mut spans = merge_spans(unseen_spans(&tracked, band_width, band_width), config.min_fade_length);
@@ -360,6 +405,7 @@ pub fn profile_interlayers(
         out.push(InterlayerLine {
             boundary: i as u32 + 1,
             polyline,
+            sigma,
             slope: fit.slope,
             intercept: fit.intercept,
             inliers: seen,
@@ -407,27 +453,25 @@ mod tests {
     fn finds_boundaries_despite_plan_mismatch() {
         // Actual layers vary +-20 % around a plan of uniform 58 mm layers.
         let actual = [0.050, 0.115, 0.165, 0.232, 0.280, 0.338];
-        let plan = PrintPlan { layer_tops: (1..=6).map(|k| k as f64 * 0.058).collect() };
-        let img = grooved(200, &actual, 0.003, 0.001, None);
-        let face = FaceContext { plan: &plan, material_top: 0.338, width: 0.2 };
-        let found = profile_interlayers(&img, 0.001, &face, &ProfileConfig::default());
+        let heights = [0.058; 6];
+        let map = DeviationMap::fully_measured(grooved(200, &actual, 0.003, 0.001, None), 0.001);
+        let found = profile_interlayers(&map, &map.image, &heights, 0.338, 0.2, &ProfileConfig::default());
         let (lines, warnings) = (found.lines, found.warnings);
         assert_eq!(lines.len(), 5, "{warnings:?}");
         for (line, truth) in lines.iter().zip(&actual) {
             for p in &line.polyline {
                 assert!((p[1] - truth).abs() < 0.001, "boundary {} at {:?}, truth {truth}", line.boundary, p);
             }
-            assert!(line.bridged.is_empty() && line.confidence == 1.0);
+            assert!(line.bridged.is_empty() && line.confidence == 1.0, "{} {:?}", line.confidence, line.bridged);
         }
     }
 
     #[test]
     fn faded_groove_is_bridged_and_flagged() {
         let actual = [0.058, 0.116, 0.174];
-        let plan = PrintPlan { layer_tops: actual.to_vec() };
-        let img = grooved(300, &actual, 0.003, 0.001, Some((1, 0.1, 0.2)));
-        let face = FaceContext { plan: &plan, material_top: 0.174, width: 0.3 };
-        let lines = profile_interlayers(&img, 0.001, &face, &ProfileConfig::default()).lines;
+        let heights = [0.058; 3];
+        let map = DeviationMap::fully_measured(grooved(300, &actual, 0.003, 0.001, Some((1, 0.1, 0.2))), 0.001);
+        let lines = profile_interlayers(&map, &map.image, &heights, 0.174, 0.3, &ProfileConfig::default()).lines;
         assert_eq!(lines.len(), 2);
         let (line, spans) = (&lines[1], &lines[1].bridged);
         assert!(line.polyline.iter().all(|p| (p[1] - 0.116).abs() < 0.001));

@@ -32,6 +32,25 @@ pub struct DeviationMap {
 }
 
 impl DeviationMap {
+    /// A map in which every pixel was measured at one point per pixel: synthetic images in tests.
+    #[cfg(test)]
+    pub fn fully_measured(image: DeviationImage, pixel_size: f64) -> Self {
+        let (w, h) = image.dimensions();
+        DeviationMap {
+            measured: image::GrayImage::from_pixel(w, h, image::Luma([255])),
+            sampling: Sampling {
+                mean_spacing: pixel_size,
+                pixel_size,
+                measured_fraction: 1.0,
+                filled_pixels: 0,
+                unfilled_pixels: 0,
+                sufficient: true,
+            },
+            material_top: Some(h as f64 * pixel_size),
+            image,
+            pixel_size,
+        }
+    }
     pub fn u_of(&self, x: f64) -> f64 {
         (x + 0.5) * self.pixel_size
     }

@@ -1,0 +1,360 @@
+//! One interlayer groove as the data show it: a template of the vertical profile from the middle
+//! of the layer below to the middle of the layer above (both flanks, both neighbouring layers),
+//! estimated per groove from the bands themselves, and the evidence each band gives for the
+//! groove's position (a whitened matched filter against that template).
+
+use crate::core::pipeline::bands::Bands;
+
+/// A groove's mean profile at offsets `tau_j = (j - below) * pixel` from its centre.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Template {
+    pub below: usize,
+    pub values: Vec<f64>,
+    pub pixel_size: f64,
+}
+
+/// Samples the whitening filter needs below each window (it looks two rows back).
+pub const WHITEN_LAG: usize = 2;
+
+impl Template {
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+    pub fn tau(&self, j: usize) -> f64 {
+        (j as f64 - self.below as f64) * self.pixel_size
+    }
+
+    /// Contrast of the groove: the lower of the two rims (highest point on each side) above the
+    /// lowest point near the centre.
+    pub fn depth(&self) -> f64 {
+        let Some((m, low)) = self.lowest_near_centre() else { return 0.0 };
+        let left = self.values[..=m].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let right = self.values[m..].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (left.min(right) - low).max(0.0)
+    }
+
+    /// Lowest sample within the inner half of the window on each side.
+    fn lowest_near_centre(&self) -> Option<(usize, f64)> {
+        let above = self.len().checked_sub(self.below + 1)?;
+        let lo = self.below - self.below / 2;
+        let hi = self.below + above / 2;
+        (lo..=hi)
+            .filter(|&j| self.values[j].is_finite())
+            .map(|j| (j, self.values[j]))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
+    /// The groove's centre relative to the window's: the midpoint of its two flanks where they
+    /// cross one level, half the depth below the lower rim. Both flanks place it, so a flat or
+    /// wandering bottom does not; one level for both, so neighbouring layers standing out by
+    /// different amounts do not tilt it; half depth is where V and rounded flanks are steepest,
+    /// so residual texture moves the crossings least.
+    pub fn centre(&self) -> Option<f64> {
+        let (m, low) = self.lowest_near_centre()?;
+        let v = &self.values;
+        let left_rim = v[..=m].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let right_rim = v[m..].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let y = low + 0.5 * (left_rim.min(right_rim) - low);
+        // Left flank: walking down from the bottom, the first sample at or above the level.
+        let left = (1..=m).rev().find(|&j| v[j - 1] >= y && v[j] < y).map(|j| {
+            let t = (y - v[j]) / (v[j - 1] - v[j]);
+            j as f64 - t
+        })?;
+        let right = (m..v.len() - 1).find(|&j| v[j + 1] >= y && v[j] < y).map(|j| {
+            let t = (y - v[j]) / (v[j + 1] - v[j]);
+            j as f64 + t
+        })?;
+        Some((0.5 * (left + right) - self.below as f64) * self.pixel_size)
+    }
+
+    /// Half the distance between the half-depth crossings: the groove's own half-width.
+    pub fn half_width(&self) -> Option<f64> {
+        let (m, low) = self.lowest_near_centre()?;
+        let v = &self.values;
+        let rim = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let y = 0.5 * (low + rim);
+        let left = (0..m).rev().find(|&j| v[j] >= y).unwrap_or(0);
+        let right = (m..v.len()).find(|&j| v[j] >= y).unwrap_or(v.len() - 1);
+        Some(0.5 * (right - left) as f64 * self.pixel_size)
+    }
+}
+
+/// The median over `use_band` bands of their profiles around `track` (one v per band), each with
+/// its own mean over the window removed; `below`/`above` samples on either side.
+pub fn template(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, above: usize) -> Option<Template> {
+    let px = bands.pixel_size;
+    let len = below + above + 1;
+    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); len];
+    let mut window = vec![f64::NAN; len];
+    for b in 0..bands.count.min(track.len()) {
+        if !use_band[b] {
+            continue;
+        }
+        let mut sum = 0.0;
+        let mut n = 0usize;
+        for (j, w) in window.iter_mut().enumerate() {
+            *w = bands.at(b, track[b] + (j as f64 - below as f64) * px) as f64;
+            if w.is_finite() {
+                sum += *w;
+                n += 1;
+            }
+        }
+        // A band seeing less than half of the window would bias the mean level it is
+        // compared at.
+        if 2 * n < len {
+            continue;
+        }
+        let mean = sum / n as f64;
+        for (c, w) in columns.iter_mut().zip(&window) {
+            if w.is_finite() {
+                c.push(w - mean);
+            }
+        }
+    }
+    let mut values = Vec::with_capacity(len);
+    for mut c in columns {
+        if c.is_empty() {
+            return None;
+        }
+        let mid = c.len() / 2;
+        c.select_nth_unstable_by(mid, f64::total_cmp);
+        values.push(c[mid]);
+    }
+    Some(Template { below, values, pixel_size: px })
+}
+
+impl Template {
+    /// The template at offset `tau` from its centre: cubic (Catmull-Rom) between samples, so a
+    /// shifted template is as smooth as the groove; NaN outside.
+    pub fn at(&self, tau: f64) -> f64 {
+        let x = tau / self.pixel_size + self.below as f64;
+        let n = self.values.len();
+        if x.is_nan() || x < 0.0 || x > (n - 1) as f64 || n < 2 {
+            return f64::NAN;
+        }
+        let i = (x.floor() as usize).min(n - 2);
+        let t = x - i as f64;
+        let v = |k: i64| self.values[k.clamp(0, n as i64 - 1) as usize];
+        let (p0, p1, p2, p3) = (v(i as i64 - 1), v(i as i64), v(i as i64 + 1), v(i as i64 + 2));
+        p1 + 0.5 * t * (p2 - p0 + t * (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3 + t * (3.0 * (p1 - p2) + p3 - p0)))
+    }
+
+    fn extent(&self) -> (f64, f64) {
+        (-(self.below as f64) * self.pixel_size, (self.len() - 1 - self.below) as f64 * self.pixel_size)
+    }
+}
+
+/// Candidate groove centres of one boundary: `v0 + s * step`, s in 0..states.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StateGrid {
+    pub v0: f64,
+    pub step: f64,
+    pub states: usize,
+}
+
+impl StateGrid {
+    pub fn v(&self, s: usize) -> f64 {
+        self.v0 + s as f64 * self.step
+    }
+}
+
+/// The band's measured rows inside the template's window around centre `v`, beside the
+/// template shifted there (the data are never interpolated: resampling a textured profile at
+/// sub-pixel shifts smooths it, and the match would lock onto whole pixels). Both whitened by
+/// the AR(2) filter `e_j = x_j - phi1 x_{j-1} - phi2 x_{j-2}`; each sample weighted by a taper
+/// that lets rows enter and leave the window gradually, so the evidence is continuous in `v`.
+struct Window {
+    p: Vec<f64>,
+    g: Vec<f64>,
+    w: Vec<f64>,
+    /// Template sample nearest to each row.
+    j: Vec<usize>,
+}
+
+impl Window {
+    fn new() -> Self {
+        Self { p: Vec::new(), g: Vec::new(), w: Vec::new(), j: Vec::new() }
+    }
+
+    fn fill(&mut self, profile: &[f32], t: &Template, v: f64, phi: [f64; 2]) {
+        self.p.clear();
+        self.g.clear();
+        self.w.clear();
+        self.j.clear();
+        let px = t.pixel_size;
+        let (lo, hi) = t.extent();
+        // The whitening filter looks two rows back, so the first two rows only feed it.
+        let first = (((v + lo) / px - 0.5).ceil().max(0.0) as usize) + WHITEN_LAG;
+        let last = ((v + hi) / px - 0.5).floor();
+        if last < 0.0 {
+            return;
+        }
+        let last = (last as usize).min(profile.len().saturating_sub(1));
+        let taper_len = TAPER_FRACTION * (hi - lo);
+        for r in first..=last {
+            let tau = (r as f64 + 0.5) * px - v;
+            let g0 = t.at(tau);
+            let g1 = t.at(tau - px);
+            let g2 = t.at(tau - 2.0 * px);
+            let (p0, p1, p2) = (profile[r] as f64, profile[r - 1] as f64, profile[r - 2] as f64);
+            let pw = p0 - phi[0] * p1 - phi[1] * p2;
+            let gw = g0 - phi[0] * g1 - phi[1] * g2;
+            if !(pw.is_finite() && gw.is_finite()) {
+                continue;
+            }
+            let edge = (tau - 2.0 * px - lo).min(hi - tau);
+            let w = if taper_len > 0.0 { (edge / taper_len).clamp(0.0, 1.0) } else { 1.0 };
+            let w = w * w * (3.0 - 2.0 * w);
+            if w > 0.0 {
+                self.p.push(pw);
+                self.g.push(gw);
+                self.w.push(w);
+                self.j.push((tau / px + t.below as f64).round().max(0.0) as usize);
+            }
+        }
+    }
+
+    /// Weighted sums over the window.
+    fn sums(&self) -> Sums {
+        let mut s = Sums::default();
+        for ((&a, &b), &w) in self.p.iter().zip(&self.g).zip(&self.w) {
+            s.n += w;
+            s.p += w * a;
+            s.g += w * b;
+            s.pg += w * a * b;
+            s.gg += w * b * b;
+        }
+        s
+    }
+}
+
+/// Fraction of the window, at each end, over which rows fade in and out.
+const TAPER_FRACTION: f64 = 0.1;
+
+/// Weighted sums of a matched filter.
+#[derive(Default)]
+struct Sums {
+    n: f64,
+    p: f64,
+    g: f64,
+    pg: f64,
+    gg: f64,
+}
+
+impl Sums {
+    /// Covariance of data and template, and the template's energy, each about its own mean
+    /// (every band at its own level).
+    fn centred(&self) -> (f64, f64) {
+        (self.pg - self.p * self.g / self.n, self.gg - self.g * self.g / self.n)
+    }
+}
+
+/// Full window weight of a template (for the "half the window measured" rule).
+fn full_weight(t: &Template) -> f64 {
+    let (lo, hi) = t.extent();
+    (hi - lo) / t.pixel_size * (1.0 - TAPER_FRACTION)
+}
+
+/// Log-likelihood ratio, per band and state, of "this groove is centred here" against "no
+/// groove here", for whitened residuals of variance `sigma2` (each band with its own level):
+/// `[2 <p - p_mean, g - g_mean> - |g - g_mean|^2] / (2 sigma2)`. Bands that see less than half
+/// of the window at a state get 0 there (no evidence either way). `llr[b * states + s]`.
+pub fn log_likelihood_ratios(bands: &Bands, t: &Template, grid: &StateGrid, phi: [f64; 2], sigma2: f64) -> Vec<f32> {
+    use rayon::prelude::*;
+    let needed = 0.5 * full_weight(t);
+    (0..bands.count)
+        .into_par_iter()
+        .flat_map_iter(|b| {
+            let mut win = Window::new();
+            let profile = bands.band(b);
+            (0..grid.states).map(move |s| {
+                win.fill(profile, t, grid.v(s), phi);
+                let m = win.sums();
+                if m.n < needed {
+                    return 0.0;
+                }
+                let (cross, energy) = m.centred();
+                ((2.0 * cross - energy) / (2.0 * sigma2)) as f32
+            })
+        })
+        .collect()
+}
+
+/// Whitened residuals of band `b` against the template centred at `v`, each band at its own
+/// best level, indexed like the template's samples (NaN where no row was measured).
+pub fn residuals(bands: &Bands, b: usize, t: &Template, v: f64, phi: [f64; 2]) -> Vec<f64> {
+    let mut win = Window::new();
+    win.fill(bands.band(b), t, v, phi);
+    let mut out = vec![f64::NAN; t.len()];
+    let m = win.sums();
+    if m.n < 1.0 {
+        return out;
+    }
+    let level = (m.p - m.g) / m.n;
+    for ((p, g), &j) in win.p.iter().zip(&win.g).zip(&win.j) {
+        if let Some(o) = out.get_mut(j) {
+            *o = p - g - level;
+        }
+    }
+    out
+}
+
+/// Least-squares amplitude of the template in band `b` at centre `v` (1: as deep as the
+/// template, 0: no groove), on the unwhitened profile; None when too little is measured.
+pub fn amplitude(bands: &Bands, b: usize, t: &Template, v: f64) -> Option<f64> {
+    let mut win = Window::new();
+    win.fill(bands.band(b), t, v, [0.0, 0.0]);
+    let m = win.sums();
+    if m.n < 0.5 * full_weight(t) {
+        return None;
+    }
+    let (cross, energy) = m.centred();
+    (energy > 0.0).then(|| cross / energy)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn template_of(f: impl Fn(f64) -> f64, below: usize, above: usize) -> Template {
+        let px = 0.001;
+        Template {
+            below,
+            values: (0..=below + above).map(|j| f((j as f64 - below as f64) * px)).collect(),
+            pixel_size: px,
+        }
+    }
+
+    #[test]
+    fn centre_of_a_flat_bottomed_groove_is_between_its_flanks() {
+        // Flat bottom 10 mm wide centred at +3.3 mm; both flanks rise 0.8 mm per mm, to rims
+        // 4 mm (below) and 6 mm (above) high: neighbouring layers standing out by different
+        // amounts.
+        let c = 0.0033;
+        let t = template_of(
+            |tau: f64| {
+                let d = (tau - c).abs();
+                let rim = if tau < c { 0.004 } else { 0.006 };
+                (0.8 * (d - 0.005).max(0.0)).min(rim)
+            },
+            25,
+            25,
+        );
+        let got = t.centre().expect("centre");
+        assert!((got - c).abs() < 2e-4, "{got}");
+        assert!((t.depth() - 0.004).abs() < 1e-9);
+        // Half depth of the higher rim (3 mm) is crossed 8.75 mm either side of the centre.
+        let hw = t.half_width().expect("half width");
+        assert!((hw - 0.00875).abs() <= 0.001, "{hw}");
+    }
+
+    #[test]
+    fn no_groove_has_no_centre_or_depth() {
+        let t = template_of(|tau| 0.1 * tau, 10, 10);
+        assert!(t.centre().is_none());
+        assert!(t.depth() < 1e-3);
+    }
+}
