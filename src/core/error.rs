@@ -65,6 +65,9 @@ pub enum PipelineError {
     NoFinitePoints,
     #[error("only {kept} of {total} points lie within {max_distance_mm:.0} mm of the scanned face; is the scanner pose right?")]
     TooFewFacePoints { kept: usize, total: usize, max_distance_mm: f64 },
+    /// Most points are on the face, but too few of them: the scan is far too sparse.
+    #[error("only {kept} points on the scanned face ({width:.2} x {height:.2} m, about one every {spacing_mm:.0} mm), at least {needed} needed: the scan is too sparse to resolve layers; scan at a finer angular resolution or from closer")]
+    SparseFace { kept: usize, needed: usize, width: f64, height: f64, spacing_mm: f64 },
     #[error("the deviation map would be {width}x{height} pixels; pixel size {pixel_size_mm} mm is too small for a {face_w:.2}x{face_h:.2} m face")]
     RasterTooLarge { width: usize, height: usize, pixel_size_mm: f64, face_w: f64, face_h: f64 },
     #[error("no printed material found on the face")]

@@ -68,6 +68,16 @@ pub fn face_points(
     if finite == 0 {
         return Err(PipelineError::NoFinitePoints);
     }
+    if stats.kept < MIN_KEPT && stats.kept * 100 >= finite {
+        let spacing = (face.width * face.height / stats.kept.max(1) as f64).sqrt();
+        return Err(PipelineError::SparseFace {
+            kept: stats.kept,
+            needed: MIN_KEPT,
+            width: face.width,
+            height: face.height,
+            spacing_mm: spacing * 1e3,
+        });
+    }
     if stats.kept < MIN_KEPT || stats.kept * 100 < finite {
         return Err(PipelineError::TooFewFacePoints {
             kept: stats.kept,
@@ -338,5 +348,16 @@ mod tests {
         let far = vec![[100.0f32, 0.0, 0.0]; 5000];
         let err = run(&far).expect_err("far");
         assert_eq!(err, PipelineError::TooFewFacePoints { kept: 0, total: 5000, max_distance_mm: 50.0 });
+        // A handful of points, all on the face: too sparse, not a wrong pose.
+        let sparse: Vec<[f32; 3]> = (0..40)
+            .map(|i| {
+                let (u, v) = (0.05 + 0.3 * (i % 8) as f64 / 8.0, 0.1 + 1.5 * (i / 8) as f64 / 5.0);
+                to_scanner(&pose, face.to_design(u, v) + Vector3::from(face.normal) * 0.002)
+            })
+            .collect();
+        match run(&sparse).expect_err("sparse") {
+            PipelineError::SparseFace { kept: 40, needed: MIN_KEPT, .. } => {}
+            other => panic!("{other:?}"),
+        }
     }
 }

@@ -17,6 +17,7 @@ pub mod quality;
 pub mod raster;
 pub mod refine;
 pub mod register;
+pub mod relief;
 pub mod track;
 pub mod zref;
 

@@ -11,6 +11,7 @@ use crate::core::pipeline::lines::InterlayerLine;
 use crate::core::pipeline::msac;
 use crate::core::pipeline::raster::{DeviationImage, DeviationMap};
 use crate::core::pipeline::refine::{self, CoarseGroove};
+use crate::core::pipeline::relief;
 use crate::core::pipeline::Interlayers;
 
 /// Trough strength per band and row (row 0 = bottom of the face): how far the profile at a row
@@ -112,9 +113,7 @@ pub struct GlobalBoundary {
 /// The global profile: per row, the median strength over the bands away from the wall ends
 /// (where material bulks).
 pub fn global_profile(troughs: &TroughMap, config: &ProfileConfig) -> Vec<f32> {
-    let margin = ((config.end_margin / (troughs.band_width_px as f64 * troughs.pixel_size)).round() as usize)
-        .min(troughs.bands.saturating_sub(1) / 2);
-    let central: Vec<usize> = (margin..troughs.bands - margin).collect();
+    let central: Vec<usize> = central_bands(troughs, config).collect();
     let mut buf = Vec::with_capacity(central.len());
     (0..troughs.rows)
         .map(|r| {
@@ -125,6 +124,13 @@ pub fn global_profile(troughs: &TroughMap, config: &ProfileConfig) -> Vec<f32> {
             buf[mid]
         })
         .collect()
+}
+
+/// The bands at least `end_margin` from either wall end.
+pub fn central_bands(troughs: &TroughMap, config: &ProfileConfig) -> std::ops::Range<usize> {
+    let margin = ((config.end_margin / (troughs.band_width_px as f64 * troughs.pixel_size)).round() as usize)
+        .min(troughs.bands.saturating_sub(1) / 2);
+    margin..troughs.bands - margin
 }
 
 /// Walks up from the bed: each boundary is searched around one planned layer height above the
@@ -374,7 +380,13 @@ pub fn profile_interlayers(
     levels.extend(boundaries.iter().map(|g| g.v));
     levels.push(material_top);
     let bands = Bands::from_map(map, config.band_width);
-    let (refined, _model) = refine::refine(&bands, &coarse, &levels, config.fade_fraction);
+    let (refined, model) = refine::refine(&bands, &coarse, &levels, config.fade_fraction);
+    // Blocks two texture pieces wide, so that neighbouring blocks share little texture, but at
+    // least four blocks across (a correlation length estimated beyond a quarter of the wall is
+    // no estimate).
+    let central = central_bands(&troughs, config);
+    let block = ((2.0 * model.bands_per_texture).ceil() as usize).clamp(1, (central.len() / 4).max(1));
+    let significance = relief::significance(&troughs, central, block, &boundaries, material_top);
     let mut out = Vec::with_capacity(boundaries.len());
     let mut not_visible = Vec::new();
     for (i, (g, r)) in boundaries.iter().zip(&refined).enumerate() {
@@ -415,6 +427,9 @@ pub fn profile_interlayers(
         });
     }
     let mut warnings = Vec::new();
+    if let Some(z) = &significance {
+        warnings.extend(relief::cap_confidences(&mut out, z));
+    }
     if !not_visible.is_empty() {
         let list: Vec<String> = not_visible.iter().map(|k| k.to_string()).collect();
         warnings.push(format!(
