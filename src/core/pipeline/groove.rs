@@ -53,11 +53,28 @@ impl Template {
     /// different amounts do not tilt it; half depth is where V and rounded flanks are steepest,
     /// so residual texture moves the crossings least.
     pub fn centre(&self) -> Option<f64> {
+        self.centre_at(0.5)
+    }
+
+    /// How far the groove's own shape leaves its centre undefined: the flank midpoints at a
+    /// quarter and at three quarters of the depth differ when the two flanks are not mirror
+    /// images (a flat bottom leaning, rims of different slopes), and any point between them is
+    /// as much "the" interlayer. 1-sigma of a uniform spread over that range; 0 for symmetric
+    /// grooves.
+    pub fn shape_sigma(&self) -> f64 {
+        match (self.centre_at(0.25), self.centre_at(0.75)) {
+            (Some(a), Some(b)) => (a - b).abs() / 12f64.sqrt(),
+            _ => 0.0,
+        }
+    }
+
+    /// The midpoint of the two flanks where they cross `fraction` of the depth above the bottom.
+    fn centre_at(&self, fraction: f64) -> Option<f64> {
         let (m, low) = self.lowest_near_centre()?;
         let v = &self.values;
         let left_rim = v[..=m].iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let right_rim = v[m..].iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let y = low + 0.5 * (left_rim.min(right_rim) - low);
+        let y = low + fraction * (left_rim.min(right_rim) - low);
         // Left flank: walking down from the bottom, the first sample at or above the level.
         let left = (1..=m).rev().find(|&j| v[j - 1] >= y && v[j] < y).map(|j| {
             let t = (y - v[j]) / (v[j - 1] - v[j]);
@@ -349,6 +366,23 @@ mod tests {
         // Half depth of the higher rim (3 mm) is crossed 8.75 mm either side of the centre.
         let hw = t.half_width().expect("half width");
         assert!((hw - 0.00875).abs() <= 0.001, "{hw}");
+    }
+
+    #[test]
+    fn only_a_lopsided_groove_has_a_shape_sigma() {
+        let v = |tau: f64| (tau.abs() - 0.003).max(0.0).min(0.004);
+        assert!(template_of(v, 20, 20).shape_sigma() < 1e-9);
+        // Flat bottom 6 mm wide; the lower flank rises 1 mm per mm, the upper one steeply at
+        // first and then slowly (depth y at 3 mm + y^3 / 16 mm): its midpoints at a quarter and
+        // three quarters of the 4 mm depth are 0.47 and 0.66 mm below the centre (0.2-0.4 mm
+        // apart once sampled at 1 mm).
+        let lopsided = |tau: f64| {
+            let mm = tau * 1e3;
+            let y = if mm < 0.0 { (-mm - 3.0).max(0.0) } else { (16.0 * (mm - 3.0).max(0.0)).cbrt() };
+            y.min(4.0) * 1e-3
+        };
+        let s = template_of(lopsided, 20, 20).shape_sigma();
+        assert!(s > 0.15e-3 / 12f64.sqrt() && s < 0.45e-3 / 12f64.sqrt(), "{s}");
     }
 
     #[test]

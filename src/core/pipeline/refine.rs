@@ -133,9 +133,10 @@ pub fn refine(
                 Some(p) => {
                     let t = track::track(&p.llr, &p.grid, &m);
                     let seen = visible(bands, &p.template, &t.median, model.bands_per_texture, fade_fraction);
+                    let shape = p.template.shape_sigma();
                     RefinedGroove {
                         v: t.median,
-                        sigma: t.sigma,
+                        sigma: t.sigma.iter().map(|s| s.hypot(shape)).collect(),
                         seen,
                         depth: p.template.depth(),
                         half_width: p.template.half_width().unwrap_or(0.0),
