@@ -43,6 +43,17 @@ impl ZReference {
         }
     }
 
+    /// For logs and diagnostics: the offset the plan was placed with, and where it came from.
+    pub fn describe(&self, offset: f64) -> String {
+        let source = match self {
+            Self::Auto => "estimated from the scan",
+            Self::Top => "plan.z_reference top",
+            Self::Centre => "plan.z_reference centre",
+            Self::Offset(_) => "plan.z_reference",
+        };
+        format!("path z {:+.1} mm from the layer tops ({source})", offset * 1e3)
+    }
+
     /// The offset (path z minus layer top) this reference fixes; None for `Auto`.
     pub fn fixed_offset(&self, plan: &PrintPlan) -> Option<f64> {
         match *self {

@@ -227,10 +227,11 @@ pub fn run_full(
             tracing::warn!("scan {index} (stamp {stamp_ns}): {w}");
         }
         tracing::info!(
-            "scan {index}/{} (stamp {stamp_ns}): {} points on the face, {} filaments, {:.0} ms",
+            "scan {index}/{} (stamp {stamp_ns}): {} points on the face, {} filaments, {}, {:.0} ms",
             summary.scan_count,
             result.c2m.kept,
             result.filaments.len(),
+            config.plan.reference().describe(result.path_z_offset),
             started.elapsed().as_secs_f64() * 1e3
         );
         let detected = ScanFilaments::from_result(stamp_ns, &config.frames.design, &result);

@@ -290,6 +290,7 @@ fn diagnostics(header: &Header, s: &WorkerSettings, c: &Counters, status: Status
             values.push(KeyValue::new("points_no_return", dropped.1));
             values.push(KeyValue::new("filaments", outcome.filaments.len()));
             values.push(KeyValue::new("interlayer_lines", outcome.lines.len()));
+            values.push(KeyValue::new("path_z_offset_mm", format!("{:.1}", outcome.quality.path_z_offset * 1e3)));
             for (stage, d) in timings {
                 values.push(KeyValue::new(format!("time_{stage}_ms"), format!("{:.1}", d.as_secs_f64() * 1e3)));
             }
@@ -303,7 +304,8 @@ fn diagnostics(header: &Header, s: &WorkerSettings, c: &Counters, status: Status
             } else if !outcome.warnings.is_empty() {
                 (DiagnosticStatus::WARN, outcome.warnings.join("; "))
             } else {
-                (DiagnosticStatus::OK, format!("{} filaments", outcome.filaments.len()))
+                let reference = s.config.plan.reference().describe(outcome.quality.path_z_offset);
+                (DiagnosticStatus::OK, format!("{} filaments; {reference}", outcome.filaments.len()))
             }
         }
     };

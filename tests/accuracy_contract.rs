@@ -1,0 +1,94 @@
+//! What the default method promises beyond one simulator's figures, each on walls of the
+//! randomised suite's tuning seeds (a small seeded set; the report seeds are for the bench):
+//! - where the path's z sits on a layer does not move the interlayers (auto reference);
+//! - a wall without layered relief yields no confident filament, and says why;
+//! - the per-point sigmas are calibrated: most boundary columns lie within 2 sigma.
+
+use filament_qc::bench::accuracy::{prepare, score_scan};
+use filament_qc::core::config::Config;
+use filament_qc::core::pipeline::{process_scan, InterlayerLine, ScanInput};
+use filament_qc::core::plan::PrintPlan;
+use filament_qc::eval::Calibration;
+use filament_qc::sim::{self, Phenomenon, WallSpec};
+
+fn lines_with_plan(case: &sim::SimCase, plan: &PrintPlan, config: &Config) -> Vec<InterlayerLine> {
+    let prepared = prepare(case, config).expect("prepare");
+    let scan = &case.scans[0];
+    let points: Vec<[f32; 3]> = scan.points.iter().filter(|p| p[0].is_finite()).map(|p| [p[0], p[1], p[2]]).collect();
+    let input = ScanInput { points: &points, scanner_to_design: case.reported_scanner_pose };
+    process_scan(input, &prepared.design, plan, config).expect("process").lines
+}
+
+fn v_at(line: &InterlayerLine, u: f64) -> f64 {
+    filament_qc::core::geometry::polyline_at(&line.polyline, u)
+}
+
+#[test]
+fn a_shifted_or_raised_path_moves_no_interlayer() {
+    let config = Config::default();
+    let case = sim::simulate(&WallSpec::randomised(Phenomenon::Baseline, 2), 2).expect("simulate");
+    let plan = prepare(&case, &config).expect("prepare").plan;
+    let step = plan.nominal_step();
+    let reference = lines_with_plan(&case, &plan, &config);
+    assert!(reference.len() >= 5, "{} lines", reference.len());
+    let width = reference[0].polyline.last().expect("points")[0];
+    for shift in [0.5 * step, -0.5 * step, 0.1] {
+        let moved = PrintPlan { layer_tops: plan.layer_tops.iter().map(|z| z + shift).collect() };
+        let lines = lines_with_plan(&case, &moved, &config);
+        assert_eq!(lines.len(), reference.len(), "path shifted by {shift} m");
+        for (a, b) in reference.iter().zip(&lines) {
+            let mut d: Vec<f64> =
+                (0..100).map(|i| (i as f64 + 0.5) / 100.0 * width).map(|u| (v_at(a, u) - v_at(b, u)).abs()).collect();
+            d.sort_by(f64::total_cmp);
+            assert!(
+                d[50] <= 0.0005,
+                "path shifted by {shift} m moved interlayer {} by {:.2} mm",
+                a.boundary,
+                d[50] * 1e3
+            );
+        }
+    }
+}
+
+#[test]
+fn a_wall_without_relief_gives_no_confident_filament() {
+    let config = Config::default();
+    for seed in 1..=3 {
+        let case = sim::simulate(&WallSpec::randomised(Phenomenon::NoRelief, seed), seed).expect("simulate");
+        let prepared = prepare(&case, &config).expect("prepare");
+        let score = score_scan(&case, &case.scans[0], &prepared, &config).expect("score");
+        if score.failed {
+            continue;
+        }
+        assert!(!score.confidences.is_empty(), "seed {seed}: nothing reported");
+        assert!(score.confidences.iter().all(|&c| c <= 0.2), "seed {seed}: {:?}", score.confidences);
+        assert!(
+            score.warnings.iter().any(|w| w.contains("no layered relief")),
+            "seed {seed}: no warning says why: {:?}",
+            score.warnings
+        );
+    }
+    // ... while on a printed wall the confidences stay high.
+    let case = sim::simulate(&WallSpec::randomised(Phenomenon::Baseline, 1), 1).expect("simulate");
+    let prepared = prepare(&case, &config).expect("prepare");
+    let mut c = score_scan(&case, &case.scans[0], &prepared, &config).expect("score").confidences;
+    c.sort_by(f64::total_cmp);
+    assert!(c[c.len() / 2] >= 0.8, "{c:?}");
+}
+
+#[test]
+fn boundary_sigmas_are_calibrated_on_a_small_seeded_set() {
+    let config = Config::default();
+    let mut calibration = Calibration::default();
+    for (phenomenon, seed) in [(Phenomenon::Baseline, 3), (Phenomenon::Texture, 4), (Phenomenon::Sag, 5)] {
+        let case = sim::simulate(&WallSpec::randomised(phenomenon, seed), seed).expect("simulate");
+        let prepared = prepare(&case, &config).expect("prepare");
+        for scan in &case.scans {
+            calibration.extend(&score_scan(&case, scan, &prepared, &config).expect("score").calibration);
+        }
+    }
+    let within = calibration.fraction_within(2.0).expect("samples");
+    let sigma = calibration.median_sigma_mm().expect("samples");
+    assert!((0.85..=0.98).contains(&within), "within 2 sigma: {:.1} %", within * 100.0);
+    assert!(sigma <= 3.0, "median sigma {sigma:.2} mm");
+}
