@@ -370,7 +370,7 @@ mod tests {
 
     #[test]
     fn only_a_lopsided_groove_has_a_shape_sigma() {
-        let v = |tau: f64| (tau.abs() - 0.003).max(0.0).min(0.004);
+        let v = |tau: f64| (tau.abs() - 0.003).clamp(0.0, 0.004);
         assert!(template_of(v, 20, 20).shape_sigma() < 1e-9);
         // Flat bottom 6 mm wide; the lower flank rises 1 mm per mm, the upper one steeply at
         // first and then slowly (depth y at 3 mm + y^3 / 16 mm): its midpoints at a quarter and

@@ -97,7 +97,7 @@ pub fn significance(
 /// reach the threshold are as likely texture). Returns the warnings to give.
 pub fn cap_confidences(lines: &mut [InterlayerLine], significance: &[f64]) -> Vec<String> {
     let weak: Vec<usize> =
-        (0..lines.len()).filter(|&i| significance.get(i).is_none_or(|&z| !(z >= MIN_SIGNIFICANCE))).collect();
+        (0..lines.len()).filter(|&i| significance.get(i).is_none_or(|&z| z.is_nan() || z < MIN_SIGNIFICANCE)).collect();
     if weak.is_empty() {
         return Vec::new();
     }
