@@ -66,13 +66,14 @@ fn fit_plane(points: &[[f64; 3]]) -> Option<[f64; 3]> {
     Some([x[0], x[1], x[2]])
 }
 
-/// Floor points near the bed plane around the wall, in the design frame as `pose` places them.
+/// Floor points near the bed plane around the wall, in the design frame as `pose` places them,
+/// each with its horizontal distance from the footprint.
 fn bed_candidates(
     points: &[[f32; 3]],
     pose: &Pose,
     footprint: &Footprint,
     config: &RegistrationConfig,
-) -> Vec<[f64; 3]> {
+) -> Vec<([f64; 3], f64)> {
     let m = pose.to_homogeneous();
     points
         .iter()
@@ -80,9 +81,58 @@ fn bed_candidates(
             let q = m.transform_point(&Point3::new(p[0] as f64, p[1] as f64, p[2] as f64));
             let d = footprint.distance(q.x, q.y);
             let near_bed = (q.z - footprint.bed_z).abs() <= config.bed_band;
-            (near_bed && d >= config.bed_margin && d <= config.bed_radius).then_some([q.x, q.y, q.z])
+            (near_bed && d >= config.bed_margin && d <= config.bed_radius).then_some(([q.x, q.y, q.z], d))
         })
         .collect()
+}
+
+/// Rings around the footprint in which the support's level is followed outwards.
+const RING: f64 = 0.01;
+/// Points a ring needs for its level to count.
+const RING_MIN_POINTS: usize = 20;
+/// Level change between neighbouring rings that is an edge, not the floor's own unevenness:
+/// floors are flat to about 4 mm per metre (DIN 18202, floors), i.e. well under 1 mm between
+/// rings 10 mm apart, and a tilt within `max_tilt_deg` adds under 0.2 mm; the thinnest slab a
+/// wall is printed on (a steel or timber pallet) is about 10 mm.
+const LEVEL_STEP: f64 = 0.004;
+
+/// Where the surface the wall stands on ends: a step in the floor's level at this distance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Edge {
+    distance: f64,
+    step: f64,
+}
+
+/// The candidates on the surface the wall stands on: walking out from the footprint ring by
+/// ring, the level is followed until it steps (the edge of a bed plate or pallet, with the
+/// floor below it); the floor beyond does not carry the wall. Returns the points kept and the
+/// edge, if one was found.
+fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64) -> (Vec<[f64; 3]>, Option<Edge>) {
+    let ring_of = |d: f64| ((d - margin).max(0.0) / RING) as usize;
+    let rings = candidates.iter().map(|c| ring_of(c.1) + 1).max().unwrap_or(0);
+    let mut heights: Vec<Vec<f64>> = vec![Vec::new(); rings];
+    for (p, d) in &candidates {
+        heights[ring_of(*d)].push(p[2]);
+    }
+    let mut previous: Option<f64> = None;
+    let mut edge = None;
+    let mut last_ring = rings;
+    for (i, h) in heights.iter_mut().enumerate() {
+        if h.len() < RING_MIN_POINTS {
+            continue;
+        }
+        let mid = h.len() / 2;
+        h.select_nth_unstable_by(mid, f64::total_cmp);
+        let level = h[mid];
+        if let Some(p) = previous.filter(|p| (level - p).abs() > LEVEL_STEP) {
+            edge = Some(Edge { distance: margin + i as f64 * RING, step: level - p });
+            last_ring = i;
+            break;
+        }
+        previous = Some(level);
+    }
+    let kept = candidates.into_iter().filter(|c| ring_of(c.1) < last_ring).map(|c| c.0).collect();
+    (kept, edge)
 }
 
 /// Refines `pose` so that the scan's bed is the design's bed plane; returns the pose to use.
@@ -97,7 +147,7 @@ pub fn refine_with_bed(
         fit.note = Some("registration.bed_refine is off".into());
         return (*pose, fit);
     }
-    let mut inliers = bed_candidates(points, pose, footprint, config);
+    let (mut inliers, edge) = support_surface(bed_candidates(points, pose, footprint, config), config.bed_margin);
     let mut plane = None;
     // Robust refits: drop points beyond 3 robust sigmas (clutter, noise) each round.
     for _ in 0..4 {
@@ -115,12 +165,21 @@ pub fn refine_with_bed(
     }
     fit.points = inliers.len();
     let Some([a, b, c]) = plane.filter(|_| inliers.len() >= config.bed_min_points) else {
-        fit.note = Some(format!(
-            "only {} bed points within {:.0} mm of the bed around the wall (need {})",
-            fit.points,
-            config.bed_band * 1e3,
-            config.bed_min_points
-        ));
+        fit.note = Some(match edge {
+            Some(e) => format!(
+                "the wall stands on a raised surface ending {:.0} mm from it (the floor steps {:+.1} mm there): only {} points on it (need registration.bed_min_points = {})",
+                e.distance * 1e3,
+                e.step * 1e3,
+                fit.points,
+                config.bed_min_points
+            ),
+            None => format!(
+                "only {} bed points within {:.0} mm of the bed around the wall (need {})",
+                fit.points,
+                config.bed_band * 1e3,
+                config.bed_min_points
+            ),
+        });
         return (*pose, fit);
     };
     let [cx, cy] = footprint.centre();
@@ -208,5 +267,38 @@ mod tests {
         let (refined, fit) = refine_with_bed(&points, &(tilted * truth), &footprint(), &config);
         assert!(!fit.applied, "{fit:?}");
         assert_eq!(refined, tilted * truth);
+    }
+
+    #[test]
+    fn a_wall_on_a_bed_plate_is_registered_to_the_plate_not_the_floor() {
+        // The wall stands on a 15 mm plate reaching 120 mm beyond its footprint; the floor is
+        // 15 mm lower all around. The reported pose is right: nothing must move.
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let fp = footprint();
+        let points: Vec<[f32; 3]> = (0..40_000)
+            .filter_map(|_| {
+                let (x, y) = (rng.random_range(-1.0..1.5), rng.random_range(-1.2..1.4));
+                let d = fp.distance(x, y);
+                (d > 0.0).then(|| {
+                    let z = if d <= 0.12 { 0.0 } else { -0.015 } + rng.random_range(-0.0005..0.0005);
+                    [x as f32, y as f32, z as f32]
+                })
+            })
+            .collect();
+        let (refined, fit) = refine_with_bed(&points, &Pose::identity(), &fp, &RegistrationConfig::default());
+        assert!(fit.applied, "{fit:?}");
+        assert!(fit.offset.abs() < 0.001, "fitted the floor: {fit:?}");
+        assert!((refined.translation.vector.z).abs() < 0.001, "{refined:?}");
+        // A plate too narrow to fit on is said to be one.
+        let narrow: Vec<[f32; 3]> = points
+            .iter()
+            .filter(|p| {
+                let d = fp.distance(p[0] as f64, p[1] as f64);
+                !(0.0601..=0.12).contains(&d)
+            })
+            .copied()
+            .collect();
+        let (_, fit) = refine_with_bed(&narrow, &Pose::identity(), &fp, &RegistrationConfig::default());
+        assert!(!fit.applied && fit.note.as_deref().is_some_and(|n| n.contains("raised surface")), "{fit:?}");
     }
 }
