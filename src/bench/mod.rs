@@ -2,3 +2,5 @@
 //! checked here by people reading tables, never by timed assertions in tests.
 
 pub mod accuracy;
+pub mod netns;
+pub mod soak;

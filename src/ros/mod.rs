@@ -3,8 +3,10 @@
 //! lives in pure submodules; `node` wires them to DDS.
 
 pub mod args;
+pub mod bounded;
 pub mod clock;
 pub mod error;
+pub mod feeder;
 pub mod names;
 pub mod params;
 pub mod queue;

@@ -240,9 +240,9 @@ pub async fn run(
     };
     let latched = reliable(1).durability(Durability::TransientLocal);
     let msg = |pkg: &str, ty: &str| MessageTypeName::new(pkg, ty);
-    let topic = |node: &ros2_client::Node, n: &str, ty: MessageTypeName, q: &QosProfile| {
-        node.create_topic(&name(n)?, ty, q).map_err(dds(n))
-    };
+    // Caches bounded to the history depth: see super::bounded.
+    let topic =
+        |_: &ros2_client::Node, n: &str, ty: MessageTypeName, q: &QosProfile| super::bounded::topic(&context, n, ty, q);
 
     let scan_topic = topic(&node, &t_scan, msg("sensor_msgs", "PointCloud2"), &scan_qos)?;
     let scan_sub =
@@ -255,8 +255,8 @@ pub async fn run(
     let tf_topic = topic(&node, &t_tf, msg("tf2_msgs", "TFMessage"), &reliable(100))?;
     let tf_sub = node.create_subscription::<TFMessage>(&tf_topic, Some(reliable(100))).map_err(dds(&t_tf))?;
 
-    let pub_topic = |node: &mut ros2_client::Node, n: &str, ty: MessageTypeName, q: QosProfile| {
-        let t = node.create_topic(&name(n)?, ty, &q).map_err(dds(n))?;
+    let pub_topic = |_: &mut ros2_client::Node, n: &str, ty: MessageTypeName, q: QosProfile| {
+        let t = super::bounded::topic(&context, n, ty, &q)?;
         Ok::<_, RosError>((t, q))
     };
     let (ft, fq) = pub_topic(&mut node, &t_fil, msg(PACKAGE, "FilamentArray"), latched.clone())?;
