@@ -93,8 +93,12 @@ filament_qc:
       # Requested SO_RCVBUF in bytes; Linux caps it at net.core.rmem_max (see docs/node.md).
       socket_receive_buffer: 33554432
     worker:
-      # Scans waiting for the worker; when full the oldest is dropped (latest wins).
+      # Scans waiting for the worker while it processes one; when full, one is dropped and
+      # counted in /diagnostics (queue_drops).
       queue_length: 1
+      # Which scan is dropped: "latest" keeps the newest (the oldest waiting one is dropped),
+      # "oldest" keeps the waiting ones (the new one is dropped).
+      queue_policy: latest
       # Publish ~/deviation_map (sensor_msgs/Image, 32FC1, several MB per scan).
       publish_deviation_map: true
     plan:

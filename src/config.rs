@@ -18,6 +18,29 @@ pub enum Method {
     Profile,
 }
 
+/// Which scans the node's worker queue keeps when scans arrive faster than they are processed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", try_from = "String")]
+pub enum QueuePolicy {
+    /// The newest: the oldest waiting scan is dropped for the new one (results stay current).
+    Latest,
+    /// The oldest: the new scan is dropped while older ones wait (no scan overtakes another).
+    Oldest,
+}
+
+impl TryFrom<String> for QueuePolicy {
+    type Error = String;
+
+    /// Parsed by hand so that a bad value names the parameter (serde's message does not).
+    fn try_from(s: String) -> Result<Self, String> {
+        match s.as_str() {
+            "latest" => Ok(Self::Latest),
+            "oldest" => Ok(Self::Oldest),
+            other => Err(format!("worker.queue_policy = {other:?}: must be latest or oldest")),
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Config {
@@ -299,8 +322,10 @@ pub struct DdsConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WorkerConfig {
-    /// Scans waiting for the worker; when full the oldest is dropped (latest wins).
+    /// Scans waiting for the worker; when full one is dropped, as `queue_policy` says.
     pub queue_length: u32,
+    /// `latest`: drop the oldest waiting scan for the new one; `oldest`: drop the new one.
+    pub queue_policy: QueuePolicy,
     /// Publish the deviation map image (several MB per scan).
     pub publish_deviation_map: bool,
 }
@@ -348,7 +373,7 @@ impl Default for DdsConfig {
 
 impl Default for WorkerConfig {
     fn default() -> Self {
-        Self { queue_length: 1, publish_deviation_map: true }
+        Self { queue_length: 1, queue_policy: QueuePolicy::Latest, publish_deviation_map: true }
     }
 }
 

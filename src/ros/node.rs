@@ -6,7 +6,7 @@ use super::error::RosError;
 use super::names;
 use super::padded::Padded;
 use super::params::{self, ParamsSource};
-use super::queue::LatestQueue;
+use super::queue::BoundedQueue;
 use super::topics::{DEVIATION_MAP, DIAGNOSTICS, FILAMENTS, MARKERS, QUALITY};
 use super::worker::{self, lock, Event, Job, Processor, Shared, WorkerSettings};
 use crate::config::Config;
@@ -290,7 +290,7 @@ pub async fn run(
     }
 
     let shared = Arc::new(Shared::default());
-    let queue = Arc::new(LatestQueue::<Job>::new(eff.worker.queue_length as usize));
+    let queue = Arc::new(BoundedQueue::<Job>::new(eff.worker.queue_length as usize, eff.worker.queue_policy));
     let settings = WorkerSettings {
         config: eff.clone(),
         tf_topic: t_tf_static.clone(),
@@ -335,7 +335,7 @@ pub async fn run(
                 Ok((cloud, _)) => {
                     lock(&shared.counters).scans_received += 1;
                     if let Some(old) = queue.push(Job { cloud, received: Instant::now() }) {
-                        log.warn(&format!("worker busy: dropped scan {} for a newer one", old.cloud.header.stamp.to_ns()));
+                        log.warn(&format!("worker busy: dropped scan {} {}", old.cloud.header.stamp.to_ns(), queue.drop_reason()));
                     }
                 }
                 Err(e) => log.warn(&format!("cannot read a scan on {t_scan}: {e}")),

@@ -115,6 +115,7 @@ mod tests {
         let overrides = vec![
             ("c2m.max_distance".to_string(), "0.04".to_string()),
             ("worker.queue_length".to_string(), "3".to_string()),
+            ("worker.queue_policy".to_string(), "oldest".to_string()),
             ("use_sim_time".to_string(), "true".to_string()),
         ];
         let c = load(&[src("a", a), src("b", b)], &overrides, "qc", "/cell/qc").expect("load");
@@ -123,6 +124,7 @@ mod tests {
         assert_eq!(c.quality.min_coverage, 0.7);
         assert_eq!(c.qos.scan.reliability, "best_effort");
         assert_eq!(c.worker.queue_length, 3);
+        assert_eq!(c.worker.queue_policy, crate::config::QueuePolicy::Oldest);
         assert!(c.use_sim_time);
     }
 
@@ -132,6 +134,7 @@ mod tests {
         for (name, value) in [
             ("qos.scan.reliability", "sometimes"),
             ("worker.queue_length", "0"),
+            ("worker.queue_policy", "newest"),
             ("quality.min_coverage", "2"),
             ("quality.nope", "1"),
             ("raster.pixel_size", "-1"),

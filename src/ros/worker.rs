@@ -1,9 +1,9 @@
-//! The worker thread: takes scans from the latest-wins queue, finds the scanner pose and the
+//! The worker thread: takes scans from the bounded queue, finds the scanner pose and the
 //! print plan, runs the processor and turns the outcome into the messages to publish. It never
 //! touches DDS itself: what to do with the messages is the caller's sink.
 
 use super::outputs::{self, ScanOutcome};
-use super::queue::LatestQueue;
+use super::queue::BoundedQueue;
 use crate::cloud::decode_xyz;
 use crate::config::Config;
 use crate::design::DesignModel;
@@ -107,7 +107,7 @@ pub struct WorkerSettings {
 
 /// Runs until the queue is closed and drained.
 pub fn run(
-    queue: &LatestQueue<Job>,
+    queue: &BoundedQueue<Job>,
     shared: &Shared,
     processor: &dyn Processor,
     settings: &WorkerSettings,
@@ -119,7 +119,13 @@ pub fn run(
     }
 }
 
-fn handle(job: Job, queue: &LatestQueue<Job>, shared: &Shared, processor: &dyn Processor, s: &WorkerSettings) -> Event {
+fn handle(
+    job: Job,
+    queue: &BoundedQueue<Job>,
+    shared: &Shared,
+    processor: &dyn Processor,
+    s: &WorkerSettings,
+) -> Event {
     let header = Header::new(job.cloud.header.stamp, s.config.frames.design.clone());
     let stamp_ns = job.cloud.header.stamp.to_ns();
     let started = Instant::now();

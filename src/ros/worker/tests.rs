@@ -1,5 +1,6 @@
 use super::*;
 use crate::cloud::encode_xyzi;
+use crate::config::QueuePolicy;
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::geometry_msgs::{Transform, TransformStamped};
 use crate::msgs::tf2_msgs::TFMessage;
@@ -19,7 +20,7 @@ fn job(stamp: i32, points: &[[f32; 4]]) -> Job {
 }
 
 fn run_jobs(shared: &Shared, s: &WorkerSettings, jobs: Vec<Job>, capacity: usize) -> Vec<Event> {
-    let queue = LatestQueue::new(capacity);
+    let queue = BoundedQueue::new(capacity, s.config.worker.queue_policy);
     for j in jobs {
         queue.push(j);
     }
@@ -85,7 +86,7 @@ fn slow_processing_warns_with_the_threshold_in_the_text() {
     let mut s = settings();
     s.config.frames.static_scanner_pose = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
     s.config.diagnostics.max_processing_time = 0.01;
-    let queue = LatestQueue::new(1);
+    let queue = BoundedQueue::new(1, QueuePolicy::Latest);
     queue.push(job(1, &[[0.0, 0.0, 0.02, 0.0]]));
     queue.close();
     let mut events = Vec::new();
@@ -110,5 +111,20 @@ fn a_full_queue_keeps_the_latest_scan() {
     assert_eq!(events.len(), 1);
     let Event::Done { published, diagnostics, .. } = &events[0] else { panic!("{events:?}") };
     assert_eq!(published.filaments.header.stamp.sec, 3);
+    assert!(diagnostics.status[0].values.iter().any(|kv| kv.key == "queue_drops" && kv.value == "2"));
+}
+
+#[test]
+fn a_full_queue_with_the_oldest_policy_keeps_the_first_scan() {
+    let shared = Shared::default();
+    *lock(&shared.plan) = Some(PrintPlan { layer_tops: vec![0.05] });
+    let mut s = settings();
+    s.config.frames.static_scanner_pose = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    s.config.worker.queue_policy = QueuePolicy::Oldest;
+    let jobs = (1..=3).map(|k| job(k, &[[0.0, 0.0, 0.02, 0.0]])).collect();
+    let events = run_jobs(&shared, &s, jobs, 1);
+    assert_eq!(events.len(), 1);
+    let Event::Done { published, diagnostics, .. } = &events[0] else { panic!("{events:?}") };
+    assert_eq!(published.filaments.header.stamp.sec, 1);
     assert!(diagnostics.status[0].values.iter().any(|kv| kv.key == "queue_drops" && kv.value == "2"));
 }
