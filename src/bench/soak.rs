@@ -240,6 +240,8 @@ struct Row {
     sent: u64,
     counts: NodeCounts,
     memory: Memory,
+    /// Highest RSS sampled since the previous reading.
+    window: u64,
 }
 
 fn feed(o: &SoakOptions, f: &Fixture, node: &mut Child, log: &FsPath) -> Result<Vec<Row>, String> {
@@ -250,35 +252,45 @@ fn feed(o: &SoakOptions, f: &Fixture, node: &mut Child, log: &FsPath) -> Result<
     // Latched inputs go first, as in a print cell; they must be in before the first scan.
     std::thread::sleep(Duration::from_millis(500));
     println!("node RSS before the first scan: {:.1} MB", mb(baseline.rss));
-    println!("| scans sent | received | processed | failed | dropped | node RSS MB | anon MB | peak MB |");
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!(
+        "| scans sent | received | processed | failed | dropped | node RSS MB | max RSS of the last {} scans MB | anon MB | peak MB |",
+        o.every
+    );
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let period = if o.rate > 0.0 { Duration::from_secs_f64(1.0 / o.rate) } else { Duration::ZERO };
     let period_ns = if o.rate > 0.0 { (1e9 / o.rate) as i64 } else { 100_000_000 };
     let mut next = Instant::now();
     let mut rows = Vec::new();
+    let mut window_max = 0;
     for i in 0..o.scans {
         if let Some(wait) = next.checked_duration_since(Instant::now()) {
             std::thread::sleep(wait);
         }
         next += period;
         feeder.publish_scan(f.scan(i, period_ns)).map_err(|e| e.to_string())?;
+        // Sampled once per scan (just after it is sent): the highest of a window shows growth
+        // that one reading at a random moment of the node's cycle may miss or exaggerate.
+        window_max = window_max.max(Memory::of(node.id()).map_or(0, |m| m.rss));
         let sent = i as u64 + 1;
         if sent % o.every.max(1) as u64 == 0 || i + 1 == o.scans {
             let settled = settle(o, &mut feeder, node, sent, log)?;
             let memory = Memory::of(node.id()).unwrap_or_default();
+            let window = window_max.max(memory.rss);
+            window_max = 0;
             let c = feeder.poll();
             println!(
-                "| {sent} | {} | {} | {} | {} | {:.1} | {:.1} | {:.1} |{}",
+                "| {sent} | {} | {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} |{}",
                 c.received,
                 c.processed,
                 c.failed,
                 c.dropped,
                 mb(memory.rss),
+                mb(window),
                 mb(memory.anon),
                 mb(memory.peak),
                 if settled { "" } else { " (node not done yet)" }
             );
-            rows.push(Row { sent, counts: c, memory });
+            rows.push(Row { sent, counts: c, memory, window });
             // Waiting for the node is not the scanner's fault: keep the pace from here.
             next = next.max(Instant::now());
         }
@@ -293,13 +305,17 @@ fn summarize(o: &SoakOptions, rows: &[Row]) {
         "sent {}, received {}, processed {}, failed {}, dropped {} (rate {} Hz)",
         last.sent, c.received, c.processed, c.failed, c.dropped, o.rate
     );
-    let growth = 100.0 * (last.memory.rss as f64 / first.memory.rss.max(1) as f64 - 1.0);
+    let growth = |a: u64, b: u64| 100.0 * (b as f64 / a.max(1) as f64 - 1.0);
     println!(
-        "node RSS after {} scans {:.1} MB, after {} scans {:.1} MB ({growth:+.1} %); peak {:.1} MB",
+        "node RSS after {} scans {:.1} MB, after {} scans {:.1} MB ({:+.1} %); window maxima {:.1} -> {:.1} MB ({:+.1} %); peak {:.1} MB",
         first.sent,
         mb(first.memory.rss),
         last.sent,
         mb(last.memory.rss),
+        growth(first.memory.rss, last.memory.rss),
+        mb(first.window),
+        mb(last.window),
+        growth(first.window, last.window),
         mb(rows.iter().map(|r| r.memory.peak).max().unwrap_or(0))
     );
 }

@@ -15,6 +15,7 @@ pub mod topics;
 
 pub use error::RosError;
 pub mod launch;
+pub mod malloc;
 pub mod node;
 pub mod outputs;
 pub mod padded;

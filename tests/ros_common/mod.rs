@@ -89,6 +89,42 @@ pub fn enter_netns(name: &str) -> bool {
     false
 }
 
+/// As [`enter_netns`] for tests that need no Python peer: true inside the namespace; outside,
+/// re-runs test `name` in a fresh loopback-only network namespace, checks that it passed (and
+/// printed "PEER OK") and returns false.
+pub fn enter_loopback_netns(name: &str) -> bool {
+    if std::env::var(IN_NETNS).is_ok() {
+        return true;
+    }
+    let exe = std::env::current_exe().expect("test binary");
+    let mut cmd = Command::new("unshare");
+    cmd.args([
+        "-n",
+        "--",
+        "sh",
+        "-c",
+        "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\"",
+    ])
+    .arg(exe)
+    .args(["--exact", name, "--nocapture", "--test-threads=1"])
+    .env(IN_NETNS, "1");
+    match run_with_deadline(cmd, Duration::from_secs(300)) {
+        Ok(out) => {
+            let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+            if !out.status.success() && (text.contains("unshare failed") || text.contains("Operation not permitted")) {
+                skip("unshare -n is not permitted here (needs root)");
+                return false;
+            }
+            println!("{text}");
+            assert!(out.status.success(), "{name} in the network namespace failed:\n{text}");
+            assert!(text.contains("PEER OK"), "{name} did not report success:\n{text}");
+        }
+        Err(e) if e.contains("No such file") => skip("unshare is not installed"),
+        Err(e) => panic!("{name} did not finish: {e}"),
+    }
+    false
+}
+
 /// Runs `cmd` with a deadline; kills it when the deadline passes.
 pub fn run_with_deadline(mut cmd: Command, deadline: Duration) -> Result<std::process::Output, String> {
     let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().map_err(|e| e.to_string())?;
