@@ -208,11 +208,23 @@ fn spawn_node(o: &SoakOptions, f: &Fixture, log: &FsPath) -> Result<Child, Strin
 }
 
 /// Waits until the node has settled `sent` scans (processed, failed or dropped), at most
-/// `o.settle`. `Ok(false)` if it had not by then.
+/// `o.settle`. `Ok(false)` if it had not by then. Scans lost on the way (reliable keep-last
+/// writers drop unacknowledged samples when published faster than the link carries them)
+/// never arrive: the node counts as settled when it has settled all it received and its
+/// counters stayed still for `QUIET`.
 fn settle(o: &SoakOptions, feeder: &mut Feeder, node: &mut Child, sent: u64, log: &FsPath) -> Result<bool, String> {
+    /// Far longer than the node takes per scan (0.1-0.5 s for 0.2 M points).
+    const QUIET: Duration = Duration::from_secs(3);
     let deadline = Instant::now() + o.settle;
+    let (mut last, mut since) = (feeder.poll(), Instant::now());
     loop {
-        if feeder.poll().settled() >= sent {
+        let c = feeder.poll();
+        if c.settled() >= sent {
+            return Ok(true);
+        }
+        if c != last {
+            (last, since) = (c, Instant::now());
+        } else if c.settled() == c.received && c.received > 0 && since.elapsed() > QUIET {
             return Ok(true);
         }
         if let Ok(Some(status)) = node.try_wait() {
@@ -302,8 +314,14 @@ fn summarize(o: &SoakOptions, rows: &[Row]) {
     let (Some(first), Some(last)) = (rows.first(), rows.last()) else { return };
     let c = last.counts;
     println!(
-        "sent {}, received {}, processed {}, failed {}, dropped {} (rate {} Hz)",
-        last.sent, c.received, c.processed, c.failed, c.dropped, o.rate
+        "sent {}, received {}, processed {}, failed {}, dropped by the queue {}, lost on the way {} (rate {} Hz)",
+        last.sent,
+        c.received,
+        c.processed,
+        c.failed,
+        c.dropped,
+        last.sent.saturating_sub(c.received),
+        o.rate
     );
     let growth = |a: u64, b: u64| 100.0 * (b as f64 / a.max(1) as f64 - 1.0);
     println!(

@@ -3,7 +3,7 @@
 //! processed, failed and dropped. Same topics and QoS as `replay --publish` (see `player`).
 
 use super::error::RosError;
-use super::node::{dds, name, reliable};
+use super::node::{dds, reliable};
 use super::padded::Padded;
 use super::topics::DIAGNOSTICS;
 use crate::config::TopicsConfig;
@@ -70,8 +70,10 @@ impl Feeder {
         let tf_qos = reliable(100).durability(Durability::TransientLocal);
         let scan_qos = reliable(2);
         let diag_qos = reliable(10);
-        let topic = |node: &mut Node, n: &str, pkg: &str, ty: &str, q: &ros2_client::qos::QosProfile| {
-            node.create_topic(&name(n)?, MessageTypeName::new(pkg, ty), q).map_err(dds(n))
+        // Bounded caches, as the node's (see super::bounded).
+        let topic = |_: &mut Node, n: &str, pkg: &str, ty: &str, q: &ros2_client::qos::QosProfile| {
+            let resolved = super::names::resolve(n, "/", "filament_qc_feeder", std::iter::empty())?;
+            super::bounded::topic(&context, &resolved, MessageTypeName::new(pkg, ty), q)
         };
         let tf_topic = topic(&mut node, &topics.tf_static, "tf2_msgs", "TFMessage", &tf_qos)?;
         let path_topic = topic(&mut node, &topics.path, "nav_msgs", "Path", &latched)?;

@@ -4,7 +4,7 @@
 //! cell publishes them; then each scan at its log time.
 
 use super::error::RosError;
-use super::node::{dds, name, reliable};
+use super::node::{dds, reliable};
 use super::padded::Padded;
 use crate::config::TopicsConfig;
 use crate::msgs::nav_msgs::Path;
@@ -48,8 +48,11 @@ pub fn play(bytes: &[u8], options: &PlayOptions) -> Result<PlayReport, RosError>
     let mut node = context.new_node(node_name, NodeOptions::new()).map_err(dds("cannot create the node"))?;
     let latched = reliable(1).durability(Durability::TransientLocal);
     let tf_qos = reliable(100).durability(Durability::TransientLocal);
-    let topic = |node: &mut ros2_client::Node, n: &str, pkg: &str, ty: &str, q: &ros2_client::qos::QosProfile| {
-        node.create_topic(&name(n)?, MessageTypeName::new(pkg, ty), q).map_err(dds(n))
+    // Bounded caches (see super::bounded): with no node listening yet, an unbounded reliable
+    // writer would keep every scan it played.
+    let topic = |_: &mut ros2_client::Node, n: &str, pkg: &str, ty: &str, q: &ros2_client::qos::QosProfile| {
+        let resolved = super::names::resolve(n, "/", "filament_qc_player", std::iter::empty())?;
+        super::bounded::topic(&context, &resolved, MessageTypeName::new(pkg, ty), q)
     };
     let tf_topic = topic(&mut node, &topics.tf_static, "tf2_msgs", "TFMessage", &tf_qos)?;
     let path_topic = topic(&mut node, &topics.path, "nav_msgs", "Path", &latched)?;
