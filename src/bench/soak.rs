@@ -274,24 +274,33 @@ fn feed(o: &SoakOptions, f: &Fixture, node: &mut Child, log: &FsPath) -> Result<
     let mut next = Instant::now();
     let mut rows = Vec::new();
     let mut window_max = 0;
+    let mut refused = 0;
     for i in 0..o.scans {
         if let Some(wait) = next.checked_duration_since(Instant::now()) {
             std::thread::sleep(wait);
         }
         next += period;
-        feeder.publish_scan(f.scan(i, period_ns)).map_err(|e| e.to_string())?;
+        // A full send window (reliable writer, readers behind) refuses the scan: a scanner
+        // driver would drop it too. Counted, not fatal.
+        if let Err(e) = feeder.publish_scan(f.scan(i, period_ns)) {
+            refused += 1;
+            if refused == 1 {
+                eprintln!("scan {i} not published: {e}");
+            }
+        }
         // Sampled once per scan (just after it is sent): the highest of a window shows growth
         // that one reading at a random moment of the node's cycle may miss or exaggerate.
         window_max = window_max.max(Memory::of(node.id()).map_or(0, |m| m.rss));
         let sent = i as u64 + 1;
         if sent % o.every.max(1) as u64 == 0 || i + 1 == o.scans {
-            let settled = settle(o, &mut feeder, node, sent, log)?;
+            let settled = settle(o, &mut feeder, node, sent - refused, log)?;
             let memory = Memory::of(node.id()).unwrap_or_default();
             let window = window_max.max(memory.rss);
             window_max = 0;
             let c = feeder.poll();
             println!(
-                "| {sent} | {} | {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} |{}",
+                "| {} | {} | {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} |{}",
+                sent - refused,
                 c.received,
                 c.processed,
                 c.failed,
@@ -302,10 +311,13 @@ fn feed(o: &SoakOptions, f: &Fixture, node: &mut Child, log: &FsPath) -> Result<
                 mb(memory.peak),
                 if settled { "" } else { " (node not done yet)" }
             );
-            rows.push(Row { sent, counts: c, memory, window });
+            rows.push(Row { sent: sent - refused, counts: c, memory, window });
             // Waiting for the node is not the scanner's fault: keep the pace from here.
             next = next.max(Instant::now());
         }
+    }
+    if refused > 0 {
+        println!("{refused} scan(s) refused by the publisher (send window full): not counted as sent");
     }
     Ok(rows)
 }
