@@ -69,7 +69,7 @@ impl Default for SoakOptions {
     }
 }
 
-/// Memory of a process from /proc/<pid>/status, in bytes.
+/// Memory of a process from `/proc/<pid>/status`, in bytes.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Memory {
     pub rss: u64,
@@ -167,9 +167,10 @@ fn log_tail(path: &FsPath) -> String {
     lines[lines.len().saturating_sub(20)..].join("\n")
 }
 
-/// Stops a child we started: SIGTERM by pid (how a launch system stops the node), then SIGKILL.
+/// Stops a child we started: SIGTERM to its process group (how a launch system stops the
+/// node; the group also reaches a node under `--node-wrapper`), then SIGKILL.
 fn stop(child: &mut Child) {
-    let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+    let _ = Command::new("kill").args(["-TERM", "--", &format!("-{}", child.id())]).status();
     let deadline = Instant::now() + Duration::from_secs(10);
     while Instant::now() < deadline {
         if let Ok(Some(_)) = child.try_wait() {
@@ -192,6 +193,8 @@ fn spawn_node(o: &SoakOptions, f: &Fixture, log: &FsPath) -> Result<Child, Strin
         }
         None => Command::new(exe()?),
     };
+    // A process group of its own, so that stop() reaches the node under a wrapper too.
+    std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
     cmd
         // In the temporary folder no launch-config/filament_qc.yaml is found: built-in defaults.
         .current_dir(f.dir.path())

@@ -12,7 +12,7 @@
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 const MMAP_THRESHOLD: i32 = 256 * 1024;
 
-/// Sets glibc's mmap threshold to a fixed [`MMAP_THRESHOLD`] (no-op on other C libraries).
+/// Sets glibc's mmap threshold to a fixed 256 KiB (no-op on other C libraries).
 pub fn return_large_buffers_to_the_os() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     {
