@@ -76,7 +76,8 @@ fn messages_and_recordings_know_no_shell() {
 #[test]
 fn only_the_node_touches_dds() {
     let dds = ["ros2_client", "rustdds", "tokio"];
-    for dir in ["src/replay", "src/sim", "src/eval", "src/msgs", "src/recording", "src/core"] {
+    // src/bench reaches the live node only through `ros::feeder` (bench soak).
+    for dir in ["src/replay", "src/sim", "src/eval", "src/bench", "src/msgs", "src/recording", "src/core"] {
         let found = violations(dir, &dds);
         assert!(found.is_empty(), "DDS and async stay in src/ros:\n{}", found.join("\n"));
     }

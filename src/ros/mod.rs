@@ -6,6 +6,7 @@ pub mod args;
 pub mod bounded;
 pub mod clock;
 pub mod error;
+pub mod feeder;
 pub mod launch;
 pub mod logger;
 pub mod malloc;

@@ -4,7 +4,6 @@
 //! cell publishes them; then each scan at its log time.
 
 use super::error::RosError;
-use super::node::name;
 use super::padded::Padded;
 use super::topics::Qos;
 use crate::core::config::TopicsConfig;
@@ -48,17 +47,20 @@ pub fn play(bytes: &[u8], options: &PlayOptions) -> Result<PlayReport, RosError>
     let node_name = NodeName::new("/", "filament_qc_player")
         .map_err(|e| RosError::BadName { name: format!("filament_qc_player ({e})"), reason: "rejected" })?;
     let mut node = context.new_node(node_name, NodeOptions::new()).map_err(RosError::dds("cannot create the node"))?;
-    let topic = |node: &mut ros2_client::Node, n: &str, ty: (&str, &str), q: Qos| {
-        node.create_topic(&name(n)?, MessageTypeName::new(ty.0, ty.1), &q.profile()).map_err(RosError::dds(n))
+    // Bounded caches (see super::bounded): with no node listening yet, an unbounded reliable
+    // writer would keep every scan it played.
+    let topic = |n: &str, ty: (&str, &str), q: Qos| {
+        let resolved = super::names::resolve(n, "/", "filament_qc_player", std::iter::empty())?;
+        super::bounded::topic(&context, &resolved, MessageTypeName::new(ty.0, ty.1), &q.profile())
     };
     let (tf_qos, latched, scan_qos) = (Qos::TfStatic, Qos::Latched, Qos::Scan { best_effort: false, depth: 2 });
-    let tf_topic = topic(&mut node, &topics.tf_static, (TFMessage::package(), TFMessage::type_name()), tf_qos)?;
-    let path_topic = topic(&mut node, &topics.path, (Path::package(), Path::type_name()), latched)?;
-    let scan_topic = topic(&mut node, &topics.scan, (PointCloud2::package(), PointCloud2::type_name()), scan_qos)?;
+    let tf_topic = topic(&topics.tf_static, (TFMessage::package(), TFMessage::type_name()), tf_qos)?;
+    let path_topic = topic(&topics.path, (Path::package(), Path::type_name()), latched)?;
+    let scan_topic = topic(&topics.scan, (PointCloud2::package(), PointCloud2::type_name()), scan_qos)?;
     let tf_pub = node
         .create_publisher::<TFMessage>(&tf_topic, Some(tf_qos.profile()))
         .map_err(RosError::dds(&topics.tf_static))?;
-    let dynamic_tf_topic = topic(&mut node, &topics.tf, (TFMessage::package(), TFMessage::type_name()), Qos::Tf)?;
+    let dynamic_tf_topic = topic(&topics.tf, (TFMessage::package(), TFMessage::type_name()), Qos::Tf)?;
     let dynamic_tf_pub = node
         .create_publisher::<TFMessage>(&dynamic_tf_topic, Some(Qos::Tf.profile()))
         .map_err(RosError::dds(&topics.tf))?;

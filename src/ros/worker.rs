@@ -1,8 +1,8 @@
-//! The worker thread: takes scans from the latest-wins queue, finds the scanner pose and the
+//! The worker thread: takes scans from the bounded queue, finds the scanner pose and the
 //! print plan, runs the processor and turns the outcome into the messages to publish. It never
 //! touches DDS itself: what to do with the messages is the caller's sink.
 
-use super::queue::LatestQueue;
+use super::queue::BoundedQueue;
 use crate::core::config::Config;
 use crate::core::design::DesignModel;
 use crate::core::geometry::Pose;
@@ -129,7 +129,7 @@ pub struct WorkerSettings {
 /// there yet is held (`waiting.*`) and processed as soon as both are; held scans are retried
 /// every time the queue is polled, oldest first.
 pub fn run(
-    queue: &LatestQueue<Job>,
+    queue: &BoundedQueue<Job>,
     shared: &Shared,
     processor: &dyn Processor,
     settings: &WorkerSettings,
@@ -196,7 +196,7 @@ fn ready(job: &Job, shared: &Shared, s: &WorkerSettings) -> Result<(), ScanError
 }
 
 /// The event of a scan that failed before processing.
-fn fail(job: &Job, error: ScanError, queue: &LatestQueue<Job>, shared: &Shared, s: &WorkerSettings) -> Event {
+fn fail(job: &Job, error: ScanError, queue: &BoundedQueue<Job>, shared: &Shared, s: &WorkerSettings) -> Event {
     let header = Header::new(job.cloud.header.stamp, s.config.frames.design.clone());
     let mut counters = lock(&shared.counters);
     counters.queue_drops = queue.dropped();
@@ -214,7 +214,13 @@ struct Processed {
     dropped: (usize, usize),
 }
 
-fn handle(job: Job, queue: &LatestQueue<Job>, shared: &Shared, processor: &dyn Processor, s: &WorkerSettings) -> Event {
+fn handle(
+    job: Job,
+    queue: &BoundedQueue<Job>,
+    shared: &Shared,
+    processor: &dyn Processor,
+    s: &WorkerSettings,
+) -> Event {
     let header = Header::new(job.cloud.header.stamp, s.config.frames.design.clone());
     let outcome = process(&job, shared, processor, s);
     let total = job.received.elapsed();

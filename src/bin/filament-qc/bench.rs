@@ -18,6 +18,31 @@ enum Which {
     Accuracy(AccuracyArgs),
     /// One large scan end to end (MCAP read to outputs): stage times and peak memory.
     Speed(crate::bench_speed::SpeedArgs),
+    /// Many scans through the live node over DDS (private loopback-only network namespace):
+    /// node RSS every 50 scans, scans sent vs processed vs dropped. `--replay`: through replay.
+    Soak(SoakArgs),
+}
+
+#[derive(clap::Args)]
+struct SoakArgs {
+    #[arg(long, default_value_t = 500)]
+    scans: usize,
+    /// Approximate points per scan.
+    #[arg(long, default_value_t = 229_000)]
+    points: usize,
+    /// Scans per second (0: as fast as they can be published).
+    #[arg(long, default_value_t = 2.0)]
+    rate: f64,
+    /// Replay recordings of 50 and of N scans instead, printing their peak RSS.
+    #[arg(long)]
+    replay: bool,
+    /// Run the node under this program, e.g. "heaptrack -o /tmp/node" (profiling only:
+    /// the RSS printed is then the wrapper's).
+    #[arg(long)]
+    node_wrapper: Option<String>,
+    /// Node arguments after `--ros-args`, e.g. `-- -p worker.queue_policy:=oldest`.
+    #[arg(last = true)]
+    node_args: Vec<String>,
 }
 
 #[derive(clap::Args)]
@@ -85,6 +110,20 @@ fn phenomena(names: &[String]) -> Result<Vec<Phenomenon>> {
         .collect()
 }
 
+fn run_soak(args: &SoakArgs) -> Result<()> {
+    use filament_qc::bench::soak::{self, SoakOptions, Through};
+    let o = SoakOptions {
+        scans: args.scans,
+        points: args.points,
+        rate: args.rate,
+        through: if args.replay { Through::Replay } else { Through::Node },
+        node_args: args.node_args.clone(),
+        node_wrapper: args.node_wrapper.iter().flat_map(|w| w.split_whitespace()).map(String::from).collect(),
+        ..SoakOptions::default()
+    };
+    std::process::exit(soak::run(&o).map_err(anyhow::Error::msg)?)
+}
+
 fn run_presets(args: &AccuracyArgs) -> Result<()> {
     let base = args.params.load()?;
     let mut scores = Vec::new();
@@ -135,5 +174,6 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     match &args.which {
         Which::Accuracy(accuracy) => run_accuracy(accuracy),
         Which::Speed(speed) => crate::bench_speed::run(speed),
+        Which::Soak(soak) => run_soak(soak),
     }
 }

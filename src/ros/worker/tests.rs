@@ -1,4 +1,5 @@
 use super::*;
+use crate::core::config::QueuePolicy;
 use crate::core::geometry::pose_from_tf;
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::convert::encode_xyzi;
@@ -20,7 +21,7 @@ fn job(stamp: i32, points: &[[f32; 4]]) -> Job {
 }
 
 fn run_jobs(shared: &Shared, s: &WorkerSettings, jobs: Vec<Job>, capacity: usize) -> Vec<Event> {
-    let queue = LatestQueue::new(capacity);
+    let queue = BoundedQueue::new(capacity, s.config.worker.queue_policy);
     for j in jobs {
         queue.push(j);
     }
@@ -91,7 +92,7 @@ fn slow_processing_warns_with_the_threshold_in_the_text() {
     let mut s = settings();
     s.config.frames.static_scanner_pose = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
     s.config.diagnostics.max_processing_time = 0.01;
-    let queue = LatestQueue::new(1);
+    let queue = BoundedQueue::new(1, QueuePolicy::Latest);
     queue.push(job(1, &[[0.0, 0.0, 0.02, 0.0]]));
     queue.close();
     let mut events = Vec::new();
@@ -156,7 +157,7 @@ fn static_pose(shared: &Shared) {
 #[test]
 fn a_scan_before_its_transform_and_path_waits_and_is_then_processed() {
     let shared = std::sync::Arc::new(Shared::default());
-    let queue = std::sync::Arc::new(LatestQueue::new(1));
+    let queue = std::sync::Arc::new(BoundedQueue::new(1, QueuePolicy::Latest));
     let worker = {
         let (shared, queue) = (shared.clone(), queue.clone());
         std::thread::spawn(move || {
@@ -193,7 +194,7 @@ fn held_scans_time_out_or_are_displaced_naming_what_is_missing() {
     let mut s = settings();
     s.config.waiting.timeout = 0.05;
     s.config.waiting.max_scans = 1;
-    let queue = LatestQueue::new(4);
+    let queue = BoundedQueue::new(4, QueuePolicy::Latest);
     queue.push(job(1, &[[0.0, 0.0, 0.02, 0.0]]));
     queue.push(job(2, &[[0.0, 0.0, 0.02, 0.0]]));
     let mut events = Vec::new();
@@ -219,4 +220,19 @@ fn held_scans_time_out_or_are_displaced_naming_what_is_missing() {
     );
     assert!(errors[0].contains("waiting.max_scans = 1"), "{errors:?}");
     assert!(errors[1].contains("waiting.timeout = 0.05 s"), "{errors:?}");
+}
+
+#[test]
+fn a_full_queue_with_the_oldest_policy_keeps_the_first_scan() {
+    let shared = Shared::default();
+    *lock(&shared.plan) = Some(PrintPlan { layer_tops: vec![0.05] });
+    let mut s = settings();
+    s.config.frames.static_scanner_pose = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    s.config.worker.queue_policy = QueuePolicy::Oldest;
+    let jobs = (1..=3).map(|k| job(k, &[[0.0, 0.0, 0.02, 0.0]])).collect();
+    let events = run_jobs(&shared, &s, jobs, 1);
+    assert_eq!(events.len(), 1);
+    let Event::Done { published, diagnostics, .. } = &events[0] else { panic!("{events:?}") };
+    assert_eq!(published.filaments.header.stamp.sec, 1);
+    assert!(diagnostics.status[0].values.iter().any(|kv| kv.key == "queue_drops" && kv.value == "2"));
 }
