@@ -10,7 +10,7 @@ use super::error::RosError;
 use super::logger::Logger;
 use super::names;
 use super::params;
-use super::queue::LatestQueue;
+use super::queue::BoundedQueue;
 use super::worker::{self, lock, Job, Processor, Shared, WorkerSettings};
 use crate::core::config::Config;
 use crate::files;
@@ -120,7 +120,7 @@ fn create_node(setup: &NodeSetup) -> Result<Created, RosError> {
 /// What the executor does with each input message; shared state is read by the worker.
 struct Inputs {
     shared: Arc<Shared>,
-    queue: Arc<LatestQueue<Job>>,
+    queue: Arc<BoundedQueue<Job>>,
     log: Logger,
     config: Config,
     scan_topic: String,
@@ -132,7 +132,7 @@ impl Inputs {
         lock(&self.shared.counters).scans_received += 1;
         if let Some(old) = self.queue.push(Job { cloud, received: Instant::now() }) {
             let stamp = old.cloud.header.stamp.to_ns();
-            self.log.warn(&format!("worker busy: dropped scan {stamp} for a newer one"));
+            self.log.warn(&format!("worker busy: dropped scan {stamp} {}", self.queue.drop_reason()));
         }
     }
 
@@ -200,7 +200,7 @@ pub async fn run(
 
     let inputs = Inputs {
         shared: Arc::new(Shared::default()),
-        queue: Arc::new(LatestQueue::<Job>::new(config.worker.queue_length as usize)),
+        queue: Arc::new(BoundedQueue::<Job>::new(config.worker.queue_length as usize, config.worker.queue_policy)),
         log: log.clone(),
         config: config.clone(),
         scan_topic: subs.scan_topic.clone(),
