@@ -1,5 +1,7 @@
 //! Interop with an independent implementation: recordings we write are decoded by the Python
-//! `mcap` + `mcap-ros2-support` packages, and their re-encoding is read back by our reader.
+//! `mcap` + `mcap-ros2-support` packages, and their re-encoding is read back by our reader. Our
+//! own FilamentArray and QualityReport too: Python decodes them by the .msg text the file
+//! carries, every field.
 //!
 //! Python comes from `FQC_PYTHON` (default `<crate>/.venv/bin/python`). Without it, or without
 //! the packages, the test prints a note and passes, unless `FQC_REQUIRE_INTEROP=1` (CI).
@@ -7,9 +9,12 @@
 use common::{python, run};
 use filament_qc::core::config::TopicsConfig;
 use filament_qc::msgs::builtin_interfaces::Time;
+use filament_qc::msgs::cdr;
 use filament_qc::msgs::convert::encode_xyzi;
+use filament_qc::msgs::filament_qc::{Filament, FilamentArray, LayerQuality, QualityReport};
 use filament_qc::msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Vector3};
 use filament_qc::msgs::nav_msgs::Path;
+use filament_qc::msgs::schemas;
 use filament_qc::msgs::sensor_msgs::{Image, PointCloud2, PointField};
 use filament_qc::msgs::std_msgs::Header;
 use filament_qc::msgs::tf2_msgs::TFMessage;
@@ -72,6 +77,85 @@ struct Written {
     path: Path,
     clouds: Vec<(u64, PointCloud2)>,
     image: Image,
+    filaments: FilamentArray,
+    quality: QualityReport,
+}
+
+const FILAMENTS: &str = "/filament_qc/filaments";
+const QUALITY: &str = "/filament_qc/quality";
+
+/// Every field set, values distinct (exact in binary), a NaN where a layer was not measured.
+fn our_messages() -> (FilamentArray, QualityReport) {
+    let p = |x: f64| Point { x, y: x + 0.25, z: x + 0.5 };
+    let filament = |k: u32| {
+        let f = f64::from(k);
+        Filament {
+            index: k,
+            mean_height: f + 0.125,
+            mean_thickness: f + 0.0625,
+            min_thickness: f + 0.03125,
+            max_thickness: f + 0.09375,
+            deviation_mean: f - 0.5,
+            deviation_min: f - 0.75,
+            deviation_max: f + 0.375,
+            coverage: 0.875,
+            confidence: 0.625 - 0.125 * f,
+            planned_layer: k + 1,
+            flags: 32 + k as u16,
+            lower: vec![p(f), p(f + 1.0)],
+            upper: vec![p(f + 2.0), p(f + 3.0), p(f + 4.0)],
+            lower_sigma: vec![0.001 * f, 0.0015],
+            upper_sigma: if k == 1 { vec![] } else { vec![0.25, 0.5, 0.75] },
+            lower_bridged: vec![],
+            upper_bridged: vec![0.125, 0.25 * f, 0.5, 0.75],
+        }
+    };
+    let filaments = FilamentArray {
+        header: Header::new(stamp(50), "wall"),
+        face_origin: p(7.0),
+        face_u_axis: Vector3 { x: 1.0, y: 0.0, z: 0.0 },
+        face_v_axis: Vector3 { x: 0.0, y: 0.0, z: 1.0 },
+        face_width: 0.4375,
+        face_height: 1.625,
+        path_z_offset: -0.0125,
+        filaments: vec![filament(1), filament(2)],
+    };
+    let layer = |k: u32, measured: bool| {
+        let f = f64::from(k);
+        let m = |x: f64| if measured { x } else { f64::NAN };
+        LayerQuality {
+            layer: k,
+            planned_top: f * 0.05,
+            measured_top: m(f * 0.05 + 0.001),
+            top_error: m(0.001),
+            planned_thickness: 0.05,
+            measured_thickness: m(0.0495),
+            thickness_error: m(-0.0005),
+            min_thickness: m(0.045),
+            max_thickness: m(0.055),
+            deviation_mean: m(0.002),
+            deviation_min: m(-0.004),
+            deviation_max: m(0.008),
+            coverage: m(0.75),
+            flags: if measured { 2 } else { LayerQuality::FLAG_NOT_FOUND },
+        }
+    };
+    let quality = QualityReport {
+        header: Header::new(stamp(50), "wall"),
+        planned_layers: 3,
+        measured_layers: 2,
+        material_top: 0.15,
+        path_z_offset: -0.0125,
+        thickness_tolerance: 0.005,
+        height_tolerance: 0.006,
+        deviation_tolerance: 0.01,
+        min_coverage: 0.5,
+        flags: 3,
+        layers: vec![layer(1, true), layer(2, false), layer(3, true)],
+        missing_layers: vec![2],
+        warnings: vec!["sparse sampling".into()],
+    };
+    (filaments, quality)
 }
 
 fn write_recording(file: &FsPath) -> Written {
@@ -113,8 +197,11 @@ fn write_recording(file: &FsPath) -> Written {
         data: vec![0, 50, 100, 150, 200, 250],
     };
     w.write_image("/filament_qc/deviation", 40 * SEC, &image).expect("image");
+    let (filaments, quality) = our_messages();
+    w.write(FILAMENTS, schemas::FILAMENT_ARRAY, 50 * SEC, &filaments).expect("filaments");
+    w.write(QUALITY, schemas::QUALITY_REPORT, 50 * SEC, &quality).expect("quality");
     w.finish().expect("finish");
-    Written { transforms: vec![tf_static, tf], path, clouds, image }
+    Written { transforms: vec![tf_static, tf], path, clouds, image, filaments, quality }
 }
 
 fn check_python_view(json: &Value, written: &Written) {
@@ -132,6 +219,15 @@ fn check_python_view(json: &Value, written: &Written) {
     expect_topic("/tf", "tf2_msgs/msg/TFMessage", 1);
     expect_topic("/printing_path", "nav_msgs/msg/Path", 1);
     expect_topic("/filament_qc/deviation", "sensor_msgs/msg/Image", 1);
+    expect_topic(FILAMENTS, schemas::FILAMENT_ARRAY, 1);
+    expect_topic(QUALITY, schemas::QUALITY_REPORT, 1);
+    // Decoded by the .msg texts alone, every field of ours is what we wrote.
+    let ours = json["ours"].as_array().expect("ours");
+    assert_eq!(ours.len(), 2);
+    assert_eq!(ours[0]["topic"], FILAMENTS);
+    assert_eq!(ours[0]["message"], serde_json::to_value(&written.filaments).expect("json"));
+    assert_eq!(ours[1]["topic"], QUALITY);
+    assert_eq!(ours[1]["message"], serde_json::to_value(&written.quality).expect("json"));
     assert!(topics["/tf_static"]["qos"].as_str().is_some_and(|q| q.contains("durability: 1")));
     assert!(topics["/scan"]["qos"].as_str().is_some_and(|q| q.contains("durability: 2")));
 
@@ -217,4 +313,22 @@ fn python_reads_what_we_write_and_we_read_what_python_rewrites() {
         assert_eq!(&mb.cloud, cloud);
         assert_eq!(ma, mb);
     }
+    // Python's encoding of our messages decodes to what we wrote (NaN compared as JSON null).
+    let mut seen = 0;
+    for m in mcap::MessageStream::new(&b).expect("rewritten mcap") {
+        let m = m.expect("message");
+        let got = match m.channel.topic.as_str() {
+            FILAMENTS => serde_json::to_value(cdr::decode::<FilamentArray>(&m.data).expect("decodes")),
+            QUALITY => serde_json::to_value(cdr::decode::<QualityReport>(&m.data).expect("decodes")),
+            _ => continue,
+        };
+        let want = if m.channel.topic == FILAMENTS {
+            serde_json::to_value(&written.filaments)
+        } else {
+            serde_json::to_value(&written.quality)
+        };
+        assert_eq!(got.expect("json"), want.expect("json"), "{}", m.channel.topic);
+        seen += 1;
+    }
+    assert_eq!(seen, 2);
 }

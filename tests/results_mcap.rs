@@ -2,8 +2,10 @@
 //! topic has a ros2msg schema and one message per scan stamped like the scan; the markers agree
 //! with filaments.json (one LINE_STRIP per interlayer on the filaments' boundaries, a label per
 //! filament, DELETEALL first, colours from the quality report); the face points carry their
-//! deviation and filament; the images and diagnostics are what they say. Also: the topic names
-//! are the node's.
+//! deviation and filament; our FilamentArray and QualityReport carry filaments.json's sigmas,
+//! bridged spans, planned layers, flags, missing layers and path z offset, under the schema text
+//! of the .msg files; the images and diagnostics are what they say. Also: the topic names are
+//! the node's.
 //!
 //! Python comes from `FQC_PYTHON` (see tests/common); without it the decoder part is skipped
 //! with a note, unless `FQC_REQUIRE_INTEROP=1`.
@@ -11,9 +13,10 @@
 use common::{python, run};
 use filament_qc::core::config::{Config, TopicsConfig};
 use filament_qc::core::geometry::polyline_at;
-use filament_qc::core::pipeline::model::{LayerFlags, Verdict};
+use filament_qc::core::pipeline::model::{Edge, FilamentFlag, LayerFlags, Verdict};
 use filament_qc::document::FilamentsDocument;
 use filament_qc::msgs::builtin_interfaces::Time;
+use filament_qc::msgs::schemas;
 use filament_qc::recording::read::{scans, summarize};
 use filament_qc::recording::write::RecordingWriter;
 use filament_qc::replay::results_mcap as topics;
@@ -214,6 +217,65 @@ fn results_mcap_decodes_independently_and_agrees_with_filaments_json() {
         let distinct: std::collections::BTreeSet<String> = labels.iter().map(|l| l["color"].to_string()).collect();
         assert!(distinct.len() >= 2, "all labels one colour: {distinct:?}");
     }
+
+    // Our own messages: their schema text is the .msg files' (as rosbag2 stores them), and they
+    // carry what filaments.json says of each filament and scan.
+    for (name, schema, file) in [
+        (topics::FILAMENTS, schemas::FILAMENT_ARRAY, "FilamentArray"),
+        (topics::QUALITY, schemas::QUALITY_REPORT, "QualityReport"),
+    ] {
+        let text = all[name]["schema_text"].as_str().expect("schema text");
+        assert_eq!(Some(text), schemas::schema_text(schema).as_deref(), "{name}");
+        let msg = std::fs::read_to_string(root().join(format!("msg/msg/{file}.msg"))).expect(".msg");
+        assert!(text.starts_with(&msg), "{name}: schema is not {file}.msg");
+    }
+    let filament_msg = std::fs::read_to_string(root().join("msg/msg/Filament.msg")).expect(".msg");
+    assert!(all[topics::FILAMENTS]["schema_text"].as_str().is_some_and(|t| t.contains(&filament_msg)));
+    let mut bridged_seen = false;
+    for (scan, fa) in doc.scans.iter().zip(decoded["filaments"].as_array().expect("filaments")) {
+        assert_eq!(fa["stamp_ns"], scan.stamp_ns);
+        let offset = scan.path_z_offset.expect("path z offset");
+        assert!((f(&fa["path_z_offset"]) - offset).abs() < 1e-12, "{} vs {offset}", fa["path_z_offset"]);
+        let q = decoded["quality"].as_array().expect("quality").iter().find(|q| q["stamp_ns"] == scan.stamp_ns);
+        let q = q.expect("quality for the scan");
+        assert!((f(&q["path_z_offset"]) - offset).abs() < 1e-12);
+        assert_eq!(q["missing_layers"], serde_json::json!(scan.missing_layers));
+        assert!((f(&q["min_coverage"]) - config.quality.min_coverage).abs() < 1e-12);
+        let layer_flags = quality_of(scan.stamp_ns);
+        let msgs = fa["filaments"].as_array().expect("filaments");
+        assert_eq!(msgs.len(), scan.filaments.len());
+        for (m, fil) in msgs.iter().zip(&scan.filaments) {
+            let planned = fil.planned_layer.expect("planned layer");
+            assert_eq!((&m["index"], &m["planned_layer"]), (&Value::from(fil.index), &Value::from(planned)));
+            assert!((f(&m["confidence"]) - fil.confidence.expect("confidence")).abs() < 1e-12);
+            assert_eq!(m["flags"], layer_flags[planned as usize - 1], "filament {}", fil.index);
+            for (edge, sigma, points, want) in [
+                (Edge::Lower, &m["lower_sigma"], &m["lower"], &fil.lower_sigma),
+                (Edge::Upper, &m["upper_sigma"], &m["upper"], &fil.upper_sigma),
+            ] {
+                let sigma: Vec<f64> = sigma.as_array().expect("sigma").iter().map(f).collect();
+                assert_eq!(sigma.len(), want.len(), "filament {} {edge:?}", fil.index);
+                assert!(want.is_empty() || Some(sigma.len() as u64) == points.as_u64());
+                assert!(sigma.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-12 || (a.is_nan() && b.is_nan())));
+                let spans: Vec<f64> = fil
+                    .flags
+                    .iter()
+                    .filter_map(|fl| match fl {
+                        FilamentFlag::Discontinuous { edge: e, spans } if *e == edge => Some(spans),
+                        _ => None,
+                    })
+                    .flatten()
+                    .flat_map(|s| *s)
+                    .collect();
+                let key = if edge == Edge::Lower { "lower_bridged" } else { "upper_bridged" };
+                let got: Vec<f64> = m[key].as_array().expect("bridged").iter().map(f).collect();
+                assert_eq!(got.len(), spans.len(), "filament {} {key}", fil.index);
+                assert!(got.iter().zip(&spans).all(|(a, b)| (a - b).abs() < 1e-12), "{key}: {got:?} vs {spans:?}");
+                bridged_seen |= !spans.is_empty();
+            }
+        }
+    }
+    assert!(bridged_seen, "the demo's faded interlayer is bridged");
 
     // The face points: every filament's points, at its height in the design frame.
     for (scan, cloud) in doc

@@ -223,8 +223,15 @@ fn filament(k: u32) -> Filament {
         deviation_min: f - 0.06,
         deviation_max: f + 0.07,
         coverage: 0.875,
+        confidence: 0.625 + f * 0.01,
+        planned_layer: k + 1,
+        flags: 32 + k as u16,
         lower: vec![point(f), point(f + 1.0)],
         upper: vec![point(f + 2.0)],
+        lower_sigma: vec![f + 0.001, f + 0.002],
+        upper_sigma: vec![f + 0.003],
+        lower_bridged: vec![],
+        upper_bridged: vec![f + 0.125, f + 0.25, f + 0.5, f + 0.75],
     }
 }
 
@@ -292,6 +299,7 @@ fn our_messages_match_their_msg_files() {
         face_v_axis: Vector3 { x: 4.0, y: 5.0, z: 6.0 },
         face_width: 0.43,
         face_height: 1.685,
+        path_z_offset: -0.0125,
         filaments: vec![filament(1), filament(2)],
     };
     check(&defs, "filament_qc_msgs/Filament", &filament(3));
@@ -302,12 +310,14 @@ fn our_messages_match_their_msg_files() {
         planned_layers: 29,
         measured_layers: 28,
         material_top: 1.6,
+        path_z_offset: 0.0375,
         thickness_tolerance: 0.005,
         height_tolerance: 0.006,
         deviation_tolerance: 0.01,
         min_coverage: 0.5,
         flags: 6,
         layers: vec![layer(1), layer(2)],
+        missing_layers: vec![3, 7],
         warnings: vec!["sparse".into(), "x".into()],
     };
     check(&defs, "filament_qc_msgs/QualityReport", &qr);
@@ -329,6 +339,42 @@ fn standard_messages_we_publish_match_ros2() {
         }],
     };
     check(&defs, "diagnostic_msgs/DiagnosticArray", &diag);
+}
+
+/// The Python DDS peer's IDL structs of our package (tests/python/ros_types.py) have the .msg
+/// fields, in order and of the same types: CDR is positional, so any difference garbles them.
+#[test]
+fn python_peer_types_follow_the_msg_files() {
+    let defs = defs();
+    let py = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/ros_types.py"))
+        .expect("ros_types.py");
+    let idl = |ty: &str| match ty {
+        "string" => "str".to_string(),
+        "bool" => "bool".to_string(),
+        t if is_primitive(t) => format!("t.{t}"),
+        t => t.rsplit('/').next().expect("type name").to_string(),
+    };
+    for name in ["Filament", "FilamentArray", "LayerQuality", "QualityReport"] {
+        let start = py.find(&format!("class {name}(IdlStruct")).unwrap_or_else(|| panic!("no class {name}"));
+        let got: Vec<(String, String)> = py[start..]
+            .lines()
+            .skip(1)
+            .take_while(|l| !l.trim().is_empty())
+            .map(|l| {
+                let (field, rest) = l.split_once(':').expect("name: type");
+                let ty = rest.split(" = ").next().expect("type").trim();
+                (field.trim().to_string(), ty.to_string())
+            })
+            .collect();
+        let want: Vec<(String, String)> = defs[&format!("filament_qc_msgs/{name}")]
+            .iter()
+            .map(|f| {
+                let ty = idl(&f.ty);
+                (f.name.clone(), if f.array.is_some() { format!("t.sequence[{ty}]") } else { ty })
+            })
+            .collect();
+        assert_eq!(got, want, "ros_types.py {name} differs from {name}.msg");
+    }
 }
 
 #[test]

@@ -20,8 +20,16 @@ pub struct Filament {
     pub deviation_min: f64,
     pub deviation_max: f64,
     pub coverage: f64,
+    pub confidence: f64,
+    pub planned_layer: u32,
+    pub flags: u16,
     pub lower: Vec<Point>,
     pub upper: Vec<Point>,
+    pub lower_sigma: Vec<f64>,
+    pub upper_sigma: Vec<f64>,
+    /// Bridged spans of `lower`, flat `[u0, u1, u0, u1, ...]` (metres along the face).
+    pub lower_bridged: Vec<f64>,
+    pub upper_bridged: Vec<f64>,
 }
 
 /// `filament_qc_msgs/msg/FilamentArray`.
@@ -33,6 +41,7 @@ pub struct FilamentArray {
     pub face_v_axis: Vector3,
     pub face_width: f64,
     pub face_height: f64,
+    pub path_z_offset: f64,
     pub filaments: Vec<Filament>,
 }
 
@@ -74,11 +83,13 @@ pub struct QualityReport {
     pub planned_layers: u32,
     pub measured_layers: u32,
     pub material_top: f64,
+    pub path_z_offset: f64,
     pub thickness_tolerance: f64,
     pub height_tolerance: f64,
     pub deviation_tolerance: f64,
     pub min_coverage: f64,
     pub flags: u16,
     pub layers: Vec<LayerQuality>,
+    pub missing_layers: Vec<u32>,
     pub warnings: Vec<String>,
 }

@@ -5,7 +5,7 @@
 
 use crate::core::config::QualityConfig;
 use crate::core::geometry::{polyline_at, Face};
-use crate::core::pipeline::model::Verdict;
+use crate::core::pipeline::model::{Edge, FilamentFlag, LayerFlags, Verdict};
 use crate::core::pipeline::quality::QualityReport as CoreQuality;
 use crate::core::pipeline::{DeviationImage, FacePoints, Filament, InterlayerLine, ScanResult};
 use crate::msgs::filament_qc::{Filament as FilamentMsg, FilamentArray, LayerQuality, QualityReport};
@@ -81,27 +81,66 @@ pub fn filament_array(o: &ScanOutcome, header: &Header) -> FilamentArray {
         face_v_axis: vector(f.v_axis),
         face_width: f.width,
         face_height: f.height,
-        filaments: o
-            .filaments
-            .iter()
-            .map(|fil| {
-                let m = &fil.measures;
-                FilamentMsg {
-                    index: fil.index,
-                    mean_height: m.mean_height,
-                    mean_thickness: m.mean_thickness,
-                    min_thickness: m.min_thickness,
-                    max_thickness: m.max_thickness,
-                    deviation_mean: m.deviation_mean,
-                    deviation_min: m.deviation_min,
-                    deviation_max: m.deviation_max,
-                    coverage: m.coverage,
-                    lower: fil.lower.iter().map(|&uv| point(f, uv)).collect(),
-                    upper: fil.upper.iter().map(|&uv| point(f, uv)).collect(),
-                }
-            })
-            .collect(),
+        path_z_offset: o.quality.path_z_offset,
+        filaments: o.filaments.iter().map(|fil| filament_msg(o, fil)).collect(),
     }
+}
+
+fn filament_msg(o: &ScanOutcome, fil: &Filament) -> FilamentMsg {
+    let f = &o.face;
+    let m = &fil.measures;
+    FilamentMsg {
+        index: fil.index,
+        mean_height: m.mean_height,
+        mean_thickness: m.mean_thickness,
+        min_thickness: m.min_thickness,
+        max_thickness: m.max_thickness,
+        deviation_mean: m.deviation_mean,
+        deviation_min: m.deviation_min,
+        deviation_max: m.deviation_max,
+        coverage: m.coverage,
+        confidence: fil.confidence,
+        planned_layer: fil.planned_layer,
+        flags: filament_flags(o, fil).bits(),
+        lower: fil.lower.iter().map(|&uv| point(f, uv)).collect(),
+        upper: fil.upper.iter().map(|&uv| point(f, uv)).collect(),
+        lower_sigma: fil.lower_sigma.clone(),
+        upper_sigma: fil.upper_sigma.clone(),
+        lower_bridged: bridged(fil, Edge::Lower),
+        upper_bridged: bridged(fil, Edge::Upper),
+    }
+}
+
+/// The planned layer's flags in the report; for a filament outside the plan, those its own
+/// flags name.
+fn filament_flags(o: &ScanOutcome, fil: &Filament) -> LayerFlags {
+    let layer = fil.planned_layer.checked_sub(1).and_then(|k| o.quality.layers.get(k as usize));
+    if let Some(layer) = layer {
+        return layer.flags;
+    }
+    fil.flags.iter().fold(LayerFlags::NONE, |acc, flag| {
+        acc | match flag {
+            FilamentFlag::Discontinuous { .. } => LayerFlags::DISCONTINUOUS,
+            FilamentFlag::OffPlanThickness { .. } => LayerFlags::THICKNESS,
+            FilamentFlag::OffPlanHeight { .. } => LayerFlags::HEIGHT,
+            FilamentFlag::Deviation { .. } => LayerFlags::DEVIATION,
+            FilamentFlag::Bulging { .. } => LayerFlags::BULGING,
+            FilamentFlag::LowCoverage { .. } => LayerFlags::LOW_COVERAGE,
+        }
+    })
+}
+
+/// The spans where `edge` was bridged, flat `[u0, u1, u0, u1, ...]`.
+fn bridged(fil: &Filament, edge: Edge) -> Vec<f64> {
+    fil.flags
+        .iter()
+        .filter_map(|flag| match flag {
+            FilamentFlag::Discontinuous { edge: e, spans } if *e == edge => Some(spans),
+            _ => None,
+        })
+        .flatten()
+        .flat_map(|span| *span)
+        .collect()
 }
 
 /// The planner's report: the core's per-layer assessment, field by field as our message.
@@ -132,12 +171,14 @@ pub fn quality_report(o: &ScanOutcome, tol: &QualityConfig, header: &Header) -> 
         planned_layers: q.planned_layers,
         measured_layers: q.measured_layers,
         material_top: q.material_top,
+        path_z_offset: q.path_z_offset,
         thickness_tolerance: tol.thickness_tolerance,
         height_tolerance: tol.height_tolerance,
         deviation_tolerance: tol.deviation_tolerance,
         min_coverage: tol.min_coverage,
         flags: q.flags.bits(),
         layers,
+        missing_layers: q.missing_layers(),
         warnings: o.warnings.clone(),
     }
 }
@@ -285,6 +326,95 @@ mod tests {
             planned_layer: index,
             flags: vec![],
         }
+    }
+
+    fn layer(layer: u32, flags: LayerFlags) -> crate::core::pipeline::quality::LayerQuality {
+        crate::core::pipeline::quality::LayerQuality {
+            layer,
+            planned_top: 0.05 * f64::from(layer),
+            measured_top: f64::NAN,
+            top_error: f64::NAN,
+            planned_thickness: 0.05,
+            measured_thickness: f64::NAN,
+            thickness_error: f64::NAN,
+            min_thickness: f64::NAN,
+            max_thickness: f64::NAN,
+            deviation_mean: f64::NAN,
+            deviation_min: f64::NAN,
+            deviation_max: f64::NAN,
+            coverage: f64::NAN,
+            flags,
+        }
+    }
+
+    #[test]
+    fn filament_message_carries_sigma_bridged_spans_planned_layer_and_flags() {
+        let face = Face {
+            origin: [1.0, 2.0, 0.0],
+            u_axis: [1.0, 0.0, 0.0],
+            v_axis: [0.0, 0.0, 1.0],
+            normal: [0.0, -1.0, 0.0],
+            width: 1.0,
+            height: 0.2,
+        };
+        // Found second on the scan but matched to planned layer 3 (layer 2 missing).
+        let mut fil = filament(2, 0.05, 0.1);
+        fil.planned_layer = 3;
+        fil.confidence = 0.625;
+        fil.lower_sigma = vec![0.001, 0.002];
+        fil.upper_sigma = vec![0.003, 0.004];
+        fil.flags = vec![
+            FilamentFlag::Discontinuous { edge: Edge::Upper, spans: vec![[0.1, 0.25], [0.5, 0.75]] },
+            FilamentFlag::LowCoverage { coverage: 0.2 },
+        ];
+        let flags3 = LayerFlags::DISCONTINUOUS | LayerFlags::LOW_COVERAGE;
+        let quality = CoreQuality {
+            planned_layers: 3,
+            measured_layers: 2,
+            material_top: 0.1,
+            path_z_offset: -0.0125,
+            flags: LayerFlags::NOT_FOUND | flags3,
+            layers: vec![layer(1, LayerFlags::NONE), layer(2, LayerFlags::NOT_FOUND), layer(3, flags3)],
+        };
+        let mut outside = filament(3, 0.1, 0.15);
+        outside.planned_layer = 4; // beyond the plan: its own flags are converted
+        outside.flags = vec![FilamentFlag::Discontinuous { edge: Edge::Lower, spans: vec![[0.0, 0.5]] }];
+        let o = ScanOutcome {
+            face,
+            lines: Vec::new(),
+            filaments: vec![filament(1, 0.0, 0.05), fil, outside],
+            material_top: 0.1,
+            deviation: None,
+            timings: Vec::new(),
+            warnings: Vec::new(),
+            points_kept: 0,
+            quality,
+        };
+        let hdr = Header::new(crate::msgs::builtin_interfaces::Time { sec: 3, nanosec: 0 }, "wall");
+        let fa = filament_array(&o, &hdr);
+        assert_eq!(fa.path_z_offset, -0.0125);
+        let first = &fa.filaments[0];
+        assert_eq!((first.planned_layer, first.flags, first.confidence), (1, 0, 1.0));
+        assert!(first.lower_sigma.is_empty() && first.upper_sigma.is_empty());
+        assert!(first.lower_bridged.is_empty() && first.upper_bridged.is_empty());
+        let m = &fa.filaments[1];
+        assert_eq!((m.index, m.planned_layer), (2, 3));
+        assert_eq!(m.confidence, 0.625);
+        assert_eq!(m.flags, LayerQuality::FLAG_DISCONTINUOUS | LayerQuality::FLAG_LOW_COVERAGE);
+        assert_eq!(m.lower_sigma, [0.001, 0.002]);
+        assert_eq!(m.upper_sigma, [0.003, 0.004]);
+        assert_eq!((m.lower_sigma.len(), m.upper_sigma.len()), (m.lower.len(), m.upper.len()));
+        assert!(m.lower_bridged.is_empty());
+        assert_eq!(m.upper_bridged, [0.1, 0.25, 0.5, 0.75]);
+        let out = &fa.filaments[2];
+        assert_eq!((out.planned_layer, out.flags), (4, LayerQuality::FLAG_DISCONTINUOUS));
+        assert_eq!((out.lower_bridged.as_slice(), out.upper_bridged.as_slice()), (&[0.0, 0.5][..], &[][..]));
+
+        let tol = QualityConfig::default();
+        let q = quality_report(&o, &tol, &hdr);
+        assert_eq!(q.path_z_offset, -0.0125);
+        assert_eq!(q.missing_layers, [2]);
+        assert_eq!(q.min_coverage, tol.min_coverage);
     }
 
     #[test]

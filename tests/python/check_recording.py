@@ -32,12 +32,25 @@ def first_point(cloud):
     return xyz
 
 
+def plain(value):
+    """A decoded message as JSON: its fields (in .msg order) by name, NaN as null."""
+    if hasattr(value, "__slots__"):
+        return {name: plain(getattr(value, name)) for name in value.__slots__}
+    if isinstance(value, (bytes, bytearray)):
+        return list(value)
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def stamp_ns(header):
     return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
 
 
 def main(path):
-    out = {"topics": {}, "clouds": [], "tf": [], "paths": [], "images": []}
+    out = {"topics": {}, "clouds": [], "tf": [], "paths": [], "images": [], "ours": []}
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         out["profile"] = reader.get_header().profile
@@ -93,6 +106,9 @@ def main(path):
                         z=[p.pose.position.z for p in msg.poses],
                     )
                 )
+            elif schema.name.startswith("filament_qc_msgs/"):
+                # Our own types, decoded by the .msg text the file carries: every field.
+                out["ours"].append(dict(base, schema=schema.name, message=plain(msg)))
             elif schema.name == "sensor_msgs/msg/Image":
                 out["images"].append(
                     dict(

@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Decodes a replay's results.mcap with the independent mcap + mcap-ros2-support libraries and
-prints a JSON summary for tests/results_mcap.rs: per topic its schema and messages, every
-marker, the filament arrays, images, face-point clouds (decoded by their own fields) and
-diagnostics.
+prints a JSON summary for tests/results_mcap.rs: per topic its schema (for our own types also
+its text) and messages, every marker, the filament arrays (with sigmas, bridged spans, planned
+layers and flags), the quality reports, images, face-point clouds (decoded by their own fields)
+and diagnostics.
 
 Usage: check_results.py results.mcap
 """
@@ -51,6 +52,8 @@ def main(path):
                     "schema_bytes": len(schema.data),
                     "message_encoding": channel.message_encoding,
                     "qos": channel.metadata.get("offered_qos_profiles"),
+                    # Our own types' schema text (rosbag2 stores the .msg files with comments).
+                    "schema_text": schema.data.decode() if schema.name.startswith("filament_qc_msgs/") else None,
                     "log_times": [],
                     "stamps": [],
                 },
@@ -90,9 +93,14 @@ def main(path):
                         face_origin=[o.x, o.y, o.z],
                         face_u_axis=[ua.x, ua.y, ua.z],
                         face_v_axis=[va.x, va.y, va.z],
+                        path_z_offset=msg.path_z_offset,
                         filaments=[
                             {"index": fl.index, "mean_height": fl.mean_height, "mean_thickness": fl.mean_thickness,
-                             "lower": len(fl.lower), "upper": len(fl.upper)}
+                             "confidence": fl.confidence, "planned_layer": fl.planned_layer, "flags": fl.flags,
+                             "lower": len(fl.lower), "upper": len(fl.upper),
+                             "lower_sigma": [num(x) for x in fl.lower_sigma],
+                             "upper_sigma": [num(x) for x in fl.upper_sigma],
+                             "lower_bridged": list(fl.lower_bridged), "upper_bridged": list(fl.upper_bridged)}
                             for fl in msg.filaments
                         ],
                     )
@@ -100,7 +108,8 @@ def main(path):
             elif name == "filament_qc_msgs/msg/QualityReport":
                 out["quality"].append(
                     dict(base, stamp_ns=stamp_ns(msg.header), planned_layers=msg.planned_layers,
-                         measured_layers=msg.measured_layers, flags=msg.flags,
+                         measured_layers=msg.measured_layers, flags=msg.flags, path_z_offset=msg.path_z_offset,
+                         missing_layers=list(msg.missing_layers), min_coverage=msg.min_coverage,
                          layer_flags=[l.flags for l in msg.layers], warnings=list(msg.warnings))
                 )
             elif name == "sensor_msgs/msg/Image":

@@ -198,8 +198,15 @@ class Filament(IdlStruct, typename=ros(QC, "Filament")):
     deviation_min: t.float64 = 0.0
     deviation_max: t.float64 = 0.0
     coverage: t.float64 = 0.0
+    confidence: t.float64 = 0.0
+    planned_layer: t.uint32 = 0
+    flags: t.uint16 = 0
     lower: t.sequence[Point] = field(default_factory=list)
     upper: t.sequence[Point] = field(default_factory=list)
+    lower_sigma: t.sequence[t.float64] = field(default_factory=list)
+    upper_sigma: t.sequence[t.float64] = field(default_factory=list)
+    lower_bridged: t.sequence[t.float64] = field(default_factory=list)
+    upper_bridged: t.sequence[t.float64] = field(default_factory=list)
 
 
 @dataclass
@@ -210,6 +217,7 @@ class FilamentArray(IdlStruct, typename=ros(QC, "FilamentArray")):
     face_v_axis: Vector3 = field(default_factory=Vector3)
     face_width: t.float64 = 0.0
     face_height: t.float64 = 0.0
+    path_z_offset: t.float64 = 0.0
     filaments: t.sequence[Filament] = field(default_factory=list)
 
 
@@ -237,12 +245,14 @@ class QualityReport(IdlStruct, typename=ros(QC, "QualityReport")):
     planned_layers: t.uint32 = 0
     measured_layers: t.uint32 = 0
     material_top: t.float64 = 0.0
+    path_z_offset: t.float64 = 0.0
     thickness_tolerance: t.float64 = 0.0
     height_tolerance: t.float64 = 0.0
     deviation_tolerance: t.float64 = 0.0
     min_coverage: t.float64 = 0.0
     flags: t.uint16 = 0
     layers: t.sequence[LayerQuality] = field(default_factory=list)
+    missing_layers: t.sequence[t.uint32] = field(default_factory=list)
     warnings: t.sequence[str] = field(default_factory=list)
 
 
