@@ -81,10 +81,16 @@ fn bed_candidates(
             let q = m.transform_point(&Point3::new(p[0] as f64, p[1] as f64, p[2] as f64));
             let d = footprint.distance(q.x, q.y);
             let near_bed = (q.z - footprint.bed_z).abs() <= config.bed_band;
-            (near_bed && d >= config.bed_margin && d <= config.bed_radius).then_some(([q.x, q.y, q.z], d))
+            let inner = INNER_ZONE.min(config.bed_margin);
+            (near_bed && d >= inner && d <= config.bed_radius).then_some(([q.x, q.y, q.z], d))
         })
         .collect()
 }
+
+/// Points between this distance from the footprint and `bed_margin` are not fitted (material
+/// bulks there), but they show whether the wall stands on a surface narrower than the margin:
+/// 20 mm is beyond the end bulking and sag of a sprayed wall's base (under 15 mm).
+const INNER_ZONE: f64 = 0.02;
 
 /// Rings around the footprint in which the support's level is followed outwards.
 const RING: f64 = 0.01;
@@ -108,6 +114,8 @@ struct Edge {
 /// floor below it); the floor beyond does not carry the wall. Returns the points kept and the
 /// edge, if one was found.
 fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64) -> (Vec<[f64; 3]>, Option<Edge>) {
+    let (inner, candidates): (Vec<_>, Vec<_>) = candidates.into_iter().partition(|c| c.1 < margin);
+    let inner_level = flat_level(inner.iter().map(|c| c.0[2]).collect());
     let ring_of = |d: f64| ((d - margin).max(0.0) / RING) as usize;
     let rings = candidates.iter().map(|c| ring_of(c.1) + 1).max().unwrap_or(0);
     let mut heights: Vec<Vec<f64>> = vec![Vec::new(); rings];
@@ -124,6 +132,12 @@ fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64) -> (Vec<[f64; 
         let mid = h.len() / 2;
         h.select_nth_unstable_by(mid, f64::total_cmp);
         let level = h[mid];
+        // The first ring fitted lies lower than a flat surface inside the margin: the wall
+        // stands on a plate narrower than the margin, and everything fitted would be floor.
+        if previous.is_none() && inner_level.is_some_and(|l| l - level > LEVEL_STEP) {
+            let step = level - inner_level.unwrap_or(level);
+            return (Vec::new(), Some(Edge { distance: margin, step }));
+        }
         if let Some(p) = previous.filter(|p| (level - p).abs() > LEVEL_STEP) {
             edge = Some(Edge { distance: margin + i as f64 * RING, step: level - p });
             last_ring = i;
@@ -133,6 +147,28 @@ fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64) -> (Vec<[f64; 
     }
     let kept = candidates.into_iter().filter(|c| ring_of(c.1) < last_ring).map(|c| c.0).collect();
     (kept, edge)
+}
+
+/// The level of the most populated horizontal surface among `z`: the centre of the densest
+/// slice half a step thick, when it holds at least a third of the points (a plate's top beside
+/// its vertical edge, the floor beside the wall's toe); None otherwise or with too few points.
+fn flat_level(mut z: Vec<f64>) -> Option<f64> {
+    if z.len() < RING_MIN_POINTS {
+        return None;
+    }
+    z.sort_by(f64::total_cmp);
+    let slice = 0.5 * LEVEL_STEP;
+    let (mut best, mut j) = ((0usize, 0usize), 0usize);
+    for i in 0..z.len() {
+        while z[i] - z[j] > slice {
+            j += 1;
+        }
+        if i + 1 - j > best.1 - best.0 {
+            best = (j, i + 1);
+        }
+    }
+    let (lo, hi) = best;
+    (3 * (hi - lo) >= z.len()).then(|| z[(lo + hi) / 2])
 }
 
 /// Refines `pose` so that the scan's bed is the design's bed plane; returns the pose to use.
@@ -166,6 +202,11 @@ pub fn refine_with_bed(
     fit.points = inliers.len();
     let Some([a, b, c]) = plane.filter(|_| inliers.len() >= config.bed_min_points) else {
         fit.note = Some(match edge {
+            Some(e) if fit.points == 0 => format!(
+                "the wall stands on a raised surface that ends within registration.bed_margin ({:.0} mm) of it, with the floor {:.1} mm lower beyond: only floor could be fitted, so the pose is left as given",
+                e.distance * 1e3,
+                -e.step * 1e3
+            ),
             Some(e) => format!(
                 "the wall stands on a raised surface ending {:.0} mm from it (the floor steps {:+.1} mm there): only {} points on it (need registration.bed_min_points = {})",
                 e.distance * 1e3,
@@ -289,16 +330,23 @@ mod tests {
         assert!(fit.applied, "{fit:?}");
         assert!(fit.offset.abs() < 0.001, "fitted the floor: {fit:?}");
         assert!((refined.translation.vector.z).abs() < 0.001, "{refined:?}");
-        // A plate too narrow to fit on is said to be one.
-        let narrow: Vec<[f32; 3]> = points
-            .iter()
-            .filter(|p| {
-                let d = fp.distance(p[0] as f64, p[1] as f64);
-                !(0.0601..=0.12).contains(&d)
-            })
-            .copied()
-            .collect();
-        let (_, fit) = refine_with_bed(&narrow, &Pose::identity(), &fp, &RegistrationConfig::default());
-        assert!(!fit.applied && fit.note.as_deref().is_some_and(|n| n.contains("raised surface")), "{fit:?}");
+        // Plates too narrow to fit on are said to be ones: a 10 mm ring of plate beyond the
+        // margin, and a plate ending inside the margin (45 mm), where only floor is fitted.
+        for (reach, why) in [(0.06, "ring"), (0.045, "inside the margin")] {
+            let narrow: Vec<[f32; 3]> = points
+                .iter()
+                .map(|p| {
+                    let d = fp.distance(p[0] as f64, p[1] as f64);
+                    let z = if d > reach { p[2].min(-0.014) } else { p[2].max(-0.001) };
+                    [p[0], p[1], z]
+                })
+                .collect();
+            let (refined, fit) = refine_with_bed(&narrow, &Pose::identity(), &fp, &RegistrationConfig::default());
+            assert!(
+                !fit.applied && fit.note.as_deref().is_some_and(|n| n.contains("raised surface")),
+                "{why}: {fit:?}"
+            );
+            assert_eq!(refined, Pose::identity(), "{why}");
+        }
     }
 }
