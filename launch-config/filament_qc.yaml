@@ -121,6 +121,11 @@ filament_qc:
     diagnostics:
       # Receive-to-publish time (s) above which /diagnostics warns.
       max_processing_time: 1.0
+      # Seconds without a scan (since the last one, or since start-up) after which the status
+      # published every second warns "no scan for N s"; 0 = off. Off by default: scans come as
+      # the print goes (a TLS scan per layer may be minutes to an hour apart), so set it to a
+      # little more than the cell's longest layer time, e.g. 600 for a 10 min layer cycle.
+      max_scan_age: 0.0
     waiting:
       # A scan that arrives before its transform or the printing path is held this many
       # seconds (0: fail at once), at most max_scans at a time; then it fails naming what is missing.

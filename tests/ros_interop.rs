@@ -16,7 +16,8 @@ use std::time::Duration;
 
 /// demo.mcap (one scan, ~170k points): filaments, quality and markers equal the replay's, the
 /// latched path published before the node started is used, and with use_sim_time the node's
-/// logs carry the peer's /clock time.
+/// logs carry the peer's /clock time. /diagnostics comes before the first scan ("waiting ..."),
+/// under the node's fully qualified name, stamped with the node clock (sim time here).
 #[test]
 fn demo_recording_over_dds_matches_replay() {
     const NAME: &str = "demo_recording_over_dds_matches_replay";
@@ -31,6 +32,25 @@ fn demo_recording_over_dds_matches_replay() {
     let expected = expected_messages(&rec, &design, tmp.path(), &shipped_config());
     compare_scans(&run.doc, &expected);
     assert!(run.node_log.contains("filaments published"), "node log:\n{}", run.node_log);
+
+    // The 1 s status from start-up, before any scan was sent.
+    let before = &run.doc["before_scan"]["status"][0];
+    assert!(before["message"].as_str().is_some_and(|m| m.starts_with("waiting for ")), "{before}");
+    assert_eq!(before["name"], "/filament_qc: scan processing", "{before}");
+    assert_eq!(before["hardware_id"], "", "{before}");
+    println!("diagnostics before the first scan: {}", before["message"]);
+    for s in run.doc["scans"].as_array().expect("scans") {
+        let d = &s["diagnostics"];
+        let st = &d["status"][0];
+        assert_eq!(st["name"], "/filament_qc: scan processing", "{st}");
+        assert!(st["hardware_id"].as_str().is_some_and(|h| !h.is_empty()), "no scanner frame as hardware_id: {st}");
+        // Stamped with the node clock: the peer's /clock, not the scan's stamp.
+        assert_eq!(
+            (d["header"]["stamp"]["sec"].as_i64(), d["header"]["stamp"]["nanosec"].as_i64()),
+            (Some(4242), Some(500_000_000)),
+            "{d}"
+        );
+    }
 
     // use_sim_time: the node's report of the scan is stamped with the peer's /clock.
     let rosout = run.doc["rosout"].as_array().expect("rosout");

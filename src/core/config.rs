@@ -375,6 +375,9 @@ pub struct QualityConfig {
 pub struct DiagnosticsConfig {
     /// Processing time (seconds, receive to publish) above which diagnostics warn.
     pub max_processing_time: f64,
+    /// Seconds without a scan (since the last one arrived, or since start-up) after which the
+    /// 1 s diagnostics status warns; 0 = off.
+    pub max_scan_age: f64,
 }
 
 impl Default for TopicQosConfig {
@@ -442,7 +445,9 @@ impl Default for QualityConfig {
 
 impl Default for DiagnosticsConfig {
     fn default() -> Self {
-        Self { max_processing_time: 1.0 }
+        // Off: how far apart scans are is the print's business (a TLS scan per layer can be
+        // minutes to an hour apart), so no default fits every cell without false warnings.
+        Self { max_processing_time: 1.0, max_scan_age: 0.0 }
     }
 }
 
@@ -470,6 +475,8 @@ impl Config {
         let t = c.waiting.timeout;
         check(t >= 0.0 && t.is_finite(), "waiting.timeout", t, "must be >= 0 seconds")?;
         check(c.waiting.max_scans >= 1, "waiting.max_scans", c.waiting.max_scans, "must be >= 1")?;
+        let age = c.diagnostics.max_scan_age;
+        check(age >= 0.0 && age.is_finite(), "diagnostics.max_scan_age", age, "must be >= 0 seconds (0 = off)")?;
         for (name, v) in [
             ("plan.layer_z_tolerance", c.plan.layer_z_tolerance),
             ("quality.thickness_tolerance", c.quality.thickness_tolerance),
@@ -745,6 +752,15 @@ mod tests {
             assert!(err.to_string().contains(bad.split(':').next().unwrap_or_default()), "{err}");
         }
         assert!(Config::default().with_overrides(&["raster.pixel_size=1".into()]).is_err());
+    }
+
+    #[test]
+    fn max_scan_age_is_off_by_default_and_refuses_negative() {
+        assert_eq!(Config::default().diagnostics.max_scan_age, 0.0);
+        let c = Config::default().with_overrides(&["diagnostics.max_scan_age:=600.0".into()]).expect("600 s");
+        assert_eq!(c.diagnostics.max_scan_age, 600.0);
+        let err = Config::default().with_overrides(&["diagnostics.max_scan_age:=-1.0".into()]).expect_err("negative");
+        assert!(err.to_string().contains("diagnostics.max_scan_age"), "{err}");
     }
 
     #[test]

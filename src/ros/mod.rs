@@ -18,6 +18,7 @@ pub mod padded;
 pub mod params;
 pub mod player;
 pub mod queue;
+pub mod status;
 #[cfg(test)]
 pub mod synthetic;
 pub mod topics;

@@ -81,6 +81,10 @@ pub struct Shared {
     pub tf: Mutex<TfBuffer>,
     pub plan: Mutex<Option<PrintPlan>>,
     pub counters: Mutex<Counters>,
+    /// The last scan received: when, and its `header.frame_id` (the scanner frame).
+    pub last_scan: Mutex<Option<(Instant, String)>>,
+    /// The status of the last scan's result, as the worker reported it.
+    pub last_status: Mutex<Option<DiagnosticStatus>>,
 }
 
 impl Default for Shared {
@@ -89,6 +93,8 @@ impl Default for Shared {
             tf: Mutex::new(TfBuffer::with_cache(TF_CACHE)),
             plan: Mutex::new(None),
             counters: Mutex::new(Counters::default()),
+            last_scan: Mutex::new(None),
+            last_status: Mutex::new(None),
         }
     }
 }
@@ -122,7 +128,8 @@ pub struct WorkerSettings {
     /// Where transforms are read (resolved names), for the "no transform" error.
     pub tf_topics: String,
     pub path_topic: String,
-    pub hardware_id: String,
+    /// `<fully qualified node name>: scan processing` ([`super::status::status_name`]).
+    pub status_name: String,
 }
 
 /// Runs until the queue is closed and drained. A scan whose transform or printing path is not
@@ -202,7 +209,7 @@ fn fail(job: &Job, error: ScanError, queue: &BoundedQueue<Job>, shared: &Shared,
     counters.queue_drops = queue.dropped();
     counters.scans_failed += 1;
     let counters = counters.clone();
-    let diagnostics = diagnostics(&header, s, &counters, Status::Failed(&error));
+    let diagnostics = diagnostics(&header, &job.cloud.header.frame_id, s, &counters, Status::Failed(&error));
     Event::Failed { stamp_ns: job.cloud.header.stamp.to_ns(), error, diagnostics }
 }
 
@@ -241,7 +248,7 @@ fn handle(
             let mut timings = vec![("decode", decode)];
             timings.extend(outcome.timings.iter().copied());
             let status = Status::Done { outcome: &outcome, timings: &timings, total, dropped };
-            let diagnostics = diagnostics(&header, s, &counters, status);
+            let diagnostics = diagnostics(&header, &job.cloud.header.frame_id, s, &counters, status);
             let published = Box::new(Published { filaments, quality, markers, deviation_map });
             Event::Done { published, diagnostics, warnings: outcome.warnings }
         }
@@ -277,8 +284,9 @@ enum Status<'a> {
     Failed(&'a ScanError),
 }
 
-fn diagnostics(header: &Header, s: &WorkerSettings, c: &Counters, status: Status<'_>) -> DiagnosticArray {
-    let mut values = vec![
+/// The counters as diagnostics key-values (the node refreshes these every second).
+pub fn counter_values(c: &Counters) -> Vec<KeyValue> {
+    vec![
         KeyValue::new("scans_received", c.scans_received),
         KeyValue::new("scans_processed", c.scans_processed),
         KeyValue::new("scans_failed", c.scans_failed),
@@ -286,7 +294,22 @@ fn diagnostics(header: &Header, s: &WorkerSettings, c: &Counters, status: Status
         KeyValue::new("scans_waiting", c.scans_waiting),
         KeyValue::new("paths_received", c.paths_received),
         KeyValue::new("transforms_received", c.transforms_received),
-    ];
+    ]
+}
+
+/// Key of the value that names the scan a status reports on (its header stamp, nanoseconds).
+pub const LAST_SCAN_STAMP: &str = "last_scan_stamp_ns";
+
+/// The status of one scan's result; `scanner_frame` (the scan's frame id) is its hardware id.
+fn diagnostics(
+    header: &Header,
+    scanner_frame: &str,
+    s: &WorkerSettings,
+    c: &Counters,
+    status: Status<'_>,
+) -> DiagnosticArray {
+    let mut values = counter_values(c);
+    values.push(KeyValue::new(LAST_SCAN_STAMP, header.stamp.to_ns()));
     let limit = s.config.diagnostics.max_processing_time;
     let (level, message) = match status {
         Status::Failed(error) => (DiagnosticStatus::ERROR, format!("scan not processed: {error}")),
@@ -319,9 +342,9 @@ fn diagnostics(header: &Header, s: &WorkerSettings, c: &Counters, status: Status
         header: Header::new(header.stamp, ""),
         status: vec![DiagnosticStatus {
             level,
-            name: "filament_qc: scan processing".into(),
+            name: s.status_name.clone(),
             message,
-            hardware_id: s.hardware_id.clone(),
+            hardware_id: scanner_frame.to_string(),
             values,
         }],
     }

@@ -8,6 +8,11 @@ and (with --clock) rosout, and writes them as JSON (--out) for the Rust test to 
 offline replay, with the publish-to-result latency of each scan. Every wait has a deadline. Run
 only inside a network namespace with loopback (tests/ros_interop.rs does).
 
+The node publishes /diagnostics every second from start-up: before the first scan is sent the
+peer waits for a status saying what the node is "waiting" for (--out: before_scan), and it
+matches a scan's status by its `last_scan_stamp_ns` value, not by header stamp (the header
+carries the node clock).
+
 With --clock the peer also publishes rosgraph_msgs/Clock on /clock at a fixed simulated time,
 so a node with use_sim_time:=true stamps its logs with it.
 """
@@ -162,6 +167,22 @@ def main():
         tick_clock()
         time.sleep(0.05)
 
+    def waiting(s):
+        return any("waiting" in st.message for st in s.status)
+
+    # The 1 s status, before any scan was sent: it must say what the node waits for.
+    deadline = time.monotonic() + args.timeout
+    before = None
+    while before is None and time.monotonic() < deadline:
+        tick_clock()
+        inboxes["diagnostics"].poll()
+        before = inboxes["diagnostics"].find(waiting)
+        time.sleep(0.05)
+    if before is None:
+        seen = [st.message for _, s in inboxes["diagnostics"].items for st in s.status]
+        raise SystemExit(f"FAIL: no 'waiting' diagnostics before the first scan within {args.timeout} s: {seen}")
+    print(f"before the first scan: {before[1].status[0].message!r}", flush=True)
+
     results = []
     for cdr in messages["/scan"]:
         stamp = stamp_of(cdr)
@@ -171,6 +192,10 @@ def main():
         written = time.monotonic()
 
         def stamped(s):
+            if isinstance(s, DiagnosticArray):
+                # The status reporting this scan: its header carries the node clock, not the scan's.
+                want = str(stamp[0] * 1_000_000_000 + stamp[1])
+                return any(kv.key == "last_scan_stamp_ns" and kv.value == want for st in s.status for kv in st.values)
             header = s.header if hasattr(s, "header") else (s.markers[0].header if s.markers else None)
             return header is not None and (header.stamp.sec, header.stamp.nanosec) == stamp
 
@@ -195,7 +220,7 @@ def main():
         entry.update(stamp=list(stamp), latency_s=latency, write_s=written - sent, points_bytes=len(cdr))
         results.append(entry)
 
-    doc = {"scans": results}
+    doc = {"scans": results, "before_scan": to_plain(before[1])}
     if "rosout" in inboxes:
         time.sleep(0.3)
         # take() returns at most 50 samples: drain until nothing is left.

@@ -1,6 +1,8 @@
 //! The DDS side of the node: set-up (participant, node, parameters), then a short loop that
 //! only moves messages: scans into the worker's queue, paths and transforms into shared state.
 //! The worker thread processes scans and publishes through the node's writers (`publishers.rs`).
+//! The loop also publishes `/diagnostics` every second from start-up and as soon as a scan is
+//! done (what it says: [`super::status`]).
 
 mod publishers;
 mod subscriptions;
@@ -11,12 +13,17 @@ use super::logger::Logger;
 use super::names;
 use super::params;
 use super::queue::BoundedQueue;
+use super::status;
 use super::worker::{self, lock, Job, Processor, Shared, WorkerSettings};
 use crate::core::config::Config;
+use crate::core::scan;
 use crate::files;
+use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::convert;
+use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msgs::nav_msgs::Path as PathMsg;
 use crate::msgs::sensor_msgs::PointCloud2;
+use crate::msgs::std_msgs::Header;
 use crate::msgs::tf2_msgs::TFMessage;
 use futures::StreamExt;
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
@@ -26,7 +33,7 @@ use std::future::Future;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicI64, Ordering};
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 pub const DEFAULT_NODE_NAME: &str = "filament_qc";
 
@@ -130,6 +137,7 @@ struct Inputs {
 impl Inputs {
     fn scan(&self, cloud: PointCloud2) {
         lock(&self.shared.counters).scans_received += 1;
+        *lock(&self.shared.last_scan) = Some((Instant::now(), cloud.header.frame_id.clone()));
         if let Some(old) = self.queue.push(Job { cloud, received: Instant::now() }) {
             let stamp = old.cloud.header.stamp.to_ns();
             self.log.warn(&format!("worker busy: dropped scan {stamp} {}", self.queue.drop_reason()));
@@ -169,6 +177,80 @@ impl Inputs {
     }
 }
 
+/// What the 1 s diagnostics status is built from, besides the shared state.
+struct StatusSource {
+    shared: Arc<Shared>,
+    config: Config,
+    started: Instant,
+    sim_ns: Option<Arc<AtomicI64>>,
+    name: String,
+    path_topic: String,
+    scan_topic: String,
+    tf_topics: String,
+}
+
+impl StatusSource {
+    /// The node clock: the latest /clock time with `use_sim_time`, else the system time.
+    fn now(&self) -> Time {
+        match &self.sim_ns {
+            Some(ns) => Time::from_ns(ns.load(Ordering::Relaxed)),
+            None => {
+                let since = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
+                Time::from_ns(i64::try_from(since.as_nanos()).unwrap_or(i64::MAX))
+            }
+        }
+    }
+
+    /// The status now: [`status::decide`] over the shared state, the live counters, then the
+    /// last scan's figures (with `last_scan_stamp_ns`, the scan it reports on) when there is one.
+    fn array(&self) -> DiagnosticArray {
+        let counters = lock(&self.shared.counters).clone();
+        let last_scan = lock(&self.shared.last_scan).clone();
+        let last = lock(&self.shared.last_status).clone();
+        let path = lock(&self.shared.plan).is_some();
+        let frames = &self.config.frames;
+        let transform = match &last_scan {
+            Some((_, frame)) => {
+                scan::scanner_pose(&lock(&self.shared.tf), frames, frame, None, &self.tf_topics).is_ok()
+            }
+            // The scanner frame is not known before the first scan: any transform counts.
+            None => counters.transforms_received > 0 || frames.static_pose().is_some(),
+        };
+        let since_scan = last_scan.as_ref().map_or(self.started, |(at, _)| *at).elapsed();
+        let state = status::State {
+            path,
+            transform,
+            scanner_frame: last_scan.as_ref().map(|(_, f)| f.as_str()),
+            scans_received: counters.scans_received,
+            last: last.as_ref().map(|s| (s.level, s.message.as_str())),
+            since_scan_s: since_scan.as_secs_f64(),
+        };
+        let names = status::Names {
+            path_topic: &self.path_topic,
+            scan_topic: &self.scan_topic,
+            tf_topics: &self.tf_topics,
+            design_frame: &frames.design,
+        };
+        let (level, message) = status::decide(&state, &names, &self.config.diagnostics);
+        let mut values = worker::counter_values(&counters);
+        let live: Vec<String> = values.iter().map(|kv| kv.key.clone()).collect();
+        values.push(KeyValue::new("seconds_since_scan", format!("{:.1}", since_scan.as_secs_f64())));
+        if let Some(last) = &last {
+            values.extend(last.values.iter().filter(|kv| !live.contains(&kv.key)).cloned());
+        }
+        DiagnosticArray {
+            header: Header::new(self.now(), ""),
+            status: vec![DiagnosticStatus {
+                level,
+                name: self.name.clone(),
+                message,
+                hardware_id: last_scan.map(|(_, f)| f).unwrap_or_default(),
+                values,
+            }],
+        }
+    }
+}
+
 /// Runs the node until `shutdown` completes. Processing happens on a worker thread; the
 /// executor only receives, queues and updates shared state.
 pub async fn run(
@@ -182,7 +264,7 @@ pub async fn run(
     let sim_ns = config.use_sim_time.then(|| Arc::new(AtomicI64::new(0)));
     let log = Logger::new(node.logging_handle(), setup.fully_qualified_name(), sim_ns.clone());
     let subs = subscriptions::Subscriptions::create(&context, &mut node, setup)?;
-    let publishers = publishers::Publishers::create(&context, &mut node, setup)?;
+    let (publishers, diagnostics) = publishers::Publishers::create(&context, &mut node, setup)?;
     log.info(&format!(
         "node {} on ROS domain {} ({} layouts), {} parameters (listed at debug level)",
         setup.fully_qualified_name(),
@@ -206,18 +288,36 @@ pub async fn run(
         scan_topic: subs.scan_topic.clone(),
         path_topic: subs.path_topic.clone(),
     };
+    let tf_topics = format!("{} or {}", subs.tf_static_topic, subs.tf_topic);
     let settings = WorkerSettings {
         config: config.clone(),
-        tf_topics: format!("{} or {}", subs.tf_static_topic, subs.tf_topic),
+        tf_topics: tf_topics.clone(),
         path_topic: subs.path_topic.clone(),
-        hardware_id: setup.fully_qualified_name(),
+        status_name: status::status_name(&setup.fully_qualified_name()),
     };
+    let source = StatusSource {
+        shared: Arc::clone(&inputs.shared),
+        config: config.clone(),
+        started: Instant::now(),
+        sim_ns: sim_ns.clone(),
+        name: settings.status_name.clone(),
+        path_topic: subs.path_topic.clone(),
+        scan_topic: subs.scan_topic.clone(),
+        tf_topics,
+    };
+    // The worker tells the loop when a scan is done, so its status goes out at once.
+    let scan_done = Arc::new(tokio::sync::Notify::new());
     let worker_thread = {
         let (queue, shared, log) = (Arc::clone(&inputs.queue), Arc::clone(&inputs.shared), log.clone());
+        let done = Arc::clone(&scan_done);
         std::thread::Builder::new()
             .name("filament_qc-worker".into())
             .spawn(move || {
-                worker::run(&queue, &shared, processor.as_ref(), &settings, &mut |e| publishers.publish(e, &log));
+                worker::run(&queue, &shared, processor.as_ref(), &settings, &mut |e| {
+                    let status = publishers.publish(e, &log);
+                    *lock(&shared.last_status) = status;
+                    done.notify_one();
+                });
             })
             .map_err(|e| RosError::Dds(format!("cannot start the worker thread: {e}")))?
     };
@@ -237,9 +337,17 @@ pub async fn run(
     let (mut scans, mut paths) = (Box::pin(subs.scan.async_stream()), Box::pin(subs.path.async_stream()));
     let (mut tfs, mut tf) = (Box::pin(subs.tf_static.async_stream()), Box::pin(subs.tf.async_stream()));
     let mut shutdown = std::pin::pin!(shutdown);
+    // As diagnostic_updater: every second from start-up (the first tick is immediate).
+    let mut status_timer = tokio::time::interval(Duration::from_secs(1));
+    status_timer.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     loop {
         tokio::select! {
             () = &mut shutdown => break,
+            _ = status_timer.tick() => diagnostics.publish(source.array(), &log),
+            () = scan_done.notified() => {
+                diagnostics.publish(source.array(), &log);
+                status_timer.reset();
+            },
             Some(item) = scans.next() => match item {
                 Ok((cloud, _)) => inputs.scan(cloud),
                 Err(e) => inputs.unreadable(&inputs.scan_topic, e),

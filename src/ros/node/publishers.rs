@@ -1,8 +1,10 @@
 //! The node's writers (filaments, quality, markers, deviation map, diagnostics) and what the
-//! worker's events become on them and in the log.
+//! worker's events become on them and in the log. A scan's diagnostics status is not published
+//! here: it becomes the node's last status, which the node's loop publishes every second.
 
 use super::NodeSetup;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
+use crate::msgs::diagnostic_msgs::DiagnosticStatus;
 use crate::msgs::filament_qc::{FilamentArray, QualityReport};
 use crate::msgs::sensor_msgs::Image;
 use crate::msgs::visualization_msgs::MarkerArray;
@@ -21,9 +23,19 @@ pub struct Publishers {
     quality: Publisher<Padded<QualityReport>>,
     markers: Publisher<Padded<MarkerArray>>,
     deviation_map: Publisher<Padded<Image>>,
-    diagnostics: Publisher<Padded<DiagnosticArray>>,
     /// Resolved names, for the start-up log.
     pub names: Vec<String>,
+}
+
+/// The `/diagnostics` writer, used by the node's loop (timer and scan results).
+pub struct Diagnostics(Publisher<Padded<DiagnosticArray>>);
+
+impl Diagnostics {
+    pub fn publish(&self, msg: DiagnosticArray, log: &Logger) {
+        if let Err(e) = self.0.publish(Padded::new(msg)) {
+            log.warn(&format!("cannot publish diagnostics: {e}"));
+        }
+    }
 }
 
 fn advertise<M: RosMessage + Serialize>(
@@ -44,19 +56,19 @@ fn advertise<M: RosMessage + Serialize>(
 }
 
 impl Publishers {
-    pub fn create(context: &Context, node: &mut Node, setup: &NodeSetup) -> Result<Self, RosError> {
+    pub fn create(context: &Context, node: &mut Node, setup: &NodeSetup) -> Result<(Self, Diagnostics), RosError> {
         let mut names = Vec::new();
-        Ok(Self {
-            filaments: advertise(context, node, setup, FILAMENTS, Qos::Latched, &mut names)?,
-            quality: advertise(context, node, setup, QUALITY, Qos::Latched, &mut names)?,
-            markers: advertise(context, node, setup, MARKERS, Qos::Latched, &mut names)?,
-            deviation_map: advertise(context, node, setup, DEVIATION_MAP, Qos::Volatile { depth: 1 }, &mut names)?,
-            diagnostics: advertise(context, node, setup, DIAGNOSTICS, Qos::Volatile { depth: 10 }, &mut names)?,
-            names,
-        })
+        let filaments = advertise(context, node, setup, FILAMENTS, Qos::Latched, &mut names)?;
+        let quality = advertise(context, node, setup, QUALITY, Qos::Latched, &mut names)?;
+        let markers = advertise(context, node, setup, MARKERS, Qos::Latched, &mut names)?;
+        let deviation_map = advertise(context, node, setup, DEVIATION_MAP, Qos::Volatile { depth: 1 }, &mut names)?;
+        let diagnostics = advertise(context, node, setup, DIAGNOSTICS, Qos::Volatile { depth: 10 }, &mut names)?;
+        Ok((Self { filaments, quality, markers, deviation_map, names }, Diagnostics(diagnostics)))
     }
 
-    pub fn publish(&self, event: Event, log: &Logger) {
+    /// Publishes a scan's results and logs it; returns its diagnostics status (the node's
+    /// last status from now on).
+    pub fn publish(&self, event: Event, log: &Logger) -> Option<DiagnosticStatus> {
         let report = |what: &str, r: Result<(), String>| {
             if let Err(e) = r {
                 log.warn(&format!("cannot publish {what}: {e}"));
@@ -78,11 +90,11 @@ impl Publishers {
                 }
                 let msg = diagnostics.status.first().map(|s| s.message.clone()).unwrap_or_default();
                 log.info(&format!("scan {stamp}: {n} filaments published ({msg})"));
-                report("diagnostics", self.diagnostics.publish(Padded::new(diagnostics)).map_err(|e| e.to_string()));
+                diagnostics.status.into_iter().next()
             }
             Event::Failed { stamp_ns, error, diagnostics } => {
                 log.error(&format!("scan {stamp_ns} not processed: {error}"));
-                report("diagnostics", self.diagnostics.publish(Padded::new(diagnostics)).map_err(|e| e.to_string()));
+                diagnostics.status.into_iter().next()
             }
         }
     }

@@ -11,7 +11,7 @@ fn settings() -> WorkerSettings {
         config: Config::default(),
         tf_topics: "/tf_static or /tf".into(),
         path_topic: "/printing_path".into(),
-        hardware_id: "/filament_qc".into(),
+        status_name: "/filament_qc: scan processing".into(),
     }
 }
 
@@ -76,6 +76,10 @@ fn results_carry_the_scan_stamp_and_use_the_tf_pose() {
     assert_eq!(st.level, DiagnosticStatus::OK, "{st:?}");
     assert!(st.values.iter().any(|kv| kv.key == "points_kept" && kv.value == "3"));
     assert!(st.values.iter().any(|kv| kv.key == "time_decode_ms"));
+    // Which scan it reports on, by what scanner, under the node's fully qualified name.
+    assert!(st.values.iter().any(|kv| kv.key == LAST_SCAN_STAMP && kv.value == "3000000005"), "{st:?}");
+    assert_eq!(st.hardware_id, "scanner");
+    assert_eq!(st.name, "/filament_qc: scan processing");
 }
 
 #[test]
