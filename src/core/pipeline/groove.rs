@@ -282,22 +282,117 @@ fn full_weight(t: &Template) -> f64 {
 pub fn log_likelihood_ratios(bands: &Bands, t: &Template, grid: &StateGrid, phi: [f64; 2], sigma2: f64) -> Vec<f32> {
     use rayon::prelude::*;
     let needed = 0.5 * full_weight(t);
+    let llr = |m: &Sums| {
+        if m.n < needed {
+            return 0.0;
+        }
+        let (cross, energy) = m.centred();
+        ((2.0 * cross - energy) / (2.0 * sigma2)) as f32
+    };
+    let Some(phases) = Phases::new(t, grid, phi) else {
+        // States off a whole fraction of the pixel: the window of every state, one by one.
+        return (0..bands.count)
+            .into_par_iter()
+            .flat_map_iter(|b| {
+                let mut win = Window::new();
+                let profile = bands.band(b);
+                (0..grid.states).map(move |s| {
+                    win.fill(profile, t, grid.v(s), phi);
+                    llr(&win.sums())
+                })
+            })
+            .collect();
+    };
     (0..bands.count)
         .into_par_iter()
         .flat_map_iter(|b| {
-            let mut win = Window::new();
-            let profile = bands.band(b);
-            (0..grid.states).map(move |s| {
-                win.fill(profile, t, grid.v(s), phi);
-                let m = win.sums();
-                if m.n < needed {
-                    return 0.0;
-                }
-                let (cross, energy) = m.centred();
-                ((2.0 * cross - energy) / (2.0 * sigma2)) as f32
-            })
+            let whitened = whiten(bands.band(b), phi);
+            let phases = &phases;
+            (0..grid.states).map(move |s| llr(&phases.sums(&whitened, s)))
         })
         .collect()
+}
+
+/// A profile through the whitening filter; NaN where a row or one of its two predecessors is.
+fn whiten(profile: &[f32], phi: [f64; 2]) -> Vec<f64> {
+    (0..profile.len())
+        .map(|r| {
+            if r < WHITEN_LAG {
+                return f64::NAN;
+            }
+            profile[r] as f64 - phi[0] * profile[r - 1] as f64 - phi[1] * profile[r - 2] as f64
+        })
+        .collect()
+}
+
+/// The whitened, tapered template at every row offset, for each sub-pixel phase of the state
+/// grid: states a whole pixel apart see the same template samples one row further on, so the
+/// template is interpolated once per phase instead of once per state and band. Gives the sums
+/// [`Window`] gives, up to rounding.
+struct Phases {
+    per_pixel: usize,
+    /// Per phase: the first row offset k (row = k + whole pixels of the state) and the
+    /// (whitened template, taper weight) at each offset from it; weight 0 where nothing counts.
+    table: Vec<(i64, Vec<(f64, f64)>)>,
+}
+
+impl Phases {
+    fn new(t: &Template, grid: &StateGrid, phi: [f64; 2]) -> Option<Self> {
+        let px = t.pixel_size;
+        let ratio = px / grid.step;
+        let per_pixel = ratio.round() as usize;
+        if per_pixel == 0 || (ratio - per_pixel as f64).abs() > 1e-6 * ratio {
+            return None;
+        }
+        let (lo, hi) = t.extent();
+        let taper_len = TAPER_FRACTION * (hi - lo);
+        let table = (0..per_pixel)
+            .map(|q| {
+                // Row r of a state with m whole pixels and phase q sits at tau = k px + c.
+                let c = 0.5 * px - grid.v0 - q as f64 * grid.step;
+                let k0 = ((lo + 2.0 * px - c) / px).floor() as i64;
+                let k1 = ((hi - c) / px).ceil() as i64;
+                let values = (k0..=k1)
+                    .map(|k| {
+                        let tau = k as f64 * px + c;
+                        let gw = t.at(tau) - phi[0] * t.at(tau - px) - phi[1] * t.at(tau - 2.0 * px);
+                        let edge = (tau - 2.0 * px - lo).min(hi - tau);
+                        let w = if taper_len > 0.0 { (edge / taper_len).clamp(0.0, 1.0) } else { 1.0 };
+                        let w = w * w * (3.0 - 2.0 * w);
+                        if gw.is_finite() && w > 0.0 {
+                            (gw, w)
+                        } else {
+                            (0.0, 0.0)
+                        }
+                    })
+                    .collect();
+                (k0, values)
+            })
+            .collect();
+        Some(Self { per_pixel, table })
+    }
+
+    /// The matched filter's sums for state `s` over a whitened profile.
+    fn sums(&self, whitened: &[f64], s: usize) -> Sums {
+        let (q, m) = (s % self.per_pixel, (s / self.per_pixel) as i64);
+        let (k0, values) = &self.table[q];
+        let mut out = Sums::default();
+        for (i, &(g, w)) in values.iter().enumerate() {
+            let r = k0 + i as i64 + m;
+            if w == 0.0 || r < 0 {
+                continue;
+            }
+            let Some(&p) = whitened.get(r as usize) else { break };
+            if p.is_finite() {
+                out.n += w;
+                out.p += w * p;
+                out.g += w * g;
+                out.pg += w * p * g;
+                out.gg += w * g * g;
+            }
+        }
+        out
+    }
 }
 
 /// Whitened residuals of band `b` against the template centred at `v`, each band at its own
@@ -383,6 +478,39 @@ mod tests {
         };
         let s = template_of(lopsided, 20, 20).shape_sigma();
         assert!(s > 0.15e-3 / 12f64.sqrt() && s < 0.45e-3 / 12f64.sqrt(), "{s}");
+    }
+
+    #[test]
+    fn phase_tables_give_the_window_sums() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let rows = 120;
+        let mut values: Vec<f32> = (0..3 * rows)
+            .map(|i| {
+                let v = (i % rows) as f64 * 0.001;
+                (0.003 * (1.0 - ((v - 0.06).abs() / 0.008).min(1.0)) + rng.random_range(-0.0005..0.0005)) as f32
+            })
+            .collect();
+        values[rows + 58] = f32::NAN;
+        let bands = Bands { count: 3, rows, band_width_px: 5, pixel_size: 0.001, values };
+        let t = template_of(|tau: f64| 0.003 * (1.0 - (tau.abs() / 0.008).min(1.0)), 20, 25);
+        let grid = StateGrid { v0: 0.0412, step: 0.00025, states: 160 };
+        let fast = log_likelihood_ratios(&bands, &t, &grid, [0.6, -0.2], 1e-7);
+        let mut win = Window::new();
+        for b in 0..3 {
+            for s in 0..grid.states {
+                win.fill(bands.band(b), &t, grid.v(s), [0.6, -0.2]);
+                let m = win.sums();
+                let slow = if m.n < 0.5 * full_weight(&t) {
+                    0.0
+                } else {
+                    let (cross, energy) = m.centred();
+                    ((2.0 * cross - energy) / 2e-7) as f32
+                };
+                let got = fast[b * grid.states + s];
+                assert!((got - slow).abs() <= 1e-4 * slow.abs().max(1.0), "band {b} state {s}: {got} vs {slow}");
+            }
+        }
     }
 
     #[test]

@@ -167,12 +167,17 @@ struct Prepared {
 
 /// The random-walk step under which all grooves' evidence together is most probable.
 fn choose_step(prepared: &[Option<Prepared>], weight: f64, not_visible: f64, band_width: f64) -> f64 {
+    use rayon::prelude::*;
+    // The evidence does not depend on the step: prepared once per groove.
+    let model = TrackModel { step_sigma: 0.0, weight, not_visible };
+    let evidence: Vec<(track::Evidence, &StateGrid)> =
+        prepared.par_iter().flatten().map(|p| (track::Evidence::new(&p.llr, &p.grid, &model), &p.grid)).collect();
     let mut best = (f64::NEG_INFINITY, SLOPE_CANDIDATES[0] * band_width);
     for slope in SLOPE_CANDIDATES {
-        let m = TrackModel { step_sigma: slope * band_width, weight, not_visible };
-        let ll: f64 = prepared.iter().flatten().map(|p| track::track(&p.llr, &p.grid, &m).log_likelihood).sum();
+        let step = slope * band_width;
+        let ll: f64 = evidence.par_iter().map(|(e, grid)| track::track_evidence(e, grid, step).log_likelihood).sum();
         if ll > best.0 {
-            best = (ll, m.step_sigma);
+            best = (ll, step);
         }
     }
     best.1

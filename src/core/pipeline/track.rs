@@ -56,7 +56,7 @@ fn convolve(x: &[f64], k: &[f64], out: &mut [f64]) {
 }
 
 /// Emission of every state of band `b`, divided by exp(scale): returns the scale.
-fn emission(llr: &[f32], model: &TrackModel, out: &mut [f64]) -> f64 {
+fn emission_of(llr: &[f32], model: &TrackModel, out: &mut [f64]) -> f64 {
     let peak = llr.iter().map(|&l| model.weight * l as f64).fold(0.0f64, f64::max);
     let floor = model.not_visible * (-peak).exp();
     for (o, &l) in out.iter_mut().zip(llr) {
@@ -65,29 +65,59 @@ fn emission(llr: &[f32], model: &TrackModel, out: &mut [f64]) -> f64 {
     peak
 }
 
+/// Every band's emission over the states (scaled per band) and the scales' logarithms: what
+/// forward-backward needs of the evidence, computed once for all candidate step sizes.
+pub struct Evidence {
+    states: usize,
+    emission: Vec<f64>,
+    scale: Vec<f64>,
+}
+
+impl Evidence {
+    /// `llr[b * grid.states + s]` from [`crate::core::pipeline::groove::log_likelihood_ratios`],
+    /// weighted and mixed with "not visible" as `model` says.
+    pub fn new(llr: &[f32], grid: &StateGrid, model: &TrackModel) -> Self {
+        let n = grid.states;
+        let bands = llr.len().checked_div(n).unwrap_or(0);
+        let mut emission = vec![0.0; bands * n];
+        let scale = (0..bands)
+            .map(|b| emission_of(&llr[b * n..(b + 1) * n], model, &mut emission[b * n..(b + 1) * n]))
+            .collect();
+        Self { states: n, emission, scale }
+    }
+
+    fn bands(&self) -> usize {
+        self.scale.len()
+    }
+}
+
 /// Forward-backward over the bands; `llr[b * grid.states + s]` from
 /// [`crate::core::pipeline::groove::log_likelihood_ratios`].
 pub fn track(llr: &[f32], grid: &StateGrid, model: &TrackModel) -> Track {
-    let n = grid.states;
-    let bands = llr.len().checked_div(n).unwrap_or(0);
-    if bands == 0 {
+    track_evidence(&Evidence::new(llr, grid, model), grid, model.step_sigma)
+}
+
+/// Forward-backward over prepared evidence with a random-walk step of `step_sigma`.
+pub fn track_evidence(evidence: &Evidence, grid: &StateGrid, step_sigma: f64) -> Track {
+    let n = evidence.states;
+    let bands = evidence.bands();
+    if bands == 0 || n == 0 {
         return Track { median: Vec::new(), sigma: Vec::new(), log_likelihood: 0.0 };
     }
-    let k = kernel(model.step_sigma, grid.step);
+    let e = |b: usize| &evidence.emission[b * n..(b + 1) * n];
+    let k = kernel(step_sigma, grid.step);
     let mut alpha = vec![0.0; bands * n];
-    let mut e = vec![0.0; n];
     let mut pred = vec![1.0 / n as f64; n];
     let mut log_likelihood = 0.0;
     for b in 0..bands {
-        let scale = emission(&llr[b * n..(b + 1) * n], model, &mut e);
         let a = &mut alpha[b * n..(b + 1) * n];
-        for s in 0..n {
-            a[s] = pred[s] * e[s];
+        for ((a, p), e) in a.iter_mut().zip(&pred).zip(e(b)) {
+            *a = p * e;
         }
         let c: f64 = a.iter().sum();
         let c = c.max(f64::MIN_POSITIVE);
         a.iter_mut().for_each(|x| *x /= c);
-        log_likelihood += scale + c.ln();
+        log_likelihood += evidence.scale[b] + c.ln();
         convolve(a, &k, &mut pred);
     }
     // Backward pass: beta_b = K^T (e_{b+1} * beta_{b+1}); the kernel is symmetric.
@@ -104,9 +134,8 @@ pub fn track(llr: &[f32], grid: &StateGrid, model: &TrackModel) -> Track {
         median[b] = m;
         sigma[b] = sd;
         if b > 0 {
-            emission(&llr[b * n..(b + 1) * n], model, &mut e);
-            for s in 0..n {
-                tmp[s] = e[s] * beta[s];
+            for ((t, e), beta) in tmp.iter_mut().zip(e(b)).zip(&beta) {
+                *t = e * beta;
             }
             convolve(&tmp, &k, &mut beta);
             let c: f64 = beta.iter().sum();
