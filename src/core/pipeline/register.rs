@@ -89,8 +89,8 @@ fn bed_candidates(
 
 /// Points between this distance from the footprint and `bed_margin` are not fitted (material
 /// bulks there), but they show whether the wall stands on a surface narrower than the margin:
-/// 20 mm is beyond the end bulking and sag of a sprayed wall's base (under 15 mm).
-const INNER_ZONE: f64 = 0.02;
+/// 15 mm is beyond the end bulking and sag of a sprayed wall's base (up to about 12 mm).
+const INNER_ZONE: f64 = 0.015;
 
 /// Rings around the footprint in which the support's level is followed outwards.
 const RING: f64 = 0.01;
@@ -149,26 +149,28 @@ fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64) -> (Vec<[f64; 
     (kept, edge)
 }
 
-/// The level of the most populated horizontal surface among `z`: the centre of the densest
-/// slice half a step thick, when it holds at least a third of the points (a plate's top beside
-/// its vertical edge, the floor beside the wall's toe); None otherwise or with too few points.
+/// The level of the highest horizontal surface among `z`: the highest slice half a step thick
+/// holding at least a sixth of the points (a plate's top beside its vertical edge and the floor
+/// beyond; the wall's toe, spread over the whole band, fills no slice that much); None
+/// otherwise or with too few points.
 fn flat_level(mut z: Vec<f64>) -> Option<f64> {
     if z.len() < RING_MIN_POINTS {
         return None;
     }
     z.sort_by(f64::total_cmp);
     let slice = 0.5 * LEVEL_STEP;
-    let (mut best, mut j) = ((0usize, 0usize), 0usize);
+    let needed = (z.len() / 6).max(RING_MIN_POINTS);
+    let mut highest = None;
+    let mut j = 0usize;
     for i in 0..z.len() {
         while z[i] - z[j] > slice {
             j += 1;
         }
-        if i + 1 - j > best.1 - best.0 {
-            best = (j, i + 1);
+        if i + 1 - j >= needed {
+            highest = Some(z[(i + j) / 2]);
         }
     }
-    let (lo, hi) = best;
-    (3 * (hi - lo) >= z.len()).then(|| z[(lo + hi) / 2])
+    highest
 }
 
 /// Refines `pose` so that the scan's bed is the design's bed plane; returns the pose to use.
@@ -331,8 +333,8 @@ mod tests {
         assert!(fit.offset.abs() < 0.001, "fitted the floor: {fit:?}");
         assert!((refined.translation.vector.z).abs() < 0.001, "{refined:?}");
         // Plates too narrow to fit on are said to be ones: a 10 mm ring of plate beyond the
-        // margin, and a plate ending inside the margin (45 mm), where only floor is fitted.
-        for (reach, why) in [(0.06, "ring"), (0.045, "inside the margin")] {
+        // margin, and plates ending inside the margin (45 and 26 mm), where only floor is fitted.
+        for (reach, why) in [(0.06, "ring"), (0.045, "inside the margin"), (0.026, "just beyond the toe")] {
             let narrow: Vec<[f32; 3]> = points
                 .iter()
                 .map(|p| {
