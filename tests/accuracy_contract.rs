@@ -53,6 +53,7 @@ fn a_shifted_or_raised_path_moves_no_interlayer() {
 #[test]
 fn a_wall_without_relief_gives_no_confident_filament() {
     let config = Config::default();
+    let mut processed = 0;
     for seed in 1..=3 {
         let case = sim::simulate(&WallSpec::randomised(Phenomenon::NoRelief, seed), seed).expect("simulate");
         let prepared = prepare(&case, &config).expect("prepare");
@@ -60,6 +61,7 @@ fn a_wall_without_relief_gives_no_confident_filament() {
         if score.failed {
             continue;
         }
+        processed += 1;
         assert!(!score.confidences.is_empty(), "seed {seed}: nothing reported");
         assert!(score.confidences.iter().all(|&c| c <= 0.2), "seed {seed}: {:?}", score.confidences);
         assert!(
@@ -68,6 +70,16 @@ fn a_wall_without_relief_gives_no_confident_filament() {
             score.warnings
         );
     }
+    assert!(processed >= 2, "only {processed} of 3 flat walls were processed at all");
+    // A scan far below the sampling limit is refused, and says it is too sparse.
+    let case = sim::simulate(&WallSpec::randomised(Phenomenon::Undersampled, 1), 1).expect("simulate");
+    let prepared = prepare(&case, &config).expect("prepare");
+    let score = score_scan(&case, &case.scans[0], &prepared, &config).expect("score");
+    assert!(
+        score.failed && score.warnings.iter().any(|w| w.contains("too sparse to resolve layers")),
+        "{:?}",
+        score.warnings
+    );
     // ... while on a printed wall the confidences stay high.
     let case = sim::simulate(&WallSpec::randomised(Phenomenon::Baseline, 1), 1).expect("simulate");
     let prepared = prepare(&case, &config).expect("prepare");

@@ -347,16 +347,21 @@ mod tests {
         }
     }
 
-    #[test]
-    fn filament_message_carries_sigma_bridged_spans_planned_layer_and_flags() {
-        let face = Face {
+    /// Face x along, z up, outward normal -y (as the node's synthetic face), origin at (1, 2, 0).
+    fn test_face() -> Face {
+        Face {
             origin: [1.0, 2.0, 0.0],
             u_axis: [1.0, 0.0, 0.0],
             v_axis: [0.0, 0.0, 1.0],
             normal: [0.0, -1.0, 0.0],
             width: 1.0,
             height: 0.2,
-        };
+        }
+    }
+
+    #[test]
+    fn filament_message_carries_sigma_bridged_spans_planned_layer_and_flags() {
+        let face = test_face();
         // Found second on the scan but matched to planned layer 3 (layer 2 missing).
         let mut fil = filament(2, 0.05, 0.1);
         fil.planned_layer = 3;
@@ -420,14 +425,7 @@ mod tests {
     #[test]
     fn face_cloud_places_points_off_the_face_and_names_their_filament() {
         // Face x along, z up, outward normal -y (as the node's synthetic face), origin at (1, 2, 0).
-        let face = Face {
-            origin: [1.0, 2.0, 0.0],
-            u_axis: [1.0, 0.0, 0.0],
-            v_axis: [0.0, 0.0, 1.0],
-            normal: [0.0, -1.0, 0.0],
-            width: 1.0,
-            height: 0.2,
-        };
+        let face = test_face();
         let points = FacePoints {
             u: vec![0.5, 0.5, 1.0, 0.2],
             v: vec![0.03, 0.07, 0.059, 0.5],

@@ -210,7 +210,6 @@ impl Window {
             return;
         }
         let last = (last as usize).min(profile.len().saturating_sub(1));
-        let taper_len = TAPER_FRACTION * (hi - lo);
         for r in first..=last {
             let tau = (r as f64 + 0.5) * px - v;
             let g0 = t.at(tau);
@@ -222,9 +221,7 @@ impl Window {
             if !(pw.is_finite() && gw.is_finite()) {
                 continue;
             }
-            let edge = (tau - 2.0 * px - lo).min(hi - tau);
-            let w = if taper_len > 0.0 { (edge / taper_len).clamp(0.0, 1.0) } else { 1.0 };
-            let w = w * w * (3.0 - 2.0 * w);
+            let w = taper(tau, px, lo, hi);
             if w > 0.0 {
                 self.p.push(pw);
                 self.g.push(gw);
@@ -250,6 +247,15 @@ impl Window {
 
 /// Fraction of the window, at each end, over which rows fade in and out.
 const TAPER_FRACTION: f64 = 0.1;
+
+/// Weight of a row at offset `tau` in a window `lo..hi` whose first two rows only feed the
+/// whitening filter: a smoothstep over `TAPER_FRACTION` of the window at each end, 0 outside.
+fn taper(tau: f64, px: f64, lo: f64, hi: f64) -> f64 {
+    let taper_len = TAPER_FRACTION * (hi - lo);
+    let edge = (tau - 2.0 * px - lo).min(hi - tau);
+    let w = if taper_len > 0.0 { (edge / taper_len).clamp(0.0, 1.0) } else { 1.0 };
+    w * w * (3.0 - 2.0 * w)
+}
 
 /// Weighted sums of a matched filter.
 #[derive(Default)]
@@ -345,7 +351,6 @@ impl Phases {
             return None;
         }
         let (lo, hi) = t.extent();
-        let taper_len = TAPER_FRACTION * (hi - lo);
         let table = (0..per_pixel)
             .map(|q| {
                 // Row r of a state with m whole pixels and phase q sits at tau = k px + c.
@@ -356,9 +361,7 @@ impl Phases {
                     .map(|k| {
                         let tau = k as f64 * px + c;
                         let gw = t.at(tau) - phi[0] * t.at(tau - px) - phi[1] * t.at(tau - 2.0 * px);
-                        let edge = (tau - 2.0 * px - lo).min(hi - tau);
-                        let w = if taper_len > 0.0 { (edge / taper_len).clamp(0.0, 1.0) } else { 1.0 };
-                        let w = w * w * (3.0 - 2.0 * w);
+                        let w = taper(tau, px, lo, hi);
                         if gw.is_finite() && w > 0.0 {
                             (gw, w)
                         } else {

@@ -94,7 +94,8 @@ const INNER_ZONE: f64 = 0.015;
 
 /// Rings around the footprint in which the support's level is followed outwards.
 const RING: f64 = 0.01;
-/// Points a ring needs for its level to count.
+/// Points a ring needs for its level to count: the median of 20 points lies within about 0.3
+/// of their spread of the surface's level, well inside `LEVEL_STEP` for any scanner's noise.
 const RING_MIN_POINTS: usize = 20;
 /// Level change between neighbouring rings that is an edge, not the floor's own unevenness:
 /// floors are flat to about 4 mm per metre (DIN 18202, floors), i.e. well under 1 mm between
