@@ -89,6 +89,10 @@ filament_qc:
         reliability: reliable
         # History depth of the scan reader.
         depth: 2
+      path:
+        # "transient_local" (latched: a path published before start-up arrives) or "volatile"
+        # for a planner that publishes it volatile (DDS never matches the two).
+        durability: transient_local
     dds:
       # Requested SO_RCVBUF in bytes; Linux caps it at net.core.rmem_max (see docs/node.md).
       socket_receive_buffer: 33554432
@@ -101,6 +105,9 @@ filament_qc:
       queue_policy: latest
       # Publish ~/deviation_map (sensor_msgs/Image, 32FC1, several MB per scan).
       publish_deviation_map: true
+      # Publish ~/face_points (sensor_msgs/PointCloud2 in the design frame with deviation and
+      # filament fields, 20 bytes per face point) for RViz and Foxglove to colour the scan.
+      publish_face_points: true
     plan:
       # Printing-path poses closer than this in z belong to one layer.
       layer_z_tolerance: 0.005

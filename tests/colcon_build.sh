@@ -60,8 +60,10 @@ check lib/filament_qc/filament-qc
 check share/filament_qc/package.xml
 check share/filament_qc/filament_qc.yaml
 check share/filament_qc/filament_qc.launch.xml
+check share/filament_qc/filament_qc.rviz
+check share/filament_qc/filament_qc.foxglove.json
 check share/ament_index/resource_index/packages/filament_qc
-for f in filament_qc.yaml filament_qc.launch.xml; do
+for f in filament_qc.yaml filament_qc.launch.xml filament_qc.rviz filament_qc.foxglove.json; do
   if [ -e "$prefix/share/filament_qc/$f" ] && ! cmp -s "launch-config/$f" "$prefix/share/filament_qc/$f"; then
     echo "colcon_build: install/filament_qc/share/filament_qc/$f differs from launch-config/$f" >&2
     failed=1

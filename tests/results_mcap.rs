@@ -316,7 +316,7 @@ fn results_mcap_decodes_independently_and_agrees_with_filaments_json() {
 
     // Diagnostics: one status per scan with the scan's numbers; the transforms of the input.
     for (scan, d) in doc.scans.iter().zip(decoded["diagnostics"].as_array().expect("diag")) {
-        assert_eq!(d["name"], "filament_qc: scan processing");
+        assert_eq!(d["name"], "/filament_qc: scan processing");
         assert!(d["level"] == 0 || d["level"] == 1, "{d}");
         assert_eq!(d["values"]["filaments"], scan.filaments.len().to_string());
         assert!(d["values"]["time_c2m_ms"].is_string());

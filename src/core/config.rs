@@ -313,6 +313,22 @@ impl Default for LinesConfig {
 #[serde(default, deny_unknown_fields)]
 pub struct QosConfig {
     pub scan: TopicQosConfig,
+    pub path: PathQosConfig,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PathQosConfig {
+    /// `transient_local` (latched, REP 2003: a path published before the node started still
+    /// arrives) or `volatile`, for planners that publish it volatile: DDS never matches a
+    /// volatile writer with a transient-local reader.
+    pub durability: String,
+}
+
+impl Default for PathQosConfig {
+    fn default() -> Self {
+        Self { durability: "transient_local".into() }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -341,6 +357,8 @@ pub struct WorkerConfig {
     pub queue_policy: QueuePolicy,
     /// Publish the deviation map image (several MB per scan).
     pub publish_deviation_map: bool,
+    /// Publish `~/face_points` (20 bytes per point kept on the face: 100 MB for 5 M points).
+    pub publish_face_points: bool,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -414,7 +432,7 @@ impl Default for WaitingConfig {
 
 impl Default for WorkerConfig {
     fn default() -> Self {
-        Self { queue_length: 1, queue_policy: QueuePolicy::Latest, publish_deviation_map: true }
+        Self { queue_length: 1, queue_policy: QueuePolicy::Latest, publish_deviation_map: true, publish_face_points: true }
     }
 }
 
@@ -471,6 +489,12 @@ impl Config {
             "must be reliable or best_effort",
         )?;
         check(c.qos.scan.depth >= 1, "qos.scan.depth", c.qos.scan.depth, "must be >= 1")?;
+        check(
+            matches!(c.qos.path.durability.as_str(), "transient_local" | "volatile"),
+            "qos.path.durability",
+            &c.qos.path.durability,
+            "must be transient_local or volatile",
+        )?;
         check(c.worker.queue_length >= 1, "worker.queue_length", c.worker.queue_length, "must be >= 1")?;
         let t = c.waiting.timeout;
         check(t >= 0.0 && t.is_finite(), "waiting.timeout", t, "must be >= 0 seconds")?;

@@ -26,6 +26,9 @@ pub struct ScanOutcome {
     pub timings: Vec<(&'static str, Duration)>,
     pub warnings: Vec<String>,
     pub points_kept: usize,
+    /// The face points, for `~/face_points`: moved out of an owned result, never copied (a
+    /// borrowed result leaves them to its owner, which the replay draws and records from).
+    pub points: Option<FacePoints>,
     /// The core's per-layer assessment, converted as it is (never recomputed here).
     pub quality: CoreQuality,
 }
@@ -41,6 +44,7 @@ impl From<ScanResult> for ScanOutcome {
             timings: r.timings,
             warnings: r.warnings,
             points_kept: r.c2m.kept,
+            points: Some(r.points),
             quality: r.quality,
         }
     }
@@ -58,6 +62,7 @@ impl From<&ScanResult> for ScanOutcome {
             timings: r.timings.clone(),
             warnings: r.warnings.clone(),
             points_kept: r.c2m.kept,
+            points: None,
             quality: r.quality.clone(),
         }
     }
@@ -393,6 +398,7 @@ mod tests {
             timings: Vec::new(),
             warnings: Vec::new(),
             points_kept: 0,
+            points: None,
             quality,
         };
         let hdr = Header::new(crate::msgs::builtin_interfaces::Time { sec: 3, nanosec: 0 }, "wall");

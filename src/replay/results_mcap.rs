@@ -34,9 +34,9 @@ pub const DEVIATION_VIEW: &str = "/filament_qc/deviation_map/rgb";
 pub const FACE_POINTS: &str = "/filament_qc/face_points";
 pub const DIAGNOSTICS: &str = "/diagnostics";
 
-/// Name of the processing status in /diagnostics (the node prefixes it with its fully
-/// qualified name: `/filament_qc: scan processing`).
-const STATUS_NAME: &str = "filament_qc: scan processing";
+/// Name of the processing status in /diagnostics: the node's, for the default node name the
+/// topic names above assume (the node prefixes its fully qualified name).
+const STATUS_NAME: &str = "/filament_qc: scan processing";
 
 /// What one processed scan adds to the results recording.
 pub struct ScanRecord<'a> {

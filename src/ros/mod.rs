@@ -5,6 +5,7 @@
 pub mod args;
 pub mod bounded;
 pub mod clock;
+pub mod discovery;
 pub mod error;
 pub mod feeder;
 pub mod launch;
@@ -17,6 +18,7 @@ mod outputs_tests;
 pub mod padded;
 pub mod params;
 pub mod player;
+pub mod qos_match;
 pub mod queue;
 pub mod status;
 #[cfg(test)]

@@ -89,6 +89,7 @@ pub fn outcome(points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> ScanOutcom
         timings: vec![("synthetic", std::time::Duration::from_micros(10))],
         warnings: Vec::new(),
         points_kept: points.len(),
+        points: None,
         quality,
     }
 }

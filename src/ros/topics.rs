@@ -16,10 +16,11 @@ pub const FILAMENTS: &str = "~/filaments";
 pub const QUALITY: &str = "~/quality";
 pub const MARKERS: &str = "~/markers";
 pub const DEVIATION_MAP: &str = "~/deviation_map";
+pub const FACE_POINTS: &str = "~/face_points";
 pub const DIAGNOSTICS: &str = "/diagnostics";
 pub const CLOCK: &str = "/clock";
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Direction {
     Subscribe,
     Publish,
@@ -93,13 +94,23 @@ pub fn scan_qos(config: &Config) -> Qos {
     Qos::Scan { best_effort: config.qos.scan.reliability == "best_effort", depth: config.qos.scan.depth as usize }
 }
 
+/// The path reader's QoS from `qos.path.durability`: latched unless the planner publishes it
+/// volatile.
+pub fn path_qos(config: &Config) -> Qos {
+    if config.qos.path.durability == "volatile" {
+        Qos::Volatile { depth: 1 }
+    } else {
+        Qos::Latched
+    }
+}
+
 /// Every topic the node reads or writes with `config` (/clock only with use_sim_time).
 pub fn topics(config: &Config) -> Vec<TopicSpec> {
     use Direction::{Publish, Subscribe};
     let t = &config.topics;
     let mut out = vec![
         spec::<PointCloud2>(&t.scan, Subscribe, scan_qos(config)),
-        spec::<Path>(&t.path, Subscribe, Qos::Latched),
+        spec::<Path>(&t.path, Subscribe, path_qos(config)),
         spec::<TFMessage>(&t.tf_static, Subscribe, Qos::TfStatic),
         spec::<TFMessage>(&t.tf, Subscribe, Qos::Tf),
     ];
@@ -117,6 +128,8 @@ pub fn topics(config: &Config) -> Vec<TopicSpec> {
         spec::<MarkerArray>(MARKERS, Publish, Qos::Latched),
         // Advertised always; silent when worker.publish_deviation_map is false.
         spec::<Image>(DEVIATION_MAP, Publish, Qos::Volatile { depth: 1 }),
+        // Advertised always; silent when worker.publish_face_points is false.
+        spec::<PointCloud2>(FACE_POINTS, Publish, Qos::Volatile { depth: 1 }),
         spec::<DiagnosticArray>(DIAGNOSTICS, Publish, Qos::Volatile { depth: 10 }),
     ]);
     out

@@ -5,8 +5,8 @@
 use super::queue::BoundedQueue;
 use crate::core::config::Config;
 use crate::core::design::DesignModel;
-use crate::core::geometry::Pose;
-use crate::core::pipeline::{process_scan, ScanInput};
+use crate::core::geometry::{Face, Pose};
+use crate::core::pipeline::{process_scan, FacePoints, Filament, ScanInput};
 use crate::core::plan::PrintPlan;
 use crate::core::scan::{self, RawScan, ScanError};
 use crate::core::tf::TfBuffer;
@@ -111,6 +111,24 @@ pub struct Published {
     pub quality: QualityReport,
     pub markers: MarkerArray,
     pub deviation_map: Option<Image>,
+    /// `~/face_points`, when `worker.publish_face_points` is on and the outcome has points:
+    /// built by the publisher after the other results are out, so it never delays them.
+    pub face_points: Option<FaceCloud>,
+}
+
+/// What `~/face_points` is built from.
+#[derive(Clone, Debug)]
+pub struct FaceCloud {
+    points: FacePoints,
+    face: Face,
+    filaments: Vec<Filament>,
+    header: Header,
+}
+
+impl FaceCloud {
+    pub fn build(&self) -> PointCloud2 {
+        outputs::face_cloud(&self.points, &self.face, &self.filaments, &self.header)
+    }
 }
 
 /// What the worker hands to the sink.
@@ -234,7 +252,7 @@ fn handle(
     let mut counters = lock(&shared.counters);
     counters.queue_drops = queue.dropped();
     match outcome {
-        Ok(Processed { outcome, decode, dropped }) => {
+        Ok(Processed { mut outcome, decode, dropped }) => {
             counters.scans_processed += 1;
             let counters = counters.clone();
             let quality = outputs::quality_report(&outcome, &s.config.quality, &header);
@@ -245,11 +263,20 @@ fn handle(
             } else {
                 None
             };
+            let face_points = match (outcome.points.take(), s.config.worker.publish_face_points) {
+                (Some(points), true) => Some(FaceCloud {
+                    points,
+                    face: outcome.face.clone(),
+                    filaments: outcome.filaments.clone(),
+                    header: header.clone(),
+                }),
+                _ => None,
+            };
             let mut timings = vec![("decode", decode)];
             timings.extend(outcome.timings.iter().copied());
             let status = Status::Done { outcome: &outcome, timings: &timings, total, dropped };
             let diagnostics = diagnostics(&header, &job.cloud.header.frame_id, s, &counters, status);
-            let published = Box::new(Published { filaments, quality, markers, deviation_map });
+            let published = Box::new(Published { filaments, quality, markers, deviation_map, face_points });
             Event::Done { published, diagnostics, warnings: outcome.warnings }
         }
         Err(error) => {

@@ -23,16 +23,43 @@ fn header(stamp_ns: i64, frame_id: &str) -> Header {
 /// The MCAP bytes of a case: the reported (registered) scanner pose on tf_static, the planned
 /// path, and every scan, each logged at its stamp.
 pub fn case_recording(case: &SimCase, topics: &TopicsConfig) -> Result<Vec<u8>, RecordingError> {
+    write_case(case, topics, None)
+}
+
+/// As [`case_recording`] for a scanner that moves between scans (on a robot, or a tripod
+/// carried around the wall): scan `i` is taken from the reported pose moved by `moves[i]`
+/// (in the reported scanner frame; the last move repeats for later scans), its points are
+/// expressed in that moved frame, and its pose goes out on `/tf` at the scan's stamp instead
+/// of on `/tf_static`. Only a reader that looks each scan's transform up at its stamp places
+/// every scan where the simulated one was.
+pub fn moving_scanner_recording(
+    case: &SimCase,
+    topics: &TopicsConfig,
+    moves: &[crate::core::geometry::Pose],
+) -> Result<Vec<u8>, RecordingError> {
+    write_case(case, topics, Some(moves))
+}
+
+fn scanner_tf(stamp_ns: i64, pose: &crate::core::geometry::Pose) -> TFMessage {
+    TFMessage {
+        transforms: vec![TransformStamped {
+            header: header(stamp_ns, DESIGN_FRAME),
+            child_frame_id: SCANNER_FRAME.to_string(),
+            transform: Transform::from_pose(pose),
+        }],
+    }
+}
+
+fn write_case(
+    case: &SimCase,
+    topics: &TopicsConfig,
+    moves: Option<&[crate::core::geometry::Pose]>,
+) -> Result<Vec<u8>, RecordingError> {
     let t0 = case.scans.first().map_or(0, |s| s.stamp_ns) - 1_000_000_000;
     let mut writer = RecordingWriter::for_topics(Cursor::new(Vec::new()), topics)?;
-    let tf = TFMessage {
-        transforms: vec![TransformStamped {
-            header: header(t0, DESIGN_FRAME),
-            child_frame_id: SCANNER_FRAME.to_string(),
-            transform: Transform::from_pose(&case.reported_scanner_pose),
-        }],
-    };
-    writer.write_tf(&topics.tf_static, t0 as u64, &tf)?;
+    if moves.is_none() {
+        writer.write_tf(&topics.tf_static, t0 as u64, &scanner_tf(t0, &case.reported_scanner_pose))?;
+    }
     let poses = case
         .path
         .iter()
@@ -47,8 +74,24 @@ pub fn case_recording(case: &SimCase, topics: &TopicsConfig) -> Result<Vec<u8>, 
     writer.write_path(&topics.path, t0 as u64 + 1, &Path { header: header(t0, DESIGN_FRAME), poses })?;
     // The context in a chunk of its own: a reader gets it without decompressing any scan.
     writer.end_chunk()?;
-    for scan in &case.scans {
-        let cloud = encode_xyzi(&scan.points, header(scan.stamp_ns, SCANNER_FRAME));
+    for (i, scan) in case.scans.iter().enumerate() {
+        let cloud = match moves {
+            None => encode_xyzi(&scan.points, header(scan.stamp_ns, SCANNER_FRAME)),
+            Some(moves) => {
+                let m = moves.get(i).or(moves.last()).copied().unwrap_or_else(crate::core::geometry::Pose::identity);
+                writer.write_tf(&topics.tf, scan.stamp_ns as u64, &scanner_tf(scan.stamp_ns, &(case.reported_scanner_pose * m)))?;
+                let inv = m.inverse();
+                let moved: Vec<[f32; 4]> = scan
+                    .points
+                    .iter()
+                    .map(|p| {
+                        let q = inv * nalgebra::Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
+                        [q.x as f32, q.y as f32, q.z as f32, p[3]]
+                    })
+                    .collect();
+                encode_xyzi(&moved, header(scan.stamp_ns, SCANNER_FRAME))
+            }
+        };
         writer.write_cloud(&topics.scan, scan.stamp_ns as u64, &cloud)?;
     }
     Ok(writer.finish()?.into_inner())

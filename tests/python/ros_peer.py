@@ -15,6 +15,16 @@ carries the node clock).
 
 With --clock the peer also publishes rosgraph_msgs/Clock on /clock at a fixed simulated time,
 so a node with use_sim_time:=true stamps its logs with it.
+
+A print cell's other conditions, each behind a flag:
+- /tf in the recording (a scanner that moves between scans) goes out just before its scan;
+- --late-inputs: READY before anything is published; every scan is sent first, and the path
+  and transforms only 1.5 s later, so the node must hold the scans until they arrive;
+- --incompatible: extra endpoints whose QoS can never match the node's (a best-effort scan
+  writer, a volatile path writer, a transient-local reader of the volatile ~/face_points);
+- --face-points: also receives ~/face_points and reports its fields and size;
+- --linger S: stays on the domain until S seconds after start, so the caller can watch the
+  node's log over a fixed time.
 """
 
 import argparse
@@ -58,7 +68,7 @@ def stamp_of(cdr):
 def read_recording(path):
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        out = {"/tf_static": [], "/printing_path": [], "/scan": []}
+        out = {"/tf_static": [], "/printing_path": [], "/scan": [], "/tf": []}
         decoded_path = None
         for schema, channel, message, decoded in reader.iter_decoded_messages(topics=["/tf_static", "/printing_path"]):
             out[channel.topic].append(bytes(message.data))
@@ -66,8 +76,8 @@ def read_recording(path):
                 decoded_path = decoded
         f.seek(0)
         reader = make_reader(f)
-        for schema, channel, message in reader.iter_messages(topics=["/scan"]):
-            out["/scan"].append(bytes(message.data))
+        for schema, channel, message in reader.iter_messages(topics=["/scan", "/tf"]):
+            out[channel.topic].append((message.log_time, bytes(message.data)))
     return out, decoded_path
 
 
@@ -117,7 +127,12 @@ def main():
     ap.add_argument("--out", required=True)
     ap.add_argument("--timeout", type=float, default=60.0)
     ap.add_argument("--clock", action="store_true")
+    ap.add_argument("--late-inputs", action="store_true")
+    ap.add_argument("--incompatible", action="store_true")
+    ap.add_argument("--face-points", action="store_true")
+    ap.add_argument("--linger", type=float, default=0.0)
     args = ap.parse_args()
+    started = time.monotonic()
 
     messages, path = read_recording(args.recording)
     if not messages["/scan"] or not messages["/printing_path"]:
@@ -129,9 +144,17 @@ def main():
     tf_latched = Qos(reliable, Policy.Durability.TransientLocal, Policy.History.KeepLast(100))
     volatile = Qos(reliable, Policy.Durability.Volatile, Policy.History.KeepLast(2))
 
-    path_w = DataWriter(dp, Topic(dp, "rt/printing_path", Path), qos=latched)
+    path_t, scan_t = Topic(dp, "rt/printing_path", Path), Topic(dp, "rt/scan", PointCloud2)
+    path_w = DataWriter(dp, path_t, qos=latched)
     tf_w = DataWriter(dp, Topic(dp, "rt/tf_static", TFMessage), qos=tf_latched)
-    scan_w = DataWriter(dp, Topic(dp, "rt/scan", PointCloud2), qos=volatile)
+    dyn_tf_w = DataWriter(dp, Topic(dp, "rt/tf", TFMessage), qos=Qos(reliable, Policy.History.KeepLast(100)))
+    scan_w = DataWriter(dp, scan_t, qos=volatile)
+    face_t = Topic(dp, f"rt{NODE}/face_points", PointCloud2)
+    extra = []
+    if args.incompatible:
+        extra = [DataWriter(dp, scan_t, qos=Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(1))),
+                 DataWriter(dp, path_t, qos=Qos(reliable, Policy.Durability.Volatile, Policy.History.KeepLast(1))),
+                 DataReader(dp, face_t, qos=latched)]
     inboxes = {
         "filaments": Inbox(DataReader(dp, Topic(dp, f"rt{NODE}/filaments", FilamentArray), qos=latched)),
         "quality": Inbox(DataReader(dp, Topic(dp, f"rt{NODE}/quality", QualityReport), qos=latched)),
@@ -139,6 +162,8 @@ def main():
         "diagnostics": Inbox(DataReader(dp, Topic(dp, "rt/diagnostics", DiagnosticArray),
                                         qos=Qos(reliable, Policy.History.KeepLast(10)))),
     }
+    if args.face_points:
+        inboxes["face_points"] = Inbox(DataReader(dp, face_t, qos=Qos(reliable, Policy.History.KeepLast(1))))
     clock_w = None
     if args.clock:
         clock_w = DataWriter(dp, Topic(dp, "rt/clock", Clock), qos=Qos(Policy.Reliability.BestEffort,
@@ -147,10 +172,22 @@ def main():
                                              qos=Qos(reliable, Policy.Durability.TransientLocal,
                                                      Policy.History.KeepLast(1000))))
 
-    # Published before the node exists: only transient-local durability gets them to it.
-    for cdr in messages["/tf_static"]:
-        tf_w.write(raw(TFMessage, cdr))
-    path_w.write(raw(Path, messages["/printing_path"][-1]))
+    pending_tf = list(messages["/tf"])
+
+    def publish_tf_until(log_time):
+        """The recording's /tf messages logged up to log_time, in order."""
+        while pending_tf and pending_tf[0][0] <= log_time:
+            dyn_tf_w.write(raw(TFMessage, pending_tf.pop(0)[1]))
+
+    def publish_inputs():
+        # Latched: a node that starts later still gets them.
+        for cdr in messages["/tf_static"]:
+            tf_w.write(raw(TFMessage, cdr))
+        path_w.write(raw(Path, messages["/printing_path"][-1]))
+
+    if not args.late_inputs:
+        # Published before the node exists: only transient-local durability gets them to it.
+        publish_inputs()
     print(f"READY path with {len(path.poses)} poses, {len(messages['/scan'])} scan(s)", flush=True)
 
     def tick_clock():
@@ -160,6 +197,8 @@ def main():
     wait_matched("/scan", scan_w, args.timeout)
     wait_matched("/printing_path", path_w, args.timeout)
     wait_matched("/tf_static", tf_w, args.timeout)
+    if messages["/tf"]:
+        wait_matched("/tf", dyn_tf_w, args.timeout)
     if clock_w is not None:
         wait_matched("/clock", clock_w, args.timeout)
     end = time.monotonic() + 1.0  # let the latched path and transform arrive before the scan
@@ -183,14 +222,7 @@ def main():
         raise SystemExit(f"FAIL: no 'waiting' diagnostics before the first scan within {args.timeout} s: {seen}")
     print(f"before the first scan: {before[1].status[0].message!r}", flush=True)
 
-    results = []
-    for cdr in messages["/scan"]:
-        stamp = stamp_of(cdr)
-        tick_clock()
-        sent = time.monotonic()
-        scan_w.write(raw(PointCloud2, cdr))
-        written = time.monotonic()
-
+    def stamped_as(stamp):
         def stamped(s):
             if isinstance(s, DiagnosticArray):
                 # The status reporting this scan: its header carries the node clock, not the scan's.
@@ -198,27 +230,74 @@ def main():
                 return any(kv.key == "last_scan_stamp_ns" and kv.value == want for st in s.status for kv in st.values)
             header = s.header if hasattr(s, "header") else (s.markers[0].header if s.markers else None)
             return header is not None and (header.stamp.sec, header.stamp.nanosec) == stamp
+        return stamped
 
+    wanted = ["filaments", "quality", "markers", "diagnostics"] + (["face_points"] if args.face_points else [])
+
+    def collect(stamp, sent):
         got = {}
+        accept = stamped_as(stamp)
         deadline = time.monotonic() + args.timeout
-        while len(got) < 4 and time.monotonic() < deadline:
+        while len(got) < len(wanted) and time.monotonic() < deadline:
             tick_clock()
-            for name in ("filaments", "quality", "markers", "diagnostics"):
+            for name in wanted:
                 inboxes[name].poll()
                 if name not in got:
-                    hit = inboxes[name].find(stamped)
+                    hit = inboxes[name].find(accept)
                     if hit is not None:
                         got[name] = hit
             time.sleep(0.005)
-        missing = sorted({"filaments", "quality", "markers", "diagnostics"} - set(got))
+        missing = sorted(set(wanted) - set(got))
         if missing:
             raise SystemExit(f"FAIL: scan {stamp}: no {', '.join(missing)} within {args.timeout} s")
         latency = got["filaments"][0] - sent
-        print(f"scan {stamp}: {len(got['filaments'][1].filaments)} filaments, publish-to-result "
-              f"{latency * 1e3:.0f} ms (write call {(written - sent) * 1e3:.0f} ms)", flush=True)
-        entry = {name: to_plain(msg) for name, (_, msg) in got.items()}
-        entry.update(stamp=list(stamp), latency_s=latency, write_s=written - sent, points_bytes=len(cdr))
-        results.append(entry)
+        entry = {name: to_plain(msg) for name, (_, msg) in got.items() if name != "face_points"}
+        if "face_points" in got:
+            cloud = got["face_points"][1]
+            entry["face_points"] = {"frame_id": cloud.header.frame_id, "width": cloud.width, "height": cloud.height,
+                                    "point_step": cloud.point_step, "fields": [f.name for f in cloud.fields],
+                                    "bytes": len(cloud.data)}
+        return entry, latency
+
+    results = []
+    if args.late_inputs:
+        # Scans first: the node has neither the path nor a transform yet and must hold them.
+        sent = []
+        for log_time, cdr in messages["/scan"]:
+            tick_clock()
+            scan_w.write(raw(PointCloud2, cdr))
+            sent.append((stamp_of(cdr), time.monotonic(), len(cdr)))
+        end = time.monotonic() + 1.5
+        while time.monotonic() < end:
+            tick_clock()
+            time.sleep(0.05)
+        publish_tf_until(float("inf"))
+        publish_inputs()
+        print(f"late inputs: path and transforms published {len(sent)} scan(s) after the scans", flush=True)
+        for stamp, at, size in sent:
+            entry, latency = collect(stamp, at)
+            print(f"scan {stamp}: {len(entry['filaments']['filaments'])} filaments, "
+                  f"{latency * 1e3:.0f} ms after it was sent", flush=True)
+            entry.update(stamp=list(stamp), latency_s=latency, write_s=0.0, points_bytes=size)
+            results.append(entry)
+    else:
+        for log_time, cdr in messages["/scan"]:
+            stamp = stamp_of(cdr)
+            tick_clock()
+            publish_tf_until(log_time)
+            sent = time.monotonic()
+            scan_w.write(raw(PointCloud2, cdr))
+            written = time.monotonic()
+            entry, latency = collect(stamp, sent)
+            print(f"scan {stamp}: {len(entry['filaments']['filaments'])} filaments, publish-to-result "
+                  f"{latency * 1e3:.0f} ms (write call {(written - sent) * 1e3:.0f} ms)", flush=True)
+            entry.update(stamp=list(stamp), latency_s=latency, write_s=written - sent, points_bytes=len(cdr))
+            results.append(entry)
+
+    while time.monotonic() < started + args.linger:
+        tick_clock()
+        time.sleep(0.1)
+    del extra
 
     doc = {"scans": results, "before_scan": to_plain(before[1])}
     if "rosout" in inboxes:

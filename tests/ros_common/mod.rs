@@ -48,65 +48,52 @@ pub fn shipped_config() -> Config {
 /// True inside the namespace (go on with the test). Outside, re-runs test `name` in a fresh
 /// network namespace with only loopback up, checks it passed and returns false.
 pub fn enter_netns(name: &str) -> bool {
-    if std::env::var(IN_NETNS).is_ok() {
-        return true;
-    }
-    let probe = Command::new(python()).args(["-c", "import cyclonedds, numpy, mcap, mcap_ros2"]).output();
-    if !probe.as_ref().is_ok_and(|o| o.status.success()) {
-        skip(&format!(
-            "{} cannot import cyclonedds, numpy, mcap and mcap_ros2 (tests/python/requirements.txt)",
-            python()
-        ));
-        return false;
-    }
-    let exe = std::env::current_exe().expect("test binary");
-    let mut cmd = Command::new("unshare");
-    cmd.args([
-        "-n",
-        "--",
-        "sh",
-        "-c",
-        "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\"",
-    ])
-    .arg(exe)
-    .args(["--exact", name, "--nocapture", "--test-threads=1"])
-    .env(IN_NETNS, "1");
-    match run_with_deadline(cmd, Duration::from_secs(300)) {
-        Ok(out) => {
-            let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-            if !out.status.success() && (text.contains("unshare failed") || text.contains("Operation not permitted")) {
-                skip("unshare -n is not permitted here (needs root)");
-                return false;
-            }
-            println!("{text}");
-            assert!(out.status.success(), "{name} in the network namespace failed:\n{text}");
-            assert!(text.contains("PEER OK"), "peer did not report success:\n{text}");
-        }
-        Err(e) if e.contains("No such file") => skip("unshare is not installed"),
-        Err(e) => panic!("{name} did not finish: {e}"),
-    }
-    false
+    reenter(name, Multicast::On, true)
 }
 
-/// As [`enter_netns`] for tests that need no Python peer: true inside the namespace; outside,
-/// re-runs test `name` in a fresh loopback-only network namespace, checks that it passed (and
-/// printed "PEER OK") and returns false.
+/// As [`enter_netns`] for tests that need no Python peer.
 pub fn enter_loopback_netns(name: &str) -> bool {
+    reenter(name, Multicast::On, false)
+}
+
+/// As [`enter_netns`], but loopback has no multicast flag and no multicast route: discovery
+/// must go by unicast, as on a network whose switches drop multicast.
+pub fn enter_netns_without_multicast(name: &str) -> bool {
+    reenter(name, Multicast::Off, true)
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Multicast {
+    On,
+    Off,
+}
+
+/// Inside the namespace: true. Outside: runs test `name` again in a new network namespace
+/// (`unshare -n`, loopback only), asserts it passed and printed "PEER OK", and returns false.
+fn reenter(name: &str, multicast: Multicast, needs_python: bool) -> bool {
     if std::env::var(IN_NETNS).is_ok() {
         return true;
     }
+    if needs_python {
+        let probe = Command::new(python()).args(["-c", "import cyclonedds, numpy, mcap, mcap_ros2"]).output();
+        if !probe.as_ref().is_ok_and(|o| o.status.success()) {
+            skip(&format!(
+                "{} cannot import cyclonedds, numpy, mcap and mcap_ros2 (tests/python/requirements.txt)",
+                python()
+            ));
+            return false;
+        }
+    }
+    let setup = match multicast {
+        Multicast::On => "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\"",
+        Multicast::Off => "ip link set lo up multicast off && exec \"$0\" \"$@\"",
+    };
     let exe = std::env::current_exe().expect("test binary");
     let mut cmd = Command::new("unshare");
-    cmd.args([
-        "-n",
-        "--",
-        "sh",
-        "-c",
-        "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\"",
-    ])
-    .arg(exe)
-    .args(["--exact", name, "--nocapture", "--test-threads=1"])
-    .env(IN_NETNS, "1");
+    cmd.args(["-n", "--", "sh", "-c", setup])
+        .arg(exe)
+        .args(["--exact", name, "--nocapture", "--test-threads=1"])
+        .env(IN_NETNS, "1");
     match run_with_deadline(cmd, Duration::from_secs(300)) {
         Ok(out) => {
             let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
@@ -187,6 +174,32 @@ pub struct PeerRun {
     pub node_log: String,
 }
 
+/// How a peer-and-node run differs from the plain one.
+pub struct RunOptions<'a> {
+    /// ROS arguments of the node after `--ros-args`.
+    pub node_args: &'a [&'a str],
+    /// Flags of tests/python/ros_peer.py (`--clock`, `--late-inputs`, ...).
+    pub peer_flags: &'a [&'a str],
+    pub peer_env: &'a [(&'a str, &'a str)],
+    pub node_env: &'a [(&'a str, &'a str)],
+    /// The node's RUST_LOG; None leaves it unset (the default logging a user gets).
+    pub rust_log: Option<&'a str>,
+    pub deadline: Duration,
+}
+
+impl Default for RunOptions<'_> {
+    fn default() -> Self {
+        Self {
+            node_args: &[],
+            peer_flags: &[],
+            peer_env: &[],
+            node_env: &[],
+            rust_log: Some("info,rustdds=error"),
+            deadline: Duration::from_secs(90),
+        }
+    }
+}
+
 /// The peer publishes the path and transform, prints READY; only then the node binary starts
 /// (shipped params, `extra` ROS arguments); the peer publishes the scans and collects results.
 pub fn run_peer_and_node(
@@ -197,6 +210,13 @@ pub fn run_peer_and_node(
     clock: bool,
     deadline: Duration,
 ) -> PeerRun {
+    let flags: &[&str] = if clock { &["--clock"] } else { &[] };
+    run_peer_and_node_with(rec, design, dir, &RunOptions { node_args: extra, peer_flags: flags, deadline, ..Default::default() })
+}
+
+/// [`run_peer_and_node`] with every option.
+pub fn run_peer_and_node_with(rec: &Path, design: &Path, dir: &Path, o: &RunOptions<'_>) -> PeerRun {
+    let deadline = o.deadline;
     let out = dir.join("peer.json");
     let mut peer_cmd = Command::new(python());
     peer_cmd
@@ -206,11 +226,10 @@ pub fn run_peer_and_node(
         .arg("--out")
         .arg(&out)
         .args(["--timeout", &deadline.as_secs().to_string()])
+        .args(o.peer_flags)
+        .envs(o.peer_env.iter().copied())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());
-    if clock {
-        peer_cmd.arg("--clock");
-    }
     let mut peer = peer_cmd.spawn().expect("start the peer");
     let peer_out = lines(peer.stdout.take().expect("peer stdout"));
     let peer_err = lines(peer.stderr.take().expect("peer stderr"));
@@ -229,7 +248,8 @@ pub fn run_peer_and_node(
         }
     }
 
-    let mut node = Command::new(env!("CARGO_BIN_EXE_filament-qc"))
+    let mut node_cmd = Command::new(env!("CARGO_BIN_EXE_filament-qc"));
+    node_cmd
         .current_dir(manifest())
         .arg("node")
         .arg("--design")
@@ -237,8 +257,13 @@ pub fn run_peer_and_node(
         .arg("--params")
         .arg(shipped_params())
         .arg("--ros-args")
-        .args(extra)
-        .env("RUST_LOG", "info,rustdds=error")
+        .args(o.node_args)
+        .env_remove("RUST_LOG")
+        .envs(o.node_env.iter().copied());
+    if let Some(filter) = o.rust_log {
+        node_cmd.env("RUST_LOG", filter);
+    }
+    let mut node = node_cmd
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()

@@ -8,12 +8,15 @@ mod publishers;
 mod subscriptions;
 
 use super::args::RosArgs;
+use super::discovery::Discovery;
 use super::error::RosError;
 use super::logger::Logger;
 use super::names;
 use super::params;
+use super::qos_match::{EndpointQos, QosWatch, Remote};
 use super::queue::BoundedQueue;
 use super::status;
+use super::topics;
 use super::worker::{self, lock, Job, Processor, Shared, WorkerSettings};
 use crate::core::config::Config;
 use crate::core::scan;
@@ -26,7 +29,7 @@ use crate::msgs::sensor_msgs::PointCloud2;
 use crate::msgs::std_msgs::Header;
 use crate::msgs::tf2_msgs::TFMessage;
 use futures::StreamExt;
-use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::dds::rustdds::{policy, DomainParticipant, DomainParticipantBuilder};
 use ros2_client::parameters::ParameterValue;
 use ros2_client::{Context, Name, NodeName, NodeOptions};
 use std::future::Future;
@@ -45,6 +48,8 @@ pub struct NodeSetup {
     pub node_name: String,
     pub namespace: String,
     pub domain_id: u16,
+    /// ROS_AUTOMATIC_DISCOVERY_RANGE, ROS_STATIC_PEERS, ROS_LOCALHOST_ONLY.
+    pub discovery: Discovery,
 }
 
 impl NodeSetup {
@@ -60,7 +65,7 @@ impl NodeSetup {
         let overrides: Vec<String> = ros.params.iter().map(|(n, v)| format!("{n}:={v}")).collect();
         let fqn = fully_qualified(&namespace, &node_name);
         let config = files::load_config(&files, &overrides, &node_name, &fqn)?;
-        Ok(Self { ros, config, node_name, namespace, domain_id })
+        Ok(Self { ros, config, node_name, namespace, domain_id, discovery: Discovery::from_process_env() })
     }
 
     pub fn fully_qualified_name(&self) -> String {
@@ -99,7 +104,9 @@ type Created = (Context, ros2_client::Node, Vec<(String, ParameterValue)>);
 
 fn create_node(setup: &NodeSetup) -> Result<Created, RosError> {
     let config = &setup.config;
-    let participant = DomainParticipantBuilder::new(setup.domain_id)
+    let participant = setup
+        .discovery
+        .apply(DomainParticipantBuilder::new(setup.domain_id))
         .socket_receive_buffer_size(usize::try_from(config.dds.socket_receive_buffer).unwrap_or(usize::MAX))
         .build()
         .map_err(RosError::dds("cannot create the DDS participant"))?;
@@ -251,6 +258,33 @@ impl StatusSource {
     }
 }
 
+/// The writers and readers other participants announced, with the QoS that decides matching.
+/// A policy absent from discovery data has its DDS default: reliable for writers, best effort
+/// for readers, volatile for both.
+fn discovered(participant: &DomainParticipant) -> (Vec<Remote>, Vec<Remote>) {
+    let qos = |r: Option<policy::Reliability>, d: Option<policy::Durability>, reliable_default: bool| EndpointQos {
+        reliable: r.map_or(reliable_default, |r| matches!(r, policy::Reliability::Reliable { .. })),
+        transient_local: d.is_some_and(|d| d != policy::Durability::Volatile),
+    };
+    let writers = participant
+        .discovered_writers()
+        .into_iter()
+        .map(|w| {
+            let t = w.publication_topic_data;
+            Remote { qos: qos(t.reliability, t.durability, true), dds_topic: t.topic_name }
+        })
+        .collect();
+    let readers = participant
+        .discovered_readers()
+        .into_iter()
+        .map(|r| {
+            let q = r.subscription_topic_data.qos();
+            Remote { qos: qos(q.reliability(), q.durability(), false), dds_topic: r.subscription_topic_data.topic_name().clone() }
+        })
+        .collect();
+    (writers, readers)
+}
+
 /// Runs the node until `shutdown` completes. Processing happens on a worker thread; the
 /// executor only receives, queues and updates shared state.
 pub async fn run(
@@ -266,12 +300,16 @@ pub async fn run(
     let subs = subscriptions::Subscriptions::create(&context, &mut node, setup)?;
     let (publishers, diagnostics) = publishers::Publishers::create(&context, &mut node, setup)?;
     log.info(&format!(
-        "node {} on ROS domain {} ({} layouts), {} parameters (listed at debug level)",
+        "node {} on ROS domain {}, {} ({} layouts), {} parameters (listed at debug level)",
         setup.fully_qualified_name(),
         setup.domain_id,
+        setup.discovery.describe(),
         ros2_client::COMPILED_ROS_DISTRO,
         declared.len()
     ));
+    for note in &setup.discovery.notes {
+        log.warn(note);
+    }
     for (pname, value) in &declared {
         tracing::debug!("  {pname} = {}", params::display(value));
     }
@@ -289,6 +327,10 @@ pub async fn run(
         path_topic: subs.path_topic.clone(),
     };
     let tf_topics = format!("{} or {}", subs.tf_static_topic, subs.tf_topic);
+    let participant = context.domain_participant();
+    let mut qos_watch = QosWatch::new(
+        topics::topics(config).into_iter().filter_map(|t| setup.resolve(&t.name).ok().map(|r| (t, r))).collect(),
+    );
     let settings = WorkerSettings {
         config: config.clone(),
         tf_topics: tf_topics.clone(),
@@ -343,7 +385,13 @@ pub async fn run(
     loop {
         tokio::select! {
             () = &mut shutdown => break,
-            _ = status_timer.tick() => diagnostics.publish(source.array(), &log),
+            _ = status_timer.tick() => {
+                diagnostics.publish(source.array(), &log);
+                let (writers, readers) = discovered(&participant);
+                for warning in qos_watch.check(&writers, &readers) {
+                    log.warn(&warning);
+                }
+            },
             () = scan_done.notified() => {
                 diagnostics.publish(source.array(), &log);
                 status_timer.reset();

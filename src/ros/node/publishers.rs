@@ -1,4 +1,4 @@
-//! The node's writers (filaments, quality, markers, deviation map, diagnostics) and what the
+//! The node's writers (filaments, quality, markers, deviation map, face points, diagnostics) and what the
 //! worker's events become on them and in the log. A scan's diagnostics status is not published
 //! here: it becomes the node's last status, which the node's loop publishes every second.
 
@@ -6,14 +6,14 @@ use super::NodeSetup;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::diagnostic_msgs::DiagnosticStatus;
 use crate::msgs::filament_qc::{FilamentArray, QualityReport};
-use crate::msgs::sensor_msgs::Image;
+use crate::msgs::sensor_msgs::{Image, PointCloud2};
 use crate::msgs::visualization_msgs::MarkerArray;
 use crate::msgs::RosMessage;
 use crate::ros::bounded;
 use crate::ros::error::RosError;
 use crate::ros::logger::Logger;
 use crate::ros::padded::Padded;
-use crate::ros::topics::{Qos, DEVIATION_MAP, DIAGNOSTICS, FILAMENTS, MARKERS, QUALITY};
+use crate::ros::topics::{Qos, DEVIATION_MAP, DIAGNOSTICS, FACE_POINTS, FILAMENTS, MARKERS, QUALITY};
 use crate::ros::worker::Event;
 use ros2_client::{Context, MessageTypeName, Node, Publisher};
 use serde::Serialize;
@@ -23,6 +23,7 @@ pub struct Publishers {
     quality: Publisher<Padded<QualityReport>>,
     markers: Publisher<Padded<MarkerArray>>,
     deviation_map: Publisher<Padded<Image>>,
+    face_points: Publisher<Padded<PointCloud2>>,
     /// Resolved names, for the start-up log.
     pub names: Vec<String>,
 }
@@ -62,8 +63,9 @@ impl Publishers {
         let quality = advertise(context, node, setup, QUALITY, Qos::Latched, &mut names)?;
         let markers = advertise(context, node, setup, MARKERS, Qos::Latched, &mut names)?;
         let deviation_map = advertise(context, node, setup, DEVIATION_MAP, Qos::Volatile { depth: 1 }, &mut names)?;
+        let face_points = advertise(context, node, setup, FACE_POINTS, Qos::Volatile { depth: 1 }, &mut names)?;
         let diagnostics = advertise(context, node, setup, DIAGNOSTICS, Qos::Volatile { depth: 10 }, &mut names)?;
-        Ok((Self { filaments, quality, markers, deviation_map, names }, Diagnostics(diagnostics)))
+        Ok((Self { filaments, quality, markers, deviation_map, face_points, names }, Diagnostics(diagnostics)))
     }
 
     /// Publishes a scan's results and logs it; returns its diagnostics status (the node's
@@ -84,6 +86,11 @@ impl Publishers {
                 report("markers", self.markers.publish(Padded::new(p.markers)).map_err(|e| e.to_string()));
                 if let Some(img) = p.deviation_map {
                     report("deviation map", self.deviation_map.publish(Padded::new(img)).map_err(|e| e.to_string()));
+                }
+                // Last, and built only now: the cloud costs time the other results need not wait for.
+                if let Some(cloud) = p.face_points {
+                    let cloud = cloud.build();
+                    report("face points", self.face_points.publish(Padded::new(cloud)).map_err(|e| e.to_string()));
                 }
                 for w in &warnings {
                     log.warn(&format!("scan {stamp}: {w}"));

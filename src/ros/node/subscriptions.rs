@@ -43,16 +43,16 @@ impl Subscriptions {
         let t = &setup.config.topics;
         let (scan_topic, path_topic) = (setup.resolve(&t.scan)?, setup.resolve(&t.path)?);
         let (tf_static_topic, tf_topic) = (setup.resolve(&t.tf_static)?, setup.resolve(&t.tf)?);
-        let scan_qos = topics::scan_qos(&setup.config);
+        let (scan_qos, path_qos) = (topics::scan_qos(&setup.config), topics::path_qos(&setup.config));
         let names = vec![
             format!("{scan_topic} ({})", scan_qos.describe()),
-            format!("{path_topic} ({})", Qos::Latched.describe()),
+            format!("{path_topic} ({})", path_qos.describe()),
             format!("{tf_static_topic} ({})", Qos::TfStatic.describe()),
             format!("{tf_topic} ({})", Qos::Tf.describe()),
         ];
         Ok(Self {
             scan: subscribe(context, node, &scan_topic, scan_qos)?,
-            path: subscribe(context, node, &path_topic, Qos::Latched)?,
+            path: subscribe(context, node, &path_topic, path_qos)?,
             tf_static: subscribe(context, node, &tf_static_topic, Qos::TfStatic)?,
             tf: subscribe(context, node, &tf_topic, Qos::Tf)?,
             scan_topic,
