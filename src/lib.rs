@@ -6,6 +6,15 @@
 //! the ROS messages and converts them to core types; [`recording`] reads and writes MCAP;
 //! [`replay`], [`ros`], [`sim`], [`eval`] and the binary are adapters around the core.
 
+// One ROS distribution's message layouts at a time: `--features humble` alone would also keep
+// the default `jazzy`, giving a Jazzy ros2-client with Humble's Marker layout.
+#[cfg(all(feature = "jazzy", feature = "humble"))]
+compile_error!(
+    "features `jazzy` and `humble` exclude each other: build Humble with --no-default-features --features humble"
+);
+#[cfg(not(any(feature = "jazzy", feature = "humble")))]
+compile_error!("choose a ROS distribution: feature `jazzy` (the default) or `humble`");
+
 pub mod bench;
 pub mod core;
 pub mod document;

@@ -18,11 +18,14 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-/// Cyclone DDS without multicast: unicast discovery to the localhost participant ports.
+/// Cyclone DDS without multicast: unicast discovery to the localhost participant ports. The
+/// 4 MB receive buffer holds a whole `~/face_points` sample of the demo scan (3.4 MB): with
+/// Cyclone's default buffer RustDDS's fragments of it overflow the socket and the sample never
+/// completes (docs/node.md, "Socket buffers").
 const CYCLONE_UNICAST: &str = "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/>\
     </Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>\
     <MaxAutoParticipantIndex>20</MaxAutoParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery>\
-    </Domain></CycloneDDS>";
+    <Internal><SocketReceiveBufferSize min=\"4MB\"/></Internal></Domain></CycloneDDS>";
 
 /// What a minute of the node's console may hold with one scan: start-up (about 5 lines), the
 /// scan's report and warnings, three QoS warnings, shutdown. The flood this guards against was
@@ -79,8 +82,7 @@ fn no_multicast_a_quiet_minute_and_qos_mismatches_named_once() {
         ("/printing_path", "set qos.path.durability:=volatile"),
         ("/filament_qc/face_points", "subscribe with volatile durability"),
     ] {
-        let lines: Vec<&str> =
-            log.lines().filter(|l| l.contains(&format!("incompatible QoS on {topic}:"))).collect();
+        let lines: Vec<&str> = log.lines().filter(|l| l.contains(&format!("incompatible QoS on {topic}:"))).collect();
         assert_eq!(lines.len(), 1, "the {topic} mismatch must be logged once:\n{log}");
         assert!(lines[0].contains(fix), "{}", lines[0]);
     }
@@ -104,8 +106,12 @@ fn scans_before_their_path_and_transform_are_held_then_processed() {
     }
     let (rec, design) = demo();
     let tmp = tempfile::tempdir().expect("tempdir");
-    let run =
-        run_peer_and_node_with(&rec, &design, tmp.path(), &RunOptions { peer_flags: &["--late-inputs"], ..Default::default() });
+    let run = run_peer_and_node_with(
+        &rec,
+        &design,
+        tmp.path(),
+        &RunOptions { peer_flags: &["--late-inputs"], ..Default::default() },
+    );
     assert!(run.peer_log.contains("late inputs: path and transforms published"), "{}", run.peer_log);
     compare_scans(&run.doc, &expected_messages(&rec, &design, tmp.path(), &shipped_config()));
     assert!(!run.node_log.contains("not processed"), "a held scan failed:\n{}", run.node_log);
@@ -132,7 +138,10 @@ fn moving_scanner_case(dir: &Path) -> (PathBuf, PathBuf) {
     let mut spec = WallSpec::demo();
     spec.scans = vec![spec.layers - 1, spec.layers];
     let case = sim::simulate(&spec, 1).expect("simulate");
-    let moved = Pose::from_parts(Translation3::new(0.4, 0.0, 0.0), UnitQuaternion::from_euler_angles(0.0, 0.0, 8f64.to_radians()));
+    let moved = Pose::from_parts(
+        Translation3::new(0.4, 0.0, 0.0),
+        UnitQuaternion::from_euler_angles(0.0, 0.0, 8f64.to_radians()),
+    );
     let bytes = sim::recording::moving_scanner_recording(&case, &Config::default().topics, &[Pose::identity(), moved])
         .expect("recording");
     let (vertices, triangles) = case.design_mesh();

@@ -22,22 +22,26 @@ fn read(rel: &str) -> String {
 
 /// The node's topics under the default node name and namespace.
 fn node_topics() -> Vec<(String, TopicSpec)> {
-    let mut config = Config::default();
-    config.use_sim_time = true;
+    let config = Config { use_sim_time: true, ..Config::default() };
     topics(&config).into_iter().map(|t| (t.name.replace('~', "/filament_qc"), t)).collect()
 }
 
 fn topic(name: &str) -> TopicSpec {
-    node_topics()
-        .into_iter()
-        .find(|(n, _)| n == name)
-        .map(|(_, t)| t)
-        .unwrap_or_else(|| panic!("{name} is not a topic of the node: {:?}", node_topics().iter().map(|t| &t.0).collect::<Vec<_>>()))
+    node_topics().into_iter().find(|(n, _)| n == name).map(|(_, t)| t).unwrap_or_else(|| {
+        panic!("{name} is not a topic of the node: {:?}", node_topics().iter().map(|t| &t.0).collect::<Vec<_>>())
+    })
 }
 
 /// Field names of `~/face_points`, from the node's own builder.
 fn face_point_fields() -> Vec<String> {
-    let face = Face { origin: [0.0; 3], u_axis: [1.0, 0.0, 0.0], v_axis: [0.0, 0.0, 1.0], normal: [0.0, -1.0, 0.0], width: 1.0, height: 1.0 };
+    let face = Face {
+        origin: [0.0; 3],
+        u_axis: [1.0, 0.0, 0.0],
+        v_axis: [0.0, 0.0, 1.0],
+        normal: [0.0, -1.0, 0.0],
+        width: 1.0,
+        height: 1.0,
+    };
     let points = FacePoints { u: vec![0.1], v: vec![0.1], d: vec![0.001] };
     let cloud = outputs::face_cloud(&points, &face, &[], &Header::new(Time { sec: 0, nanosec: 0 }, "wall"));
     cloud.fields.iter().map(|f| f.name.clone()).collect()

@@ -432,7 +432,12 @@ impl Default for WaitingConfig {
 
 impl Default for WorkerConfig {
     fn default() -> Self {
-        Self { queue_length: 1, queue_policy: QueuePolicy::Latest, publish_deviation_map: true, publish_face_points: true }
+        Self {
+            queue_length: 1,
+            queue_policy: QueuePolicy::Latest,
+            publish_deviation_map: true,
+            publish_face_points: true,
+        }
     }
 }
 

@@ -77,7 +77,10 @@ impl Discovery {
             static_peers.clear();
         }
         if static_peers.len() > MAX_STATIC_PEERS {
-            notes.push(format!("ROS_STATIC_PEERS lists {} hosts; only the first {MAX_STATIC_PEERS} count, as in rmw", static_peers.len()));
+            notes.push(format!(
+                "ROS_STATIC_PEERS lists {} hosts; only the first {MAX_STATIC_PEERS} count, as in rmw",
+                static_peers.len()
+            ));
             static_peers.truncate(MAX_STATIC_PEERS);
         }
         if !static_peers.is_empty() {

@@ -48,7 +48,14 @@ pub fn run(options: &LaunchOptions) -> Result<()> {
     let (setup, processor) = setup(options)?;
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
     let summary = runtime.block_on(node::run(&setup, processor, shutdown_signal()))?;
-    tracing::info!("stopped: {:?}", summary.counters);
+    let c = &summary.counters;
+    tracing::info!(
+        "stopped: {} scan(s) received, {} processed, {} failed, {} dropped while busy",
+        c.scans_received,
+        c.scans_processed,
+        c.scans_failed,
+        c.queue_drops
+    );
     Ok(())
 }
 

@@ -163,12 +163,10 @@ mod tests {
         let got = w.check(&writers, &[]);
         assert_eq!(
             got,
-            vec![
-                "incompatible QoS on /scan: a publisher offers best effort, volatile where this node requests \
+            vec!["incompatible QoS on /scan: a publisher offers best effort, volatile where this node requests \
                  reliable, volatile (reliability differs); no messages will be received from it: set \
                  qos.scan.reliability:=best_effort"
-                    .to_string()
-            ]
+                .to_string()]
         );
         assert!(w.check(&writers, &[]).is_empty(), "warned twice");
     }
@@ -179,7 +177,11 @@ mod tests {
         let got = w.check(&[remote("/printing_path", RELIABLE)], &[]);
         assert_eq!(got.len(), 1, "{got:?}");
         assert!(got[0].starts_with("incompatible QoS on /printing_path:"), "{}", got[0]);
-        assert!(got[0].contains("(durability differs)") && got[0].contains("qos.path.durability:=volatile"), "{}", got[0]);
+        assert!(
+            got[0].contains("(durability differs)") && got[0].contains("qos.path.durability:=volatile"),
+            "{}",
+            got[0]
+        );
     }
 
     #[test]

@@ -5,7 +5,7 @@
 use crate::core::config::QualityConfig;
 use crate::core::geometry::{Face, Pose};
 use crate::core::pipeline::model::FilamentMeasures;
-use crate::core::pipeline::{quality, FaceContext, Filament, InterlayerLine};
+use crate::core::pipeline::{quality, FaceContext, FacePoints, Filament, InterlayerLine};
 use crate::core::plan::PrintPlan;
 use crate::msgs::outputs::ScanOutcome;
 use image::{ImageBuffer, Luma};
@@ -27,8 +27,12 @@ pub fn outcome(points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> ScanOutcom
     };
     let n = plan.layer_count();
     let (mut sum, mut count) = (vec![0.0f64; n], vec![0usize; n]);
+    let mut face_points = FacePoints::default();
     for p in points {
         let q = pose * nalgebra::Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
+        face_points.u.push(q.x as f32);
+        face_points.v.push(q.z as f32);
+        face_points.d.push(-q.y as f32);
         let k = plan.layer_tops.partition_point(|&t| t < q.z);
         if k < n {
             sum[k] += -q.y;
@@ -89,7 +93,7 @@ pub fn outcome(points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> ScanOutcom
         timings: vec![("synthetic", std::time::Duration::from_micros(10))],
         warnings: Vec::new(),
         points_kept: points.len(),
-        points: None,
+        points: Some(face_points),
         quality,
     }
 }

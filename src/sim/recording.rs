@@ -79,7 +79,11 @@ fn write_case(
             None => encode_xyzi(&scan.points, header(scan.stamp_ns, SCANNER_FRAME)),
             Some(moves) => {
                 let m = moves.get(i).or(moves.last()).copied().unwrap_or_else(crate::core::geometry::Pose::identity);
-                writer.write_tf(&topics.tf, scan.stamp_ns as u64, &scanner_tf(scan.stamp_ns, &(case.reported_scanner_pose * m)))?;
+                writer.write_tf(
+                    &topics.tf,
+                    scan.stamp_ns as u64,
+                    &scanner_tf(scan.stamp_ns, &(case.reported_scanner_pose * m)),
+                )?;
                 let inv = m.inverse();
                 let moved: Vec<[f32; 4]> = scan
                     .points

@@ -211,7 +211,12 @@ pub fn run_peer_and_node(
     deadline: Duration,
 ) -> PeerRun {
     let flags: &[&str] = if clock { &["--clock"] } else { &[] };
-    run_peer_and_node_with(rec, design, dir, &RunOptions { node_args: extra, peer_flags: flags, deadline, ..Default::default() })
+    run_peer_and_node_with(
+        rec,
+        design,
+        dir,
+        &RunOptions { node_args: extra, peer_flags: flags, deadline, ..Default::default() },
+    )
 }
 
 /// [`run_peer_and_node`] with every option.
@@ -263,11 +268,7 @@ pub fn run_peer_and_node_with(rec: &Path, design: &Path, dir: &Path, o: &RunOpti
     if let Some(filter) = o.rust_log {
         node_cmd.env("RUST_LOG", filter);
     }
-    let mut node = node_cmd
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start filament-qc node");
+    let mut node = node_cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("start filament-qc node");
     let node_out = lines(node.stdout.take().expect("node stdout"));
     let node_err = lines(node.stderr.take().expect("node stderr"));
     let mut node_log = String::new();

@@ -28,9 +28,8 @@ pub fn init(ros_log_level: Option<&str>) {
     // Our lines at `level`; RustDDS (and ros2-client's DDS internals) at warn at most. Each of
     // our lines also goes to /rosout, and ros2-client echoes what it publishes there to tracing
     // as "[rosout] (node) ...": that echo is off, or every warning would be printed twice.
-    let filter = explicit.unwrap_or_else(|| {
-        EnvFilter::new(format!("{level},rustdds=warn,ros2_client=warn,ros2_client::rosout=off"))
-    });
+    let filter = explicit
+        .unwrap_or_else(|| EnvFilter::new(format!("{level},rustdds=warn,ros2_client=warn,ros2_client::rosout=off")));
     // A DDS warning that repeats (an unreachable locator, say) is shown once per call site.
     let seen: Mutex<HashSet<tracing::callsite::Identifier>> = Mutex::new(HashSet::new());
     let once_per_kind = filter_fn(move |meta| {

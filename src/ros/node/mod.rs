@@ -279,7 +279,10 @@ fn discovered(participant: &DomainParticipant) -> (Vec<Remote>, Vec<Remote>) {
         .into_iter()
         .map(|r| {
             let q = r.subscription_topic_data.qos();
-            Remote { qos: qos(q.reliability(), q.durability(), false), dds_topic: r.subscription_topic_data.topic_name().clone() }
+            Remote {
+                qos: qos(q.reliability(), q.durability(), false),
+                dds_topic: r.subscription_topic_data.topic_name().clone(),
+            }
         })
         .collect();
     (writers, readers)

@@ -72,6 +72,14 @@ fn results_carry_the_scan_stamp_and_use_the_tf_pose() {
     assert!((published.filaments.filaments[0].deviation_mean - 0.004).abs() < 1e-6);
     assert!((published.filaments.filaments[1].deviation_mean - 0.003).abs() < 1e-6);
     assert!(published.deviation_map.is_some());
+    // ~/face_points: one point per point kept, in the design frame at the scan's stamp, with
+    // the deviation and the filament each lies in.
+    let cloud = published.face_points.as_ref().expect("face points").build();
+    assert_eq!((cloud.width, cloud.header.clone()), (3, published.filaments.header.clone()));
+    let names: Vec<&str> = cloud.fields.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(names, ["x", "y", "z", "deviation", "filament"]);
+    let filament_of = |i: usize| u32::from_le_bytes(cloud.data[i * 20 + 16..i * 20 + 20].try_into().expect("4 bytes"));
+    assert_eq!([filament_of(0), filament_of(1), filament_of(2)], [1, 2, 2]);
     let st = &diagnostics.status[0];
     assert_eq!(st.level, DiagnosticStatus::OK, "{st:?}");
     assert!(st.values.iter().any(|kv| kv.key == "points_kept" && kv.value == "3"));
@@ -80,6 +88,18 @@ fn results_carry_the_scan_stamp_and_use_the_tf_pose() {
     assert!(st.values.iter().any(|kv| kv.key == LAST_SCAN_STAMP && kv.value == "3000000005"), "{st:?}");
     assert_eq!(st.hardware_id, "scanner");
     assert_eq!(st.name, "/filament_qc: scan processing");
+}
+
+#[test]
+fn face_points_are_left_out_when_switched_off() {
+    let shared = Shared::default();
+    *lock(&shared.plan) = Some(PrintPlan { layer_tops: vec![0.05] });
+    let mut s = settings();
+    s.config.frames.static_scanner_pose = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    s.config.worker.publish_face_points = false;
+    let events = run_jobs(&shared, &s, vec![job(1, &[[0.0, 0.0, 0.02, 0.0]])], 1);
+    let Event::Done { published, .. } = &events[0] else { panic!("{events:?}") };
+    assert!(published.face_points.is_none());
 }
 
 #[test]
