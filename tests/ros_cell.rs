@@ -96,6 +96,7 @@ fn no_multicast_a_quiet_minute_and_qos_mismatches_named_once() {
     let repeated: Vec<_> = seen.iter().filter(|(_, n)| **n > 1).collect();
     assert!(repeated.is_empty(), "lines printed more than once: {repeated:?}\n{log}");
     assert!(!log.contains("\u{1b}["), "ANSI escape codes in a console that is not a terminal");
+    assert!(!log.contains("raster.pixel_size ="), "the parameter listing belongs at debug level:\n{log}");
 }
 
 #[test]
@@ -128,10 +129,13 @@ fn a_scanner_that_moves_between_scans_is_placed_per_scan() {
     }
     let tmp = tempfile::tempdir().expect("tempdir");
     let (rec, design) = moving_scanner_case(tmp.path());
-    let run = run_peer_and_node_with(&rec, &design, tmp.path(), &RunOptions::default());
+    // Also: `--log-level debug` (with no RUST_LOG) lists every parameter at start-up.
+    let options = RunOptions { node_args: &["--log-level", "debug"], rust_log: None, ..Default::default() };
+    let run = run_peer_and_node_with(&rec, &design, tmp.path(), &options);
     let expected = expected_messages(&rec, &design, tmp.path(), &shipped_config());
     assert_eq!(expected.len(), 2, "the replay processes both scans");
     compare_scans(&run.doc, &expected);
+    assert!(run.node_log.contains("raster.pixel_size = 0.001"), "no parameter listing at debug:\n{}", run.node_log);
 }
 
 fn moving_scanner_case(dir: &Path) -> (PathBuf, PathBuf) {
