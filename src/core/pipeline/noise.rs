@@ -6,20 +6,45 @@
 /// Autocovariance at lags 0..=max_lag, pooled over sequences with NaN gaps (only pairs of
 /// finite values count). Sequences are taken as zero-mean (they are fit residuals).
 pub fn autocovariance<'a>(sequences: impl Iterator<Item = &'a [f64]>, max_lag: usize) -> Vec<f64> {
-    let mut sum = vec![0.0; max_lag + 1];
-    let mut count = vec![0usize; max_lag + 1];
-    for s in sequences {
-        for lag in 0..=max_lag.min(s.len().saturating_sub(1)) {
-            for i in 0..s.len() - lag {
-                let (a, b) = (s[i], s[i + lag]);
-                if a.is_finite() && b.is_finite() {
-                    sum[lag] += a * b;
-                    count[lag] += 1;
-                }
+    let sequences: Vec<&[f64]> = sequences.collect();
+    (0..=max_lag).map(|lag| lag_covariance(&sequences, lag)).collect()
+}
+
+/// The pooled autocovariance at one lag (see [`autocovariance`]).
+fn lag_covariance(sequences: &[&[f64]], lag: usize) -> f64 {
+    let (mut sum, mut count) = (0.0, 0usize);
+    for s in sequences.iter().filter(|s| s.len() > lag) {
+        for (a, b) in s.iter().zip(&s[lag..]) {
+            if a.is_finite() && b.is_finite() {
+                sum += a * b;
+                count += 1;
             }
         }
     }
-    sum.iter().zip(&count).map(|(s, &n)| if n > 0 { s / n as f64 } else { 0.0 }).collect()
+    if count > 0 {
+        sum / count as f64
+    } else {
+        0.0
+    }
+}
+
+/// [`integrated_correlation`] of the sequences' [`autocovariance`] up to `max_lag`, computing
+/// only the lags it reads (up to the first autocorrelation that is not positive): the same
+/// value, without the long tail of lags that a wide wall would otherwise cost.
+pub fn integrated_correlation_of(sequences: &[&[f64]], max_lag: usize) -> f64 {
+    let c0 = lag_covariance(sequences, 0);
+    if c0.is_nan() || c0 <= 0.0 {
+        return 1.0;
+    }
+    let mut sum = 0.0;
+    for lag in 1..=max_lag {
+        let r = lag_covariance(sequences, lag) / c0;
+        if r <= 0.0 {
+            break;
+        }
+        sum += r;
+    }
+    (1.0 + 2.0 * sum).max(1.0)
 }
 
 /// AR(2) coefficients by Yule-Walker from an autocovariance, kept inside the stationary region;
@@ -93,6 +118,33 @@ mod tests {
         let [a, b] = ar2(&acov);
         assert!((a - p1).abs() < 0.03 && (b - p2).abs() < 0.03, "{a} {b}");
         assert!(integrated_correlation(&acov) > 3.0);
+    }
+
+    #[test]
+    fn lazy_integrated_correlation_equals_the_full_one() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let seqs: Vec<Vec<f64>> = (0..30)
+            .map(|k| {
+                let mut x = 0.0;
+                (0..(40 + k * 7))
+                    .map(|i| {
+                        x = 0.8 * x + rng.random_range(-1.0..1.0);
+                        if i % 11 == 3 {
+                            f64::NAN
+                        } else {
+                            x
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let refs: Vec<&[f64]> = seqs.iter().map(Vec::as_slice).collect();
+        for max_lag in [1, 5, 60, 400] {
+            let full = integrated_correlation(&autocovariance(refs.iter().copied(), max_lag));
+            let lazy = integrated_correlation_of(&refs, max_lag);
+            assert_eq!(full.to_bits(), lazy.to_bits(), "max_lag {max_lag}: {full} vs {lazy}");
+        }
+        assert!(integrated_correlation_of(&refs, 60) > 3.0);
     }
 
     #[test]

@@ -82,6 +82,9 @@ pub fn refine(
     let mut grids: Vec<StateGrid> = Vec::new();
     let mut model = RefineModel::default();
     let mut result: Vec<RefinedGroove> = Vec::new();
+    // The texture's correlation along u: from the flat middles of the layers, the same for
+    // both passes (the residuals across bands are the fallback, see noise_model).
+    let texture = texture_bands(bands, levels);
     for pass in 0..2 {
         // Templates centred on their flanks around the current tracks; after the first pass
         // only from bands where the groove was seen (when there are enough of them).
@@ -107,7 +110,7 @@ pub fn refine(
         }
         let raw_residuals = residual_rows(bands, &templates, &tracks, [0.0, 0.0]);
         let phi = noise::ar2(&noise::autocovariance(raw_residuals.iter().map(Vec::as_slice), 2));
-        model = noise_model(bands, &templates, &tracks, phi, fade_fraction);
+        model = noise_model(bands, &templates, &tracks, phi, fade_fraction, texture);
         let prepared: Vec<Option<Prepared>> = (0..grooves.len())
             .map(|k| {
                 let template = templates[k].clone()?;
@@ -119,9 +122,6 @@ pub fn refine(
         // Evidence weight: first from the residuals' correlation across bands, then from the
         // evidence itself (the sandwich: how much the matched filter's slope scatters at the
         // tracked centres, against how sharp it claims to be), and the smoothness chosen for it.
-        if let Some(t) = texture_bands(bands, levels) {
-            model.bands_per_texture = t;
-        }
         let weight = 1.0 / model.bands_per_texture;
         model.step_sigma = choose_step(&prepared, weight, model.not_visible, band_width);
         model.weight = weight;
@@ -175,7 +175,7 @@ fn choose_step(prepared: &[Option<Prepared>], weight: f64, not_visible: f64, ban
     let mut best = (f64::NEG_INFINITY, SLOPE_CANDIDATES[0] * band_width);
     for slope in SLOPE_CANDIDATES {
         let step = slope * band_width;
-        let ll: f64 = evidence.par_iter().map(|(e, grid)| track::track_evidence(e, grid, step).log_likelihood).sum();
+        let ll: f64 = evidence.par_iter().map(|(e, grid)| track::log_likelihood(e, grid, step)).sum();
         if ll > best.0 {
             best = (ll, step);
         }
@@ -353,24 +353,28 @@ fn groove_variance(bands: &Bands, t: &Template, at: &[f64], phi: [f64; 2]) -> Op
     noise::robust_variance(values).map(|v| v.max(NOISE_FLOOR * NOISE_FLOOR))
 }
 
-/// Correlation across bands (residuals at the same offset from the groove centre in
-/// consecutive bands) and the fraction of bands where the groove is not visible.
+/// Bands per texture piece (`texture`, from [`texture_bands`]; when the layers' middles gave
+/// none, the correlation across bands of the residuals at the same offset from the groove
+/// centre) and the fraction of bands where the groove is not visible.
 fn noise_model(
     bands: &Bands,
     templates: &[Option<Template>],
     at: &[Vec<f64>],
     phi: [f64; 2],
     fade_fraction: f64,
+    texture: Option<f64>,
 ) -> RefineModel {
     let mut sequences: Vec<Vec<f64>> = Vec::new();
     let (mut faded, mut total) = (0usize, 0usize);
     for (t, v) in templates.iter().zip(at) {
         let Some(t) = t else { continue };
-        let per_band: Vec<Vec<f64>> =
-            v.iter().enumerate().map(|(b, &v)| groove::residuals(bands, b, t, v, phi)).collect();
-        let len = per_band.first().map_or(0, Vec::len);
-        for j in 0..len {
-            sequences.push(per_band.iter().map(|r| r.get(j).copied().unwrap_or(f64::NAN)).collect());
+        if texture.is_none() {
+            let per_band: Vec<Vec<f64>> =
+                v.iter().enumerate().map(|(b, &v)| groove::residuals(bands, b, t, v, phi)).collect();
+            let len = per_band.first().map_or(0, Vec::len);
+            for j in 0..len {
+                sequences.push(per_band.iter().map(|r| r.get(j).copied().unwrap_or(f64::NAN)).collect());
+            }
         }
         for (b, &v) in v.iter().enumerate() {
             if let Some(a) = groove::amplitude(bands, b, t, v) {
@@ -383,11 +387,14 @@ fn noise_model(
     }
     // Correlation beyond a quarter of the wall cannot be told from the groove's own shape.
     let max_lag = (bands.count / 4).max(1);
-    let acov = noise::autocovariance(sequences.iter().map(Vec::as_slice), max_lag);
+    let bands_per_texture = texture.unwrap_or_else(|| {
+        let refs: Vec<&[f64]> = sequences.iter().map(Vec::as_slice).collect();
+        noise::integrated_correlation_of(&refs, max_lag)
+    });
     let not_visible = if total > 0 { faded as f64 / total as f64 } else { NOT_VISIBLE_RANGE[1] };
     RefineModel {
         phi,
-        bands_per_texture: noise::integrated_correlation(&acov),
+        bands_per_texture,
         step_sigma: 0.0,
         not_visible: not_visible.clamp(NOT_VISIBLE_RANGE[0], NOT_VISIBLE_RANGE[1]),
         weight: 1.0,

@@ -40,18 +40,16 @@ fn kernel(step_sigma: f64, grid_step: f64) -> Vec<f64> {
     k
 }
 
+/// `out[s] = sum_i k[i] x[s + i - r]` over the terms inside `x` (r: the kernel's radius), each
+/// sum in increasing `i`.
 fn convolve(x: &[f64], k: &[f64], out: &mut [f64]) {
-    let r = (k.len() / 2) as i64;
-    let n = x.len() as i64;
+    let r = k.len() / 2;
+    let n = x.len();
     for (s, o) in out.iter_mut().enumerate() {
-        let mut acc = 0.0;
-        for (i, w) in k.iter().enumerate() {
-            let t = s as i64 + i as i64 - r;
-            if (0..n).contains(&t) {
-                acc += w * x[t as usize];
-            }
-        }
-        *o = acc;
+        // Kernel taps whose x index s + i - r lies in 0..n.
+        let lo = r.saturating_sub(s);
+        let hi = k.len().min(n + r - s);
+        *o = k[lo..hi].iter().zip(&x[s + lo - r..s + hi - r]).fold(0.0, |acc, (w, v)| acc + w * v);
     }
 }
 
@@ -97,6 +95,37 @@ pub fn track(llr: &[f32], grid: &StateGrid, model: &TrackModel) -> Track {
     track_evidence(&Evidence::new(llr, grid, model), grid, model.step_sigma)
 }
 
+/// The log marginal likelihood of the evidence under a random-walk step of `step_sigma`: the
+/// forward pass alone, all that choosing the step needs (the same value [`track_evidence`]
+/// returns).
+pub fn log_likelihood(evidence: &Evidence, grid: &StateGrid, step_sigma: f64) -> f64 {
+    if evidence.bands() == 0 || evidence.states == 0 {
+        return 0.0;
+    }
+    forward(evidence, &kernel(step_sigma, grid.step), |_, _| {})
+}
+
+/// The scaled forward pass: hands each band's filtered distribution to `keep` and returns the
+/// log marginal likelihood.
+fn forward(evidence: &Evidence, k: &[f64], mut keep: impl FnMut(usize, &[f64])) -> f64 {
+    let n = evidence.states;
+    let mut a = vec![0.0; n];
+    let mut pred = vec![1.0 / n as f64; n];
+    let mut log_likelihood = 0.0;
+    for b in 0..evidence.bands() {
+        for ((a, p), e) in a.iter_mut().zip(&pred).zip(&evidence.emission[b * n..(b + 1) * n]) {
+            *a = p * e;
+        }
+        let c: f64 = a.iter().sum();
+        let c = c.max(f64::MIN_POSITIVE);
+        a.iter_mut().for_each(|x| *x /= c);
+        log_likelihood += evidence.scale[b] + c.ln();
+        keep(b, &a);
+        convolve(&a, k, &mut pred);
+    }
+    log_likelihood
+}
+
 /// Forward-backward over prepared evidence with a random-walk step of `step_sigma`.
 pub fn track_evidence(evidence: &Evidence, grid: &StateGrid, step_sigma: f64) -> Track {
     let n = evidence.states;
@@ -107,19 +136,7 @@ pub fn track_evidence(evidence: &Evidence, grid: &StateGrid, step_sigma: f64) ->
     let e = |b: usize| &evidence.emission[b * n..(b + 1) * n];
     let k = kernel(step_sigma, grid.step);
     let mut alpha = vec![0.0; bands * n];
-    let mut pred = vec![1.0 / n as f64; n];
-    let mut log_likelihood = 0.0;
-    for b in 0..bands {
-        let a = &mut alpha[b * n..(b + 1) * n];
-        for ((a, p), e) in a.iter_mut().zip(&pred).zip(e(b)) {
-            *a = p * e;
-        }
-        let c: f64 = a.iter().sum();
-        let c = c.max(f64::MIN_POSITIVE);
-        a.iter_mut().for_each(|x| *x /= c);
-        log_likelihood += evidence.scale[b] + c.ln();
-        convolve(a, &k, &mut pred);
-    }
+    let log_likelihood = forward(evidence, &k, |b, a| alpha[b * n..(b + 1) * n].copy_from_slice(a));
     // Backward pass: beta_b = K^T (e_{b+1} * beta_{b+1}); the kernel is symmetric.
     let mut beta = vec![1.0; n];
     let mut tmp = vec![0.0; n];
@@ -208,6 +225,18 @@ mod tests {
             assert!((t.median[b] - truth).abs() < 5e-4, "band {b}: {} vs {truth}", t.median[b]);
         }
         assert!(t.sigma[20] > 2.0 * t.sigma[5], "{} {}", t.sigma[20], t.sigma[5]);
+    }
+
+    #[test]
+    fn the_forward_pass_alone_gives_the_same_likelihood() {
+        let centres: Vec<Option<f64>> = (0..50).map(|b| (b % 9 != 4).then_some(0.008 + 0.00005 * b as f64)).collect();
+        let llr = llr_for(&centres, 0.0007);
+        let model = TrackModel { step_sigma: 0.0, weight: 0.4, not_visible: 0.05 };
+        let evidence = Evidence::new(&llr, &grid(), &model);
+        for step in [0.00005, 0.0004, 0.003] {
+            let full = track_evidence(&evidence, &grid(), step).log_likelihood;
+            assert_eq!(full.to_bits(), log_likelihood(&evidence, &grid(), step).to_bits(), "step {step}");
+        }
     }
 
     #[test]
