@@ -24,7 +24,15 @@ A print cell's other conditions, each behind a flag:
   writer, a volatile path writer, a transient-local reader of the volatile ~/face_points);
 - --face-points: also receives ~/face_points and reports its fields and size;
 - --linger S: stays on the domain until S seconds after start, so the caller can watch the
-  node's log over a fixed time.
+  node's log over a fixed time;
+- --only-scan K: sends only the recording's K-th scan;
+- --rejoin: a peer that comes back to a node already running (it has results, so its
+  diagnostics no longer say "waiting"; that check is skipped);
+- --restart: after the first scan's results prints RESTART and waits until the node has gone
+  and a new one has subscribed (the caller restarts it), which must pick the latched path and
+  transform up again, then sends the other scans;
+- --cut-first: first sends a copy of the first scan cut short in transport (its data half as
+  long as height * row_step says) and records the node's diagnostics about it under "cut".
 """
 
 import argparse
@@ -81,6 +89,32 @@ def read_recording(path):
     return out, decoded_path
 
 
+def cut_cloud(cdr, stamp_sec):
+    """A recorded PointCloud2 (CDR, little endian) with half its data dropped and the stamp's
+    seconds replaced: height, width and row_step still describe the whole cloud."""
+    body = memoryview(cdr)[4:]  # CDR alignment counts from after the encapsulation header
+
+    def align(off, n):
+        return (off + n - 1) // n * n
+
+    off = 8  # stamp
+    (n,) = struct.unpack_from("<I", body, off)
+    off = align(off + 4 + n, 4) + 8  # frame_id, height, width
+    (fields,) = struct.unpack_from("<I", body, off)
+    off += 4
+    for _ in range(fields):
+        (n,) = struct.unpack_from("<I", body, off)
+        off = align(off + 4 + n, 4) + 4 + 1  # name, offset, datatype
+        off = align(off, 4) + 4  # count
+    off = align(off + 1, 4) + 8  # is_bigendian, point_step, row_step
+    (size,) = struct.unpack_from("<I", body, off)
+    keep = size // 2
+    out = bytearray(cdr[:4]) + bytearray(body[:off]) + struct.pack("<I", keep) + bytes(body[off + 4:off + 4 + keep])
+    out += bytes(body[off + 4 + size:])  # is_dense
+    struct.pack_into("<i", out, 4, stamp_sec)
+    return bytes(out), size, keep
+
+
 def to_plain(msg):
     if dataclasses.is_dataclass(msg):
         return {f.name: to_plain(getattr(msg, f.name)) for f in dataclasses.fields(msg)}
@@ -112,7 +146,10 @@ class Inbox:
     def poll(self):
         now = time.monotonic()
         for s in self.reader.take(N=50):
-            self.items.append((now, s))
+            # A writer that went away (a restarted node) leaves an instance-state change with
+            # no data behind: not a message.
+            if type(s).__name__ != "InvalidSample":
+                self.items.append((now, s))
 
     def find(self, accept):
         for arrived, s in self.items:
@@ -131,12 +168,18 @@ def main():
     ap.add_argument("--incompatible", action="store_true")
     ap.add_argument("--face-points", action="store_true")
     ap.add_argument("--linger", type=float, default=0.0)
+    ap.add_argument("--only-scan", type=int)
+    ap.add_argument("--rejoin", action="store_true")
+    ap.add_argument("--restart", action="store_true")
+    ap.add_argument("--cut-first", action="store_true")
     args = ap.parse_args()
     started = time.monotonic()
 
     messages, path = read_recording(args.recording)
     if not messages["/scan"] or not messages["/printing_path"]:
         raise SystemExit(f"FAIL: {args.recording} lacks /scan or /printing_path")
+    if args.only_scan is not None:
+        messages["/scan"] = [messages["/scan"][args.only_scan]]
 
     dp = DomainParticipant(0)
     reliable = Policy.Reliability.Reliable(duration(seconds=1))
@@ -209,9 +252,12 @@ def main():
     def waiting(s):
         return any("waiting" in st.message for st in s.status)
 
-    # The 1 s status, before any scan was sent: it must say what the node waits for.
+    # The 1 s status, before any scan was sent: it must say what the node waits for (a node
+    # this peer rejoins has results already, so any status will do).
     deadline = time.monotonic() + args.timeout
     before = None
+    if args.rejoin:
+        waiting = lambda s: True  # noqa: E731
     while before is None and time.monotonic() < deadline:
         tick_clock()
         inboxes["diagnostics"].poll()
@@ -281,7 +327,36 @@ def main():
             entry.update(stamp=list(stamp), latency_s=latency, write_s=0.0, points_bytes=size)
             results.append(entry)
     else:
-        for log_time, cdr in messages["/scan"]:
+        cut = None
+        if args.cut_first:
+            first = messages["/scan"][0][1]
+            bad, size, keep = cut_cloud(first, stamp_of(first)[0] - 1)
+            bad_stamp = stamp_of(bad)
+            scan_w.write(raw(PointCloud2, bad))
+            accept = stamped_as(bad_stamp)
+            deadline = time.monotonic() + args.timeout
+            while cut is None and time.monotonic() < deadline:
+                inboxes["diagnostics"].poll()
+                hit = inboxes["diagnostics"].find(accept)
+                if hit is not None:
+                    cut = {"level": hit[1].status[0].level, "message": hit[1].status[0].message,
+                           "data_bytes": keep, "declared_bytes": size}
+                time.sleep(0.01)
+            if cut is None:
+                raise SystemExit(f"FAIL: no diagnostics about the cut scan {bad_stamp} within {args.timeout} s")
+            print(f"cut scan {bad_stamp}: {cut['message']!r}", flush=True)
+        for i, (log_time, cdr) in enumerate(messages["/scan"]):
+            if args.restart and i == 1:
+                # The new node's readers are new endpoints: wait until one shows up on /scan.
+                old = set(scan_w.get_matched_subscriptions())
+                print("RESTART", flush=True)
+                end = time.monotonic() + args.timeout
+                while not (set(scan_w.get_matched_subscriptions()) - old):
+                    if time.monotonic() > end:
+                        raise SystemExit(f"FAIL: no new node subscribed to /scan within {args.timeout} s")
+                    time.sleep(0.02)
+                print("a new node subscribed to /scan", flush=True)
+                time.sleep(1.0)  # the latched path and transform reach the new node
             stamp = stamp_of(cdr)
             tick_clock()
             publish_tf_until(log_time)
@@ -300,6 +375,8 @@ def main():
     del extra
 
     doc = {"scans": results, "before_scan": to_plain(before[1])}
+    if args.cut_first:
+        doc["cut"] = cut
     if "rosout" in inboxes:
         time.sleep(0.3)
         # take() returns at most 50 samples: drain until nothing is left.
