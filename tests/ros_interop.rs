@@ -8,10 +8,7 @@
 
 mod ros_common;
 
-use filament_qc::core::config::Config;
-use filament_qc::sim::{self, WallSpec};
 use ros_common::*;
-use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 /// demo.mcap (one scan, ~170k points): filaments, quality and markers equal the replay's, the
@@ -90,18 +87,4 @@ fn million_point_scan_over_dds() {
         scan["latency_s"].as_f64().unwrap_or(f64::NAN),
         scan["write_s"].as_f64().unwrap_or(f64::NAN)
     );
-}
-
-fn write_paper_case(dir: &Path) -> (PathBuf, PathBuf) {
-    let case = sim::simulate(&WallSpec::paper(), 1).expect("simulate paper wall");
-    let points: usize = case.scans.iter().map(|s| s.points.len()).sum();
-    assert!(points >= 900_000, "paper preset has {points} points");
-    println!("paper wall: {points} points");
-    let bytes = sim::recording::case_recording(&case, &Config::default().topics).expect("recording");
-    let (vertices, triangles) = case.design_mesh();
-    let rec = dir.join("paper.mcap");
-    let design = dir.join("paper_design.stl");
-    std::fs::write(&rec, bytes).expect("write recording");
-    std::fs::write(&design, filament_qc::core::design::to_binary_stl(&vertices, &triangles)).expect("write design");
-    (rec, design)
 }

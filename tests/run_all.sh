@@ -17,6 +17,21 @@ if ! command -v chromium >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
   apt-get update -qq
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
 fi
+# The Fast DDS interop peer (tests/fastdds/, built and cached by tests/fastdds/build.sh when
+# tests/ros_fastdds.rs runs) needs Debian's Fast DDS 2.9, fastddsgen and g++: as root install
+# them when missing.
+fastdds_pkgs=(libfastrtps-dev libfastcdr-dev fastddsgen g++)
+fastdds_missing() {
+  local p
+  for p in "${fastdds_pkgs[@]}"; do
+    dpkg-query -W -f '${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || return 0
+  done
+  return 1
+}
+if [ "$(id -u)" = 0 ] && fastdds_missing; then
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${fastdds_pkgs[@]}" >/dev/null
+fi
 # Interop tests must run (not skip) in CI and wherever we are root (the DDS test needs a
 # private network namespace, which needs root).
 if [ "${CI:-}" = true ] || [ "$(id -u)" = 0 ]; then

@@ -1,5 +1,6 @@
-//! Shared harness of the DDS interop tests: private network namespace, the Cyclone DDS peer and
-//! the node binary as child processes, and the offline replay's messages to compare with.
+//! Shared harness of the DDS interop tests: private network namespace, the peers (Cyclone DDS in
+//! Python, Fast DDS in C++: tests/fastdds/) and the node binary as child processes, and the
+//! offline replay's messages to compare with.
 #![allow(dead_code)]
 
 use filament_qc::core::config::Config;
@@ -24,7 +25,7 @@ pub fn required() -> bool {
 
 pub fn skip(why: &str) {
     assert!(!required(), "interop test required (FQC_REQUIRE_INTEROP=1) but {why}");
-    eprintln!("note: skipping the Cyclone DDS interop test: {why}");
+    eprintln!("note: skipping the DDS interop test: {why}");
 }
 
 pub fn python() -> String {
@@ -59,32 +60,7 @@ pub fn enter_netns(name: &str) -> bool {
         ));
         return false;
     }
-    let exe = std::env::current_exe().expect("test binary");
-    let mut cmd = Command::new("unshare");
-    cmd.args([
-        "-n",
-        "--",
-        "sh",
-        "-c",
-        "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\"",
-    ])
-    .arg(exe)
-    .args(["--exact", name, "--nocapture", "--test-threads=1"])
-    .env(IN_NETNS, "1");
-    match run_with_deadline(cmd, Duration::from_secs(300)) {
-        Ok(out) => {
-            let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-            if !out.status.success() && (text.contains("unshare failed") || text.contains("Operation not permitted")) {
-                skip("unshare -n is not permitted here (needs root)");
-                return false;
-            }
-            println!("{text}");
-            assert!(out.status.success(), "{name} in the network namespace failed:\n{text}");
-            assert!(text.contains("PEER OK"), "peer did not report success:\n{text}");
-        }
-        Err(e) if e.contains("No such file") => skip("unshare is not installed"),
-        Err(e) => panic!("{name} did not finish: {e}"),
-    }
+    rerun_in_netns(name, &[]);
     false
 }
 
@@ -95,6 +71,52 @@ pub fn enter_loopback_netns(name: &str) -> bool {
     if std::env::var(IN_NETNS).is_ok() {
         return true;
     }
+    rerun_in_netns(name, &[]);
+    false
+}
+
+/// The environment variable carrying the Fast DDS peer's path into the namespace.
+pub const FASTDDS_PEER: &str = "FQC_FASTDDS_PEER";
+
+/// As [`enter_netns`] for the Fast DDS peer: outside the namespace builds it first
+/// (tests/fastdds/build.sh, cached), skipping (or failing, when required) if Debian's Fast DDS
+/// packages are missing; inside, the built peer is [`fastdds_peer`].
+pub fn enter_fastdds_netns(name: &str) -> bool {
+    if std::env::var(IN_NETNS).is_ok() {
+        return true;
+    }
+    let build = Command::new("bash").arg(manifest().join("tests/fastdds/build.sh")).output();
+    let peer = match build {
+        Ok(out) if out.status.success() => String::from_utf8_lossy(&out.stdout).trim().to_string(),
+        Ok(out) if out.status.code() == Some(3) => {
+            skip(&format!(
+                "the Fast DDS peer cannot be built: {} (tests/run_all.sh installs the packages as root)",
+                String::from_utf8_lossy(&out.stderr).trim()
+            ));
+            return false;
+        }
+        Ok(out) => panic!(
+            "building the Fast DDS peer failed:\n{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        ),
+        Err(e) => {
+            skip(&format!("cannot run bash tests/fastdds/build.sh: {e}"));
+            return false;
+        }
+    };
+    rerun_in_netns(name, &[(FASTDDS_PEER, peer)]);
+    false
+}
+
+/// The Fast DDS peer executable (inside the namespace of [`enter_fastdds_netns`]).
+pub fn fastdds_peer() -> PathBuf {
+    PathBuf::from(std::env::var(FASTDDS_PEER).expect("FQC_FASTDDS_PEER is set by enter_fastdds_netns"))
+}
+
+/// Re-runs test `name` of this test binary in a fresh network namespace with only loopback up
+/// (multicast on, as DDS discovery needs) and `env` set; asserts it passed and printed "PEER OK".
+fn rerun_in_netns(name: &str, env: &[(&str, String)]) {
     let exe = std::env::current_exe().expect("test binary");
     let mut cmd = Command::new("unshare");
     cmd.args([
@@ -107,21 +129,23 @@ pub fn enter_loopback_netns(name: &str) -> bool {
     .arg(exe)
     .args(["--exact", name, "--nocapture", "--test-threads=1"])
     .env(IN_NETNS, "1");
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
     match run_with_deadline(cmd, Duration::from_secs(300)) {
         Ok(out) => {
             let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
             if !out.status.success() && (text.contains("unshare failed") || text.contains("Operation not permitted")) {
                 skip("unshare -n is not permitted here (needs root)");
-                return false;
+                return;
             }
             println!("{text}");
             assert!(out.status.success(), "{name} in the network namespace failed:\n{text}");
-            assert!(text.contains("PEER OK"), "{name} did not report success:\n{text}");
+            assert!(text.contains("PEER OK"), "{name}: the peer did not report success:\n{text}");
         }
         Err(e) if e.contains("No such file") => skip("unshare is not installed"),
         Err(e) => panic!("{name} did not finish: {e}"),
     }
-    false
 }
 
 /// Runs `cmd` with a deadline; kills it when the deadline passes.
@@ -205,13 +229,25 @@ pub fn run_peer_and_node(
         .arg(rec)
         .arg("--out")
         .arg(&out)
-        .args(["--timeout", &deadline.as_secs().to_string()])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
+        .args(["--timeout", &deadline.as_secs().to_string()]);
     if clock {
         peer_cmd.arg("--clock");
     }
-    let mut peer = peer_cmd.spawn().expect("start the peer");
+    run_with_peer(peer_cmd, &out, design, extra, "info,rustdds=error", deadline)
+}
+
+/// [`run_peer_and_node`] with any peer: `peer_cmd` publishes the latched inputs, prints READY,
+/// then (with the node running) writes its JSON to `out` and prints "PEER OK". The node runs
+/// with `RUST_LOG=rust_log`.
+pub fn run_with_peer(
+    mut peer_cmd: Command,
+    out: &Path,
+    design: &Path,
+    extra: &[&str],
+    rust_log: &str,
+    deadline: Duration,
+) -> PeerRun {
+    let mut peer = peer_cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("start the peer");
     let peer_out = lines(peer.stdout.take().expect("peer stdout"));
     let peer_err = lines(peer.stderr.take().expect("peer stderr"));
     let mut peer_log = String::new();
@@ -238,7 +274,7 @@ pub fn run_peer_and_node(
         .arg(shipped_params())
         .arg("--ros-args")
         .args(extra)
-        .env("RUST_LOG", "info,rustdds=error")
+        .env("RUST_LOG", rust_log)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -275,7 +311,7 @@ pub fn run_peer_and_node(
     assert!(status.success(), "peer failed:\n{peer_log}\nnode:\n{node_log}");
     assert!(peer_log.contains("PEER OK"), "{peer_log}");
     assert!(!node_log.contains("Inconsistent topic"), "node log:\n{node_log}");
-    let text = std::fs::read_to_string(&out).expect("peer JSON");
+    let text = std::fs::read_to_string(out).expect("peer JSON");
     PeerRun { doc: serde_json::from_str(&text).expect("peer JSON parses"), peer_log, node_log }
 }
 
@@ -360,4 +396,62 @@ pub fn diff(path: &str, got: &Value, want: &Value, out: &mut Vec<String>) {
         (a, b) if a == b => {}
         (a, b) => out.push(format!("{path}: {a} != {b}")),
     }
+}
+
+/// The paper-size wall (`simulate --preset paper`, seed 1: about 1.2 M points, 19 MB of
+/// PointCloud2) as a recording and its design mesh in `dir`.
+pub fn write_paper_case(dir: &Path) -> (PathBuf, PathBuf) {
+    use filament_qc::sim::{self, WallSpec};
+    let case = sim::simulate(&WallSpec::paper(), 1).expect("simulate paper wall");
+    let points: usize = case.scans.iter().map(|s| s.points.len()).sum();
+    assert!(points >= 900_000, "paper preset has {points} points");
+    println!("paper wall: {points} points");
+    let bytes = sim::recording::case_recording(&case, &Config::default().topics).expect("recording");
+    let (vertices, triangles) = case.design_mesh();
+    let rec = dir.join("paper.mcap");
+    let design = dir.join("paper_design.stl");
+    std::fs::write(&rec, bytes).expect("write recording");
+    std::fs::write(&design, filament_qc::core::design::to_binary_stl(&vertices, &triangles)).expect("write design");
+    (rec, design)
+}
+
+/// The recorded messages of `rec` as they are on the wire (CDR with its encapsulation header),
+/// by topic (the shipped params' topic names), in log order.
+pub fn recorded_cdr(rec: &Path) -> std::collections::BTreeMap<String, Vec<Vec<u8>>> {
+    let bytes = std::fs::read(rec).expect("read recording");
+    let mut out = std::collections::BTreeMap::<String, Vec<Vec<u8>>>::new();
+    for msg in mcap::MessageStream::new(&bytes).expect("mcap") {
+        let msg = msg.expect("mcap message");
+        out.entry(msg.channel.topic.clone()).or_default().push(msg.data.to_vec());
+    }
+    out
+}
+
+/// Writes what the Fast DDS peer's `scans` mode publishes into `dir`: `tf_static.N.cdr`, the
+/// last `path.cdr` and `scan.N.cdr`, the recorded CDR of `rec` as is. Returns the scan count.
+pub fn write_peer_inputs(rec: &Path, dir: &Path) -> usize {
+    let topics = shipped_config().topics;
+    let recorded = recorded_cdr(rec);
+    let get = |t: &str| recorded.get(t).cloned().unwrap_or_default();
+    std::fs::create_dir_all(dir).expect("input dir");
+    let (statics, paths, scans) = (get(&topics.tf_static), get(&topics.path), get(&topics.scan));
+    assert!(!statics.is_empty() && !paths.is_empty() && !scans.is_empty(), "{} lacks tf_static, path or scans", rec.display());
+    for (i, m) in statics.iter().enumerate() {
+        std::fs::write(dir.join(format!("tf_static.{i:04}.cdr")), m).expect("write");
+    }
+    std::fs::write(dir.join("path.cdr"), paths.last().expect("path")).expect("write");
+    for (i, m) in scans.iter().enumerate() {
+        std::fs::write(dir.join(format!("scan.{i:04}.cdr")), m).expect("write");
+    }
+    scans.len()
+}
+
+/// The node's warning (and error) lines in a console log (tracing's `WARN`/`ERROR` level field).
+pub fn warning_lines(log: &str) -> Vec<&str> {
+    log.lines().filter(|l| l.contains(" WARN ") || l.contains(" ERROR ")).collect()
+}
+
+/// FNV-1a, 64 bit, as the Fast DDS peer hashes the point data it received.
+pub fn fnv1a(data: &[u8]) -> u64 {
+    data.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
 }
