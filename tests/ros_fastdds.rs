@@ -6,9 +6,9 @@
 //! loopback up. Without root or the Debian packages (tests/run_all.sh installs them as root)
 //! it prints a note and passes, unless FQC_REQUIRE_INTEROP=1.
 //!
-//! The node runs with every RustDDS / ros2-client warning shown (an explicit `RUST_LOG`, so the
-//! console's once-per-kind filter does not hide a flood), and its console may hold at most
-//! [`MAX_WARNINGS`] warning lines.
+//! The node (and the player) run with the console a user sees (no `RUST_LOG`: our lines at info,
+//! RustDDS and ros2-client warnings once per kind), which may hold at most [`MAX_WARNINGS`]
+//! warning and error lines.
 // The peer's IDL has Jazzy's visualization_msgs/Marker (the default `jazzy` feature).
 #![cfg(not(feature = "humble"))]
 
@@ -22,19 +22,25 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-/// Every DDS warning shown, not once per kind as on the default console.
-const NODE_LOG: &str = "info,rustdds=warn,ros2_client=warn";
 /// Warning lines the node's console may hold in one of these runs.
 const MAX_WARNINGS: usize = 5;
 
+/// The peer in `mode`; `FQC_FASTDDS_PEER_ARGS` (whitespace-separated) adds options to every run,
+/// e.g. `--udp-only` or `--socket-buffer 4194304` to try other Fast DDS settings.
 fn peer_command(mode: &str) -> Command {
     let mut cmd = Command::new(fastdds_peer());
     cmd.arg(mode);
+    if let Ok(extra) = std::env::var("FQC_FASTDDS_PEER_ARGS") {
+        cmd.args(extra.split_whitespace());
+    }
     cmd
 }
 
 /// The node's console stays free of warning floods; the lines are printed for the record.
 fn check_console(node_log: &str) {
+    if std::env::var("FQC_NODE_LOG").is_ok() {
+        println!("node console:\n{node_log}");
+    }
     let warnings = warning_lines(node_log);
     println!("node console: {} warning line(s)", warnings.len());
     for w in &warnings {
@@ -56,7 +62,7 @@ fn scans_through_fastdds(rec: &Path, design: &Path, dir: &Path, deadline: Durati
     let out = dir.join("peer.json");
     let mut peer = peer_command("scans");
     peer.arg("--input").arg(&input).arg("--out").arg(&out).args(["--timeout", &deadline.as_secs().to_string()]);
-    let run = run_with_peer(peer, &out, design, &[], NODE_LOG, deadline);
+    let run = run_with_peer(peer, &out, design, &[], None, deadline);
     let expected = expected_messages(rec, design, dir, &shipped_config());
     assert_eq!(expected.len(), n);
     compare_scans(&run.doc, &expected);
@@ -75,12 +81,16 @@ fn scans_through_fastdds(rec: &Path, design: &Path, dir: &Path, deadline: Durati
     assert_eq!(before["name"], "/filament_qc: scan processing", "{before}");
     check_console(&run.node_log);
     for s in run.doc["scans"].as_array().expect("scans") {
+        // The node's own receive-to-publish time of the scan; the rest of the latency is DDS.
+        let values = s["diagnostics"]["status"][0]["values"].as_array().cloned().unwrap_or_default();
+        let total = values.iter().find(|kv| kv["key"] == "time_total_ms").and_then(|kv| kv["value"].as_str());
         println!(
-            "Fast DDS scan {} ({} bytes): publish-to-result latency {:.3} s (write call {:.3} s)",
+            "Fast DDS scan {} ({} bytes): publish-to-result latency {:.3} s (write call {:.3} s; node receive-to-publish {} ms)",
             s["stamp_ns"].as_str().unwrap_or("?"),
             s["points_bytes"],
             s["latency_s"].as_f64().unwrap_or(f64::NAN),
-            s["write_s"].as_f64().unwrap_or(f64::NAN)
+            s["write_s"].as_f64().unwrap_or(f64::NAN),
+            total.unwrap_or("?")
         );
     }
     run
@@ -166,7 +176,7 @@ fn fastdds_subscriber_receives_replay_publish() {
         .args(["--publish", "--rate", "1000", "--wait", "2"])
         .arg("--params")
         .arg(shipped_params())
-        .env("RUST_LOG", NODE_LOG);
+        .env_remove("RUST_LOG");
     let played = run_with_deadline(player, Duration::from_secs(150)).expect("player finished");
     let player_log = format!("{}{}", String::from_utf8_lossy(&played.stdout), String::from_utf8_lossy(&played.stderr));
     assert!(played.status.success(), "player failed:\n{player_log}");
@@ -251,7 +261,7 @@ fn fastdds_parameter_services() {
     let mut peer = peer_command("params");
     peer.args(["--node", "/filament_qc", "--set", "raster.pixel_size=0.002", "--timeout", "60"]).arg("--out").arg(&out);
     let design = manifest().join("recordings/demo_design.stl");
-    let run = run_with_peer(peer, &out, &design, &[], NODE_LOG, Duration::from_secs(60));
+    let run = run_with_peer(peer, &out, &design, &[], None, Duration::from_secs(60));
     let doc = &run.doc;
     let declared = params::ros_parameters(&shipped_config());
 

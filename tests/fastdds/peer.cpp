@@ -18,7 +18,8 @@
 //       Calls NAME's list_parameters, get_parameters, describe_parameters and set_parameters
 //       services the way rmw_fastrtps's client does, and records the replies.
 // Options of every mode: --udp-only (no shared-memory transport), --socket-buffer BYTES
-// (listen and send socket buffer sizes; 0 = Fast DDS's default, the system's).
+// (listen and send socket buffer sizes; 0 = Fast DDS's default, the system's), --sync
+// (synchronous publication instead of rmw_fastrtps's default, asynchronous).
 // Prints "PEER OK" when everything asked for arrived; otherwise "FAIL: ..." and exits 1.
 
 #include "ros_typesPubSubTypes.h"
@@ -40,6 +41,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <dirent.h>
 #include <fstream>
 #include <functional>
@@ -74,6 +76,18 @@ struct Fail : std::runtime_error {
 
 static double since(Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+// Wall-clock time like the node's log stamps (UTC, microseconds), to line the two logs up.
+static std::string utc_now() {
+    auto now = std::chrono::system_clock::now();
+    auto us = std::chrono::duration_cast<std::chrono::microseconds>(now.time_since_epoch()).count();
+    std::time_t secs = static_cast<std::time_t>(us / 1000000);
+    char buf[40];
+    std::strftime(buf, sizeof buf, "%H:%M:%S", std::gmtime(&secs));
+    char out[64];
+    std::snprintf(out, sizeof out, "%s.%06lldZ", buf, static_cast<long long>(us % 1000000));
+    return out;
 }
 
 static void sleep_ms(int ms) {
@@ -397,6 +411,7 @@ struct Options {
     std::string mode;
     std::map<std::string, std::string> values;
     bool udp_only = false;
+    bool sync = false;
 
     std::string get(const std::string& k, const std::string& dflt = "") const {
         auto it = values.find(k);
@@ -417,6 +432,10 @@ static Options parse(int argc, char** argv) {
         a = a.substr(2);
         if (a == "udp-only") {
             o.udp_only = true;
+            continue;
+        }
+        if (a == "sync") {
+            o.sync = true;
             continue;
         }
         if (i + 1 >= argc) throw Fail("--" + a + " needs a value");
@@ -463,7 +482,7 @@ static void decode(const std::vector<char>& bytes, T& msg, const std::string& wh
 
 class Peer {
 public:
-    explicit Peer(const Options& o) {
+    explicit Peer(const Options& o) : sync_(o.sync) {
         DomainParticipantQos pq = PARTICIPANT_QOS_DEFAULT;
         pq.name("fqc_fastdds_peer");
         uint32_t buffer = static_cast<uint32_t>(std::stoul(o.get("socket-buffer", "0")));
@@ -508,7 +527,7 @@ public:
         q.durability().kind = latched ? TRANSIENT_LOCAL_DURABILITY_QOS : VOLATILE_DURABILITY_QOS;
         q.history().kind = KEEP_LAST_HISTORY_QOS;
         q.history().depth = depth;
-        q.publish_mode().kind = ASYNCHRONOUS_PUBLISH_MODE;
+        q.publish_mode().kind = sync_ ? SYNCHRONOUS_PUBLISH_MODE : ASYNCHRONOUS_PUBLISH_MODE;
         q.endpoint().history_memory_policy = rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
         DataWriter* w = publisher_->create_datawriter(topic<PubSub>(name), q);
         if (!w) throw Fail("cannot create writer " + name);
@@ -529,6 +548,7 @@ public:
     }
 
 private:
+    bool sync_;
     DomainParticipant* participant_ = nullptr;
     Publisher* publisher_ = nullptr;
     Subscriber* subscriber_ = nullptr;
@@ -641,6 +661,7 @@ static void run_scans(const Options& o) {
         const auto stamp = stamp_of(cloud.header());
         last_stamp = stamp;
         const std::string want_ns = std::to_string(int64_t(stamp.first) * 1000000000 + stamp.second);
+        std::cout << "writing scan " << want_ns << " at " << utc_now() << std::endl;
         auto sent = Clock::now();
         if (!scan_w->write(&cloud)) throw Fail("cannot write scan " + scan_files[i]);
         double write_s = since(sent);
@@ -673,6 +694,7 @@ static void run_scans(const Options& o) {
             sleep_ms(2);
         }
         const auto& got_f = filaments.items[fa].second;
+        std::cout << "results of scan " << want_ns << " in by " << utc_now() << std::endl;
         double latency = std::chrono::duration<double>(filaments.items[fa].first - sent).count();
         std::cout << "scan " << want_ns << ": " << got_f.filaments().size() << " filaments, publish-to-result "
                   << int(latency * 1e3) << " ms (write call " << int(write_s * 1e3) << " ms, " << bytes.size()

@@ -233,18 +233,18 @@ pub fn run_peer_and_node(
     if clock {
         peer_cmd.arg("--clock");
     }
-    run_with_peer(peer_cmd, &out, design, extra, "info,rustdds=error", deadline)
+    run_with_peer(peer_cmd, &out, design, extra, Some("info,rustdds=error"), deadline)
 }
 
 /// [`run_peer_and_node`] with any peer: `peer_cmd` publishes the latched inputs, prints READY,
 /// then (with the node running) writes its JSON to `out` and prints "PEER OK". The node runs
-/// with `RUST_LOG=rust_log`.
+/// with `RUST_LOG=rust_log`, or with its default console (no `RUST_LOG`) when `None`.
 pub fn run_with_peer(
     mut peer_cmd: Command,
     out: &Path,
     design: &Path,
     extra: &[&str],
-    rust_log: &str,
+    rust_log: Option<&str>,
     deadline: Duration,
 ) -> PeerRun {
     let mut peer = peer_cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("start the peer");
@@ -265,7 +265,8 @@ pub fn run_with_peer(
         }
     }
 
-    let mut node = Command::new(env!("CARGO_BIN_EXE_filament-qc"))
+    let mut node_cmd = Command::new(env!("CARGO_BIN_EXE_filament-qc"));
+    node_cmd
         .current_dir(manifest())
         .arg("node")
         .arg("--design")
@@ -274,11 +275,13 @@ pub fn run_with_peer(
         .arg(shipped_params())
         .arg("--ros-args")
         .args(extra)
-        .env("RUST_LOG", rust_log)
         .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start filament-qc node");
+        .stderr(Stdio::piped());
+    match rust_log {
+        Some(filter) => node_cmd.env("RUST_LOG", filter),
+        None => node_cmd.env_remove("RUST_LOG"),
+    };
+    let mut node = node_cmd.spawn().expect("start filament-qc node");
     let node_out = lines(node.stdout.take().expect("node stdout"));
     let node_err = lines(node.stderr.take().expect("node stderr"));
     let mut node_log = String::new();
