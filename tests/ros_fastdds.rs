@@ -126,24 +126,47 @@ fn fastdds_million_point_scan_matches_replay() {
     assert!(bytes > 12_000_000, "paper scan is only {bytes} bytes");
 }
 
+/// The demo scan three times, one second apart (stamps and log times), with demo.mcap's
+/// /tf_static and path: a recording for the player.
+fn three_scan_recording(dir: &Path) -> std::path::PathBuf {
+    use filament_qc::msgs::tf2_msgs::TFMessage;
+    use filament_qc::recording::{self, RecordingWriter};
+    let topics = shipped_config().topics;
+    let demo = std::fs::read(manifest().join("recordings/demo.mcap")).expect("demo");
+    let summary = recording::summarize(&demo, &topics).expect("summarize");
+    let scan = recording::scans(&demo, &topics).next().expect("a scan").expect("decodes");
+    let mut w = RecordingWriter::for_topics(std::io::Cursor::new(Vec::new()), &topics).expect("writer");
+    let t0 = scan.log_time;
+    w.write_tf(&topics.tf_static, t0 - 2, &TFMessage { transforms: summary.transforms.clone() }).expect("tf");
+    w.write_path(&topics.path, t0 - 1, summary.path.as_ref().expect("path")).expect("path");
+    for i in 0..3u64 {
+        let mut cloud = scan.cloud.clone();
+        cloud.header.stamp =
+            filament_qc::msgs::builtin_interfaces::Time::from_ns(cloud.header.stamp.to_ns() + i as i64 * 1_000_000_000);
+        w.write_cloud(&topics.scan, t0 + i * 1_000_000_000, &cloud).expect("scan");
+    }
+    let rec = dir.join("three_scans.mcap");
+    std::fs::write(&rec, w.finish().expect("finish").into_inner()).expect("write");
+    rec
+}
+
 /// `filament-qc replay --publish` (RustDDS) drives a Fast DDS subscriber: every scan of a
-/// three-scan recording (the in-progress series, up to 1.2 M points each), the latched path
-/// and /tf_static arrive once each, equal to the recording.
+/// three-scan recording (the demo scan, 2.7 MB, three times a second apart), the latched path
+/// and /tf_static arrive once each, equal to the recording. The subscriber's participant has a
+/// 4 MiB socket receive buffer (`--socket-buffer`, Fast DDS's `listen_socket_buffer_size`): with
+/// Fast DDS's default (the system's, 208 KiB here) RustDDS's unpaced burst of fragments
+/// overflows it and a 2.7 MB scan arrives only after about 17 s of repairs (docs/node.md,
+/// "Fast DDS").
 #[test]
 fn fastdds_subscriber_receives_replay_publish() {
     const NAME: &str = "fastdds_subscriber_receives_replay_publish";
     if !enter_fastdds_netns(NAME) {
         return;
     }
-    use filament_qc::core::config::Config;
     use filament_qc::msgs::cdr;
     use filament_qc::msgs::sensor_msgs::PointCloud2;
-    use filament_qc::sim::{self, presets};
     let tmp = tempfile::tempdir().expect("tempdir");
-    let case = sim::simulate(&presets::in_progress(), 1).expect("simulate");
-    let rec = tmp.path().join("in_progress.mcap");
-    std::fs::write(&rec, sim::recording::case_recording(&case, &Config::default().topics).expect("recording"))
-        .expect("write");
+    let rec = three_scan_recording(tmp.path());
     let topics = shipped_config().topics;
     let recorded = recorded_cdr(&rec);
     let scans = &recorded[&topics.scan];
@@ -153,7 +176,7 @@ fn fastdds_subscriber_receives_replay_publish() {
     let mut peer = peer_command("listen")
         .arg("--out")
         .arg(&out)
-        .args(["--scans", &scans.len().to_string(), "--timeout", "120"])
+        .args(["--scans", &scans.len().to_string(), "--timeout", "60", "--socket-buffer", "4194304"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -173,13 +196,19 @@ fn fastdds_subscriber_receives_replay_publish() {
     player
         .arg("replay")
         .arg(&rec)
-        .args(["--publish", "--rate", "1000", "--wait", "2"])
+        .args(["--publish", "--rate", "1", "--wait", "2"])
         .arg("--params")
         .arg(shipped_params())
         .env_remove("RUST_LOG");
-    let played = run_with_deadline(player, Duration::from_secs(150)).expect("player finished");
+    let played = run_with_deadline(player, Duration::from_secs(60)).expect("player finished");
     let player_log = format!("{}{}", String::from_utf8_lossy(&played.stdout), String::from_utf8_lossy(&played.stderr));
-    assert!(played.status.success(), "player failed:\n{player_log}");
+    if !played.status.success() {
+        std::thread::sleep(Duration::from_millis(200));
+        drain(&peer_out, &mut peer_log);
+        drain(&peer_err, &mut peer_log);
+        stop(&mut peer);
+        panic!("player failed:\n{player_log}\nFast DDS subscriber:\n{peer_log}");
+    }
     let deadline = Instant::now() + Duration::from_secs(60);
     let status = loop {
         drain(&peer_out, &mut peer_log);
@@ -198,6 +227,7 @@ fn fastdds_subscriber_receives_replay_publish() {
     drain(&peer_err, &mut peer_log);
     println!("peer:\n{peer_log}\nplayer:\n{player_log}");
     assert!(status.success() && peer_log.contains("PEER OK"), "peer failed:\n{peer_log}");
+    assert!(player_log.contains("published 3 scan(s)"), "{player_log}");
     check_console(&player_log);
     let doc: Value = serde_json::from_str(&std::fs::read_to_string(&out).expect("peer JSON")).expect("JSON");
 
@@ -216,8 +246,7 @@ fn fastdds_subscriber_receives_replay_publish() {
         assert!(diffs.is_empty(), "scan {i} differs:\n{}", diffs.join("\n"));
     }
     // The latched inputs: what the player read from the recording, once each.
-    let summary =
-        filament_qc::recording::summarize(&std::fs::read(&rec).expect("read"), &topics).expect("summarize");
+    let summary = filament_qc::recording::summarize(&std::fs::read(&rec).expect("read"), &topics).expect("summarize");
     let want_path = serde_json::to_value(summary.path.as_ref().expect("path")).expect("json");
     assert_eq!(doc["paths"].as_array().map(Vec::len), Some(1), "{}", doc["paths"]);
     let mut diffs = Vec::new();

@@ -438,7 +438,11 @@ pub fn write_peer_inputs(rec: &Path, dir: &Path) -> usize {
     let get = |t: &str| recorded.get(t).cloned().unwrap_or_default();
     std::fs::create_dir_all(dir).expect("input dir");
     let (statics, paths, scans) = (get(&topics.tf_static), get(&topics.path), get(&topics.scan));
-    assert!(!statics.is_empty() && !paths.is_empty() && !scans.is_empty(), "{} lacks tf_static, path or scans", rec.display());
+    assert!(
+        !statics.is_empty() && !paths.is_empty() && !scans.is_empty(),
+        "{} lacks tf_static, path or scans",
+        rec.display()
+    );
     for (i, m) in statics.iter().enumerate() {
         std::fs::write(dir.join(format!("tf_static.{i:04}.cdr")), m).expect("write");
     }
