@@ -18,6 +18,7 @@ use filament_qc::ros::params;
 use ros2_client::parameters::ParameterValue;
 use ros_common::*;
 use serde_json::Value;
+use std::ffi::OsStr;
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -25,11 +26,12 @@ use std::time::{Duration, Instant};
 /// Warning lines the node's console may hold in one of these runs.
 const MAX_WARNINGS: usize = 5;
 
-/// The peer in `mode`; `FQC_FASTDDS_PEER_ARGS` (whitespace-separated) adds options to every run,
-/// e.g. `--udp-only` or `--socket-buffer 4194304` to try other Fast DDS settings.
-fn peer_command(mode: &str) -> Command {
+/// The peer in `mode` with `args`; `FQC_FASTDDS_PEER_ARGS` (whitespace-separated) comes last and
+/// so overrides them, e.g. `--udp-only`, `--sync` or `--socket-buffer 0` to try other Fast DDS
+/// settings.
+fn peer_command(mode: &str, args: &[&OsStr]) -> Command {
     let mut cmd = Command::new(fastdds_peer());
-    cmd.arg(mode);
+    cmd.arg(mode).args(args);
     if let Ok(extra) = std::env::var("FQC_FASTDDS_PEER_ARGS") {
         cmd.args(extra.split_whitespace());
     }
@@ -60,8 +62,12 @@ fn scans_through_fastdds(rec: &Path, design: &Path, dir: &Path, deadline: Durati
     let input = dir.join("peer-input");
     let n = write_peer_inputs(rec, &input);
     let out = dir.join("peer.json");
-    let mut peer = peer_command("scans");
-    peer.arg("--input").arg(&input).arg("--out").arg(&out).args(["--timeout", &deadline.as_secs().to_string()]);
+    let timeout = deadline.as_secs().to_string();
+    let o = OsStr::new;
+    let peer = peer_command(
+        "scans",
+        &[o("--input"), input.as_os_str(), o("--out"), out.as_os_str(), o("--timeout"), o(&timeout)],
+    );
     let run = run_with_peer(peer, &out, design, &[], None, deadline);
     let expected = expected_messages(rec, design, dir, &shipped_config());
     assert_eq!(expected.len(), n);
@@ -173,14 +179,12 @@ fn fastdds_subscriber_receives_replay_publish() {
     assert_eq!(scans.len(), 3);
 
     let out = tmp.path().join("listen.json");
-    let mut peer = peer_command("listen")
-        .arg("--out")
-        .arg(&out)
-        .args(["--scans", &scans.len().to_string(), "--timeout", "60", "--socket-buffer", "4194304"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start the peer");
+    let n = scans.len().to_string();
+    let o = OsStr::new;
+    let args =
+        [o("--out"), out.as_os_str(), o("--scans"), o(&n), o("--timeout"), o("60"), o("--socket-buffer"), o("4194304")];
+    let mut peer =
+        peer_command("listen", &args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("start the peer");
     let (peer_out, peer_err) = (lines(peer.stdout.take().expect("stdout")), lines(peer.stderr.take().expect("stderr")));
     let mut peer_log = String::new();
     let start = Instant::now();
@@ -287,8 +291,9 @@ fn fastdds_parameter_services() {
     }
     let tmp = tempfile::tempdir().expect("tempdir");
     let out = tmp.path().join("params.json");
-    let mut peer = peer_command("params");
-    peer.args(["--node", "/filament_qc", "--set", "raster.pixel_size=0.002", "--timeout", "60"]).arg("--out").arg(&out);
+    let o = OsStr::new;
+    let args = [o("--node"), o("/filament_qc"), o("--set"), o("raster.pixel_size=0.002"), o("--timeout"), o("60")];
+    let peer = peer_command("params", &[&args[..], &[o("--out"), out.as_os_str()]].concat());
     let design = manifest().join("recordings/demo_design.stl");
     let run = run_with_peer(peer, &out, &design, &[], None, Duration::from_secs(60));
     let doc = &run.doc;
