@@ -161,8 +161,8 @@ fn three_scan_recording(dir: &Path) -> std::path::PathBuf {
 /// and /tf_static arrive once each, equal to the recording. The subscriber's participant has a
 /// 4 MiB socket receive buffer (`--socket-buffer`, Fast DDS's `listen_socket_buffer_size`): with
 /// Fast DDS's default (the system's, 208 KiB here) RustDDS's unpaced burst of fragments
-/// overflows it and a 2.7 MB scan arrives only after about 17 s of repairs (docs/node.md,
-/// "Fast DDS").
+/// overflows it, no scan arrives in time and the player's writer blocks (docs/node.md, "Fast
+/// DDS"; `FQC_FASTDDS_PEER_ARGS="--socket-buffer 0"` shows it).
 #[test]
 fn fastdds_subscriber_receives_replay_publish() {
     const NAME: &str = "fastdds_subscriber_receives_replay_publish";
