@@ -24,7 +24,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// Warning lines the node's console may hold in one of these runs.
-const MAX_WARNINGS: usize = 5;
+const MAX_WARNINGS: usize = 12;
 
 /// The peer in `mode` with `args`; `FQC_FASTDDS_PEER_ARGS` (whitespace-separated) comes last and
 /// so overrides them, e.g. `--udp-only`, `--sync` or `--socket-buffer 0` to try other Fast DDS

@@ -4,7 +4,11 @@
 use std::collections::HashSet;
 use std::io::IsTerminal;
 use std::sync::Mutex;
-use tracing_subscriber::filter::{filter_fn, EnvFilter};
+use tracing::subscriber::Interest;
+use tracing::{Event, Metadata};
+use tracing_log::NormalizeEvent;
+use tracing_subscriber::filter::EnvFilter;
+use tracing_subscriber::layer::{Context, Filter};
 use tracing_subscriber::prelude::*;
 
 /// The filter of a ROS log level (`debug`, `info`, `warn`, `error`, `fatal`; also the
@@ -20,6 +24,37 @@ fn ros_level(level: &str) -> Option<&'static str> {
     }
 }
 
+/// Shows a RustDDS or ros2-client event only the first time its kind (target, file, line)
+/// occurs, unless `RUST_LOG` asked for DDS lines. Decided per event (`event_enabled`), not per
+/// callsite: the `log` crate's records, which both libraries use, share one callsite per level
+/// and are checked for being enabled more than once each, so a callsite- or `enabled`-based
+/// "first time" would hide every one of them.
+struct OncePerKind {
+    asked: bool,
+    seen: Mutex<HashSet<(String, Option<String>, Option<u32>)>>,
+}
+
+impl<S> Filter<S> for OncePerKind {
+    fn enabled(&self, _meta: &Metadata<'_>, _cx: &Context<'_, S>) -> bool {
+        true
+    }
+
+    fn callsite_enabled(&self, _meta: &'static Metadata<'static>) -> Interest {
+        Interest::sometimes()
+    }
+
+    fn event_enabled(&self, event: &Event<'_>, _cx: &Context<'_, S>) -> bool {
+        let normalized = event.normalized_metadata();
+        let meta = normalized.as_ref().unwrap_or_else(|| event.metadata());
+        let library = meta.target().starts_with("rustdds") || meta.target().starts_with("ros2_client");
+        if self.asked || !library {
+            return true;
+        }
+        let kind = (meta.target().to_string(), meta.file().map(str::to_string), meta.line());
+        self.seen.lock().map(|mut s| s.insert(kind)).unwrap_or(true)
+    }
+}
+
 /// Installs the subscriber. A `RUST_LOG` filter wins and then shows every DDS line it asks for.
 pub fn init(ros_log_level: Option<&str>) {
     let explicit = std::env::var("RUST_LOG").ok().and_then(|v| EnvFilter::try_new(v).ok());
@@ -27,15 +62,8 @@ pub fn init(ros_log_level: Option<&str>) {
     let level = ros_log_level.and_then(ros_level).unwrap_or("info");
     // Our lines at `level`; RustDDS (and ros2-client's DDS internals) at warn at most.
     let filter = explicit.unwrap_or_else(|| EnvFilter::new(format!("{level},rustdds=warn,ros2_client=warn")));
-    // A DDS warning that repeats (an unreachable locator, say) is shown once per call site.
-    let seen: Mutex<HashSet<tracing::callsite::Identifier>> = Mutex::new(HashSet::new());
-    let once_per_kind = filter_fn(move |meta| {
-        let library = meta.target().starts_with("rustdds") || meta.target().starts_with("ros2_client");
-        if asked || !library || !meta.is_event() {
-            return true;
-        }
-        seen.lock().map(|mut s| s.insert(meta.callsite())).unwrap_or(true)
-    });
+    // A DDS warning that repeats (an unreachable locator, say) is shown once per kind.
+    let once_per_kind = OncePerKind { asked, seen: Mutex::new(HashSet::new()) };
     let ansi = std::io::stderr().is_terminal();
     let layer = tracing_subscriber::fmt::layer().with_writer(std::io::stderr).with_ansi(ansi);
     tracing_subscriber::registry().with(filter).with(layer.with_filter(once_per_kind)).init();
