@@ -74,7 +74,62 @@ pub fn init(ros_log_level: Option<&str>) {
 
 #[cfg(test)]
 mod tests {
-    use super::ros_level;
+    use super::{ros_level, OncePerKind};
+    use std::collections::HashSet;
+    use std::sync::{Arc, Mutex};
+    use tracing_subscriber::filter::EnvFilter;
+    use tracing_subscriber::prelude::*;
+
+    struct Buffer(Arc<Mutex<Vec<u8>>>);
+
+    impl std::io::Write for Buffer {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            self.0.lock().map_err(|_| std::io::Error::other("poisoned"))?.extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    /// What the console shows of `emit` with the default filter and `asked` as `RUST_LOG` sets it.
+    fn console(asked: bool, emit: impl FnOnce()) -> String {
+        let buf = Arc::new(Mutex::new(Vec::new()));
+        let sink = Arc::clone(&buf);
+        let layer = tracing_subscriber::fmt::layer().with_ansi(false).with_writer(move || Buffer(Arc::clone(&sink)));
+        let once = OncePerKind { asked, seen: Mutex::new(HashSet::new()) };
+        let subscriber = tracing_subscriber::registry()
+            .with(EnvFilter::new("info,rustdds=warn,ros2_client=warn"))
+            .with(layer.with_filter(once));
+        // RustDDS and ros2-client log through the `log` crate.
+        let _ = tracing_log::LogTracer::init();
+        tracing::subscriber::with_default(subscriber, emit);
+        let text = buf.lock().map(|b| String::from_utf8_lossy(&b).to_string()).unwrap_or_default();
+        text
+    }
+
+    #[test]
+    fn dds_warnings_show_once_per_kind_ours_every_time() {
+        let emit = || {
+            for _ in 0..3 {
+                log::warn!(target: "rustdds::network::udp_sender", "log record repeated");
+                tracing::warn!(target: "rustdds::dds", "tracing event repeated");
+                tracing::warn!("our own warning");
+            }
+            log::warn!(target: "ros2_client::node", "another kind");
+            log::info!(target: "rustdds::dds", "below the DDS level");
+        };
+        let shown = console(false, emit);
+        let count = |s: &str| shown.matches(s).count();
+        assert_eq!(count("log record repeated"), 1, "{shown}");
+        assert_eq!(count("tracing event repeated"), 1, "{shown}");
+        assert_eq!(count("our own warning"), 3, "{shown}");
+        assert_eq!(count("another kind"), 1, "{shown}");
+        assert_eq!(count("below the DDS level"), 0, "{shown}");
+        // RUST_LOG set: every line it asks for.
+        let asked = console(true, emit);
+        assert_eq!(asked.matches("log record repeated").count(), 3, "{asked}");
+    }
 
     #[test]
     fn ros_levels_map_to_filters() {
