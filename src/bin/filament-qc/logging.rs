@@ -31,8 +31,11 @@ fn ros_level(level: &str) -> Option<&'static str> {
 /// "first time" would hide every one of them.
 struct OncePerKind {
     asked: bool,
-    seen: Mutex<HashSet<(String, Option<String>, Option<u32>)>>,
+    seen: Mutex<HashSet<Kind>>,
 }
+
+/// An event's kind: target, source file and line.
+type Kind = (String, Option<String>, Option<u32>);
 
 impl<S> Filter<S> for OncePerKind {
     fn enabled(&self, _meta: &Metadata<'_>, _cx: &Context<'_, S>) -> bool {
