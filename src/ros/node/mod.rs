@@ -374,7 +374,8 @@ pub async fn run(
     if worker_thread.join().is_err() {
         log.error("the worker thread panicked");
     }
-    node.stop_spinner();
+    // Not `node.stop_spinner()` as well: dropping the node signals the spinner again on a
+    // channel of capacity 1, which then logs "Cannot notify spin task to stop: Full".
     spin.abort();
     let counters = lock(&inputs.shared.counters).clone();
     Ok(RunSummary { counters })
