@@ -68,7 +68,7 @@ fn scans_through_fastdds(rec: &Path, design: &Path, dir: &Path, deadline: Durati
         "scans",
         &[o("--input"), input.as_os_str(), o("--out"), out.as_os_str(), o("--timeout"), o(&timeout)],
     );
-    let run = run_with_peer(peer, &out, design, &[], None, deadline);
+    let run = run_with_peer(peer, &out, design, &RunOptions { rust_log: None, deadline, ..Default::default() });
     let expected = expected_messages(rec, design, dir, &shipped_config());
     assert_eq!(expected.len(), n);
     compare_scans(&run.doc, &expected);
@@ -295,7 +295,8 @@ fn fastdds_parameter_services() {
     let args = [o("--node"), o("/filament_qc"), o("--set"), o("raster.pixel_size=0.002"), o("--timeout"), o("60")];
     let peer = peer_command("params", &[&args[..], &[o("--out"), out.as_os_str()]].concat());
     let design = manifest().join("recordings/demo_design.stl");
-    let run = run_with_peer(peer, &out, &design, &[], None, Duration::from_secs(60));
+    let options = RunOptions { rust_log: None, deadline: Duration::from_secs(60), ..Default::default() };
+    let run = run_with_peer(peer, &out, &design, &options);
     let doc = &run.doc;
     let declared = params::ros_parameters(&shipped_config());
 

@@ -49,30 +49,30 @@ pub fn shipped_config() -> Config {
 /// True inside the namespace (go on with the test). Outside, re-runs test `name` in a fresh
 /// network namespace with only loopback up, checks it passed and returns false.
 pub fn enter_netns(name: &str) -> bool {
-    if std::env::var(IN_NETNS).is_ok() {
-        return true;
-    }
-    let probe = Command::new(python()).args(["-c", "import cyclonedds, numpy, mcap, mcap_ros2"]).output();
-    if !probe.as_ref().is_ok_and(|o| o.status.success()) {
-        skip(&format!(
-            "{} cannot import cyclonedds, numpy, mcap and mcap_ros2 (tests/python/requirements.txt)",
-            python()
-        ));
-        return false;
-    }
-    rerun_in_netns(name, &[]);
-    false
+    reenter(name, Multicast::On, true)
 }
 
-/// As [`enter_netns`] for tests that need no Python peer: true inside the namespace; outside,
-/// re-runs test `name` in a fresh loopback-only network namespace, checks that it passed (and
-/// printed "PEER OK") and returns false.
+/// As [`enter_netns`] for tests that need no Python peer.
 pub fn enter_loopback_netns(name: &str) -> bool {
-    if std::env::var(IN_NETNS).is_ok() {
-        return true;
-    }
-    rerun_in_netns(name, &[]);
-    false
+    reenter(name, Multicast::On, false)
+}
+
+/// As [`enter_netns`], but loopback has no multicast flag and no multicast route: discovery
+/// must go by unicast, as on a network whose switches drop multicast.
+pub fn enter_netns_without_multicast(name: &str) -> bool {
+    reenter(name, Multicast::Off, true)
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Multicast {
+    On,
+    Off,
+}
+
+/// Inside the namespace: true. Outside: runs test `name` again in a new network namespace
+/// (`unshare -n`, loopback only), asserts it passed and printed "PEER OK", and returns false.
+fn reenter(name: &str, multicast: Multicast, needs_python: bool) -> bool {
+    reenter_with(name, multicast, needs_python, &[])
 }
 
 /// The environment variable carrying the Fast DDS peer's path into the namespace.
@@ -105,8 +105,7 @@ pub fn enter_fastdds_netns(name: &str) -> bool {
             return false;
         }
     };
-    rerun_in_netns(name, &[(FASTDDS_PEER, peer)]);
-    false
+    reenter_with(name, Multicast::On, false, &[(FASTDDS_PEER, peer)])
 }
 
 /// The Fast DDS peer executable (inside the namespace of [`enter_fastdds_netns`]).
@@ -114,21 +113,31 @@ pub fn fastdds_peer() -> PathBuf {
     PathBuf::from(std::env::var(FASTDDS_PEER).expect("FQC_FASTDDS_PEER is set by enter_fastdds_netns"))
 }
 
-/// Re-runs test `name` of this test binary in a fresh network namespace with only loopback up
-/// (multicast on, as DDS discovery needs) and `env` set; asserts it passed and printed "PEER OK".
-fn rerun_in_netns(name: &str, env: &[(&str, String)]) {
+/// [`reenter`] with `env` set for the test inside the namespace.
+fn reenter_with(name: &str, multicast: Multicast, needs_python: bool, env: &[(&str, String)]) -> bool {
+    if std::env::var(IN_NETNS).is_ok() {
+        return true;
+    }
+    if needs_python {
+        let probe = Command::new(python()).args(["-c", "import cyclonedds, numpy, mcap, mcap_ros2"]).output();
+        if !probe.as_ref().is_ok_and(|o| o.status.success()) {
+            skip(&format!(
+                "{} cannot import cyclonedds, numpy, mcap and mcap_ros2 (tests/python/requirements.txt)",
+                python()
+            ));
+            return false;
+        }
+    }
+    let setup = match multicast {
+        Multicast::On => "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\"",
+        Multicast::Off => "ip link set lo up multicast off && exec \"$0\" \"$@\"",
+    };
     let exe = std::env::current_exe().expect("test binary");
     let mut cmd = Command::new("unshare");
-    cmd.args([
-        "-n",
-        "--",
-        "sh",
-        "-c",
-        "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\"",
-    ])
-    .arg(exe)
-    .args(["--exact", name, "--nocapture", "--test-threads=1"])
-    .env(IN_NETNS, "1");
+    cmd.args(["-n", "--", "sh", "-c", setup])
+        .arg(exe)
+        .args(["--exact", name, "--nocapture", "--test-threads=1"])
+        .env(IN_NETNS, "1");
     for (k, v) in env {
         cmd.env(k, v);
     }
@@ -137,15 +146,16 @@ fn rerun_in_netns(name: &str, env: &[(&str, String)]) {
             let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
             if !out.status.success() && (text.contains("unshare failed") || text.contains("Operation not permitted")) {
                 skip("unshare -n is not permitted here (needs root)");
-                return;
+                return false;
             }
             println!("{text}");
             assert!(out.status.success(), "{name} in the network namespace failed:\n{text}");
-            assert!(text.contains("PEER OK"), "{name}: the peer did not report success:\n{text}");
+            assert!(text.contains("PEER OK"), "{name} did not report success:\n{text}");
         }
         Err(e) if e.contains("No such file") => skip("unshare is not installed"),
         Err(e) => panic!("{name} did not finish: {e}"),
     }
+    false
 }
 
 /// Runs `cmd` with a deadline; kills it when the deadline passes.
@@ -211,6 +221,32 @@ pub struct PeerRun {
     pub node_log: String,
 }
 
+/// How a peer-and-node run differs from the plain one.
+pub struct RunOptions<'a> {
+    /// ROS arguments of the node after `--ros-args`.
+    pub node_args: &'a [&'a str],
+    /// Flags of tests/python/ros_peer.py (`--clock`, `--late-inputs`, ...).
+    pub peer_flags: &'a [&'a str],
+    pub peer_env: &'a [(&'a str, &'a str)],
+    pub node_env: &'a [(&'a str, &'a str)],
+    /// The node's RUST_LOG; None leaves it unset (the default logging a user gets).
+    pub rust_log: Option<&'a str>,
+    pub deadline: Duration,
+}
+
+impl Default for RunOptions<'_> {
+    fn default() -> Self {
+        Self {
+            node_args: &[],
+            peer_flags: &[],
+            peer_env: &[],
+            node_env: &[],
+            rust_log: Some("info,rustdds=error"),
+            deadline: Duration::from_secs(90),
+        }
+    }
+}
+
 /// The peer publishes the path and transform, prints READY; only then the node binary starts
 /// (shipped params, `extra` ROS arguments); the peer publishes the scans and collects results.
 pub fn run_peer_and_node(
@@ -221,6 +257,18 @@ pub fn run_peer_and_node(
     clock: bool,
     deadline: Duration,
 ) -> PeerRun {
+    let flags: &[&str] = if clock { &["--clock"] } else { &[] };
+    run_peer_and_node_with(
+        rec,
+        design,
+        dir,
+        &RunOptions { node_args: extra, peer_flags: flags, deadline, ..Default::default() },
+    )
+}
+
+/// [`run_peer_and_node`] with every option.
+pub fn run_peer_and_node_with(rec: &Path, design: &Path, dir: &Path, o: &RunOptions<'_>) -> PeerRun {
+    let deadline = o.deadline;
     let out = dir.join("peer.json");
     let mut peer_cmd = Command::new(python());
     peer_cmd
@@ -229,24 +277,17 @@ pub fn run_peer_and_node(
         .arg(rec)
         .arg("--out")
         .arg(&out)
-        .args(["--timeout", &deadline.as_secs().to_string()]);
-    if clock {
-        peer_cmd.arg("--clock");
-    }
-    run_with_peer(peer_cmd, &out, design, extra, Some("info,rustdds=error"), deadline)
+        .args(["--timeout", &deadline.as_secs().to_string()])
+        .args(o.peer_flags)
+        .envs(o.peer_env.iter().copied());
+    run_with_peer(peer_cmd, &out, design, o)
 }
 
-/// [`run_peer_and_node`] with any peer: `peer_cmd` publishes the latched inputs, prints READY,
-/// then (with the node running) writes its JSON to `out` and prints "PEER OK". The node runs
-/// with `RUST_LOG=rust_log`, or with its default console (no `RUST_LOG`) when `None`.
-pub fn run_with_peer(
-    mut peer_cmd: Command,
-    out: &Path,
-    design: &Path,
-    extra: &[&str],
-    rust_log: Option<&str>,
-    deadline: Duration,
-) -> PeerRun {
+/// [`run_peer_and_node_with`] with any peer: `peer_cmd` publishes the latched inputs, prints
+/// READY, then (with the node running) writes its JSON to `out` and prints "PEER OK". Of `o`,
+/// the node's arguments, environment, `rust_log` and the deadline apply.
+pub fn run_with_peer(mut peer_cmd: Command, out: &Path, design: &Path, o: &RunOptions<'_>) -> PeerRun {
+    let deadline = o.deadline;
     let mut peer = peer_cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("start the peer");
     let peer_out = lines(peer.stdout.take().expect("peer stdout"));
     let peer_err = lines(peer.stderr.take().expect("peer stderr"));
@@ -274,14 +315,13 @@ pub fn run_with_peer(
         .arg("--params")
         .arg(shipped_params())
         .arg("--ros-args")
-        .args(extra)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    match rust_log {
-        Some(filter) => node_cmd.env("RUST_LOG", filter),
-        None => node_cmd.env_remove("RUST_LOG"),
-    };
-    let mut node = node_cmd.spawn().expect("start filament-qc node");
+        .args(o.node_args)
+        .env_remove("RUST_LOG")
+        .envs(o.node_env.iter().copied());
+    if let Some(filter) = o.rust_log {
+        node_cmd.env("RUST_LOG", filter);
+    }
+    let mut node = node_cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("start filament-qc node");
     let node_out = lines(node.stdout.take().expect("node stdout"));
     let node_err = lines(node.stderr.take().expect("node stderr"));
     let mut node_log = String::new();

@@ -63,8 +63,11 @@ pub fn init(ros_log_level: Option<&str>) {
     let explicit = std::env::var("RUST_LOG").ok().and_then(|v| EnvFilter::try_new(v).ok());
     let asked = explicit.is_some();
     let level = ros_log_level.and_then(ros_level).unwrap_or("info");
-    // Our lines at `level`; RustDDS (and ros2-client's DDS internals) at warn at most.
-    let filter = explicit.unwrap_or_else(|| EnvFilter::new(format!("{level},rustdds=warn,ros2_client=warn")));
+    // Our lines at `level`; RustDDS (and ros2-client's DDS internals) at warn at most. Each of
+    // our lines also goes to /rosout, and ros2-client echoes what it publishes there to tracing
+    // as "[rosout] (node) ...": that echo is off, or every warning would be printed twice.
+    let filter = explicit
+        .unwrap_or_else(|| EnvFilter::new(format!("{level},rustdds=warn,ros2_client=warn,ros2_client::rosout=off")));
     // A DDS warning that repeats (an unreachable locator, say) is shown once per kind.
     let once_per_kind = OncePerKind { asked, seen: Mutex::new(HashSet::new()) };
     let ansi = std::io::stderr().is_terminal();
