@@ -11,6 +11,7 @@ pub mod core;
 pub mod document;
 pub mod eval;
 pub mod files;
+pub mod fuzz;
 pub mod msgs;
 pub mod recording;
 pub mod render;

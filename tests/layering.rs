@@ -77,10 +77,20 @@ fn messages_and_recordings_know_no_shell() {
 fn only_the_node_touches_dds() {
     let dds = ["ros2_client", "rustdds", "tokio"];
     // src/bench reaches the live node only through `ros::feeder` (bench soak).
-    for dir in ["src/replay", "src/sim", "src/eval", "src/bench", "src/msgs", "src/recording", "src/core"] {
+    for dir in ["src/replay", "src/sim", "src/eval", "src/bench", "src/msgs", "src/recording", "src/core", "src/fuzz"] {
         let found = violations(dir, &dds);
         assert!(found.is_empty(), "DDS and async stay in src/ros:\n{}", found.join("\n"));
     }
+}
+
+#[test]
+fn fuzz_harnesses_know_no_shell() {
+    // The harnesses run decoders as the shells do, but through the layers below them, so that
+    // the fuzz build needs no DDS participant, no replay run and no files.
+    let shells =
+        ["crate::ros", "crate::replay", "crate::sim", "crate::eval", "crate::bench", "crate::files", "std::fs"];
+    let found = violations("src/fuzz", &shells);
+    assert!(found.is_empty(), "src/fuzz uses core, msgs and recording only:\n{}", found.join("\n"));
 }
 
 #[test]

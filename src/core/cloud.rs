@@ -138,7 +138,7 @@ fn layout(cloud: &CloudLayout, data_len: usize) -> Result<Layout, CloudError> {
         return Err(CloudError::RowStepTooSmall { row_step, width, point_step });
     }
     let expected = u64::from(height) * u64::from(row_step);
-    if (data_len as u64) < expected {
+    if data_len as u64 != expected {
         return Err(CloudError::DataLength {
             actual: data_len,
             expected: usize::try_from(expected).unwrap_or(usize::MAX),

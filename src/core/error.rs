@@ -14,16 +14,23 @@ pub enum CloudError {
     FieldOutOfPoint { name: String, offset: u32, size: u32, point_step: u32 },
     #[error("PointCloud2 row_step {row_step} is smaller than width {width} x point_step {point_step}")]
     RowStepTooSmall { row_step: u32, width: u32, point_step: u32 },
-    #[error("PointCloud2 data has {actual} bytes, but height {height} x row_step {row_step} needs {expected}")]
+    /// The data is not exactly height x row_step bytes: the layout does not describe it (too
+    /// short cannot be decoded; too long means the sizes are wrong, e.g. width and height swapped).
+    #[error("PointCloud2 data has {actual} bytes, but height {height} x row_step {row_step} is {expected}: the layout does not describe the data")]
     DataLength { actual: usize, expected: usize, height: u32, row_step: u32 },
     #[error("PointCloud2 point_step is 0")]
     ZeroPointStep,
+    #[error("PointCloud2 has no points (width {width} x height {height})")]
+    Empty { width: u32, height: u32 },
+    /// Every point was dropped while decoding.
+    #[error("PointCloud2 has no usable point: of its {declared} points, {non_finite} have a NaN or infinite coordinate and {no_return} are (0, 0, 0) no-return points")]
+    NoUsablePoints { declared: usize, non_finite: usize, no_return: usize },
 }
 
 /// A design model file that cannot be used.
 #[derive(Debug, Error)]
 pub enum DesignError {
-    #[error("cannot read design model {path}: {source}")]
+    #[error("cannot read design model {path}: {source} (give the file with --design or design.path)")]
     Io { path: String, source: std::io::Error },
     #[error("design model {what}: unknown format (expected .stl, .obj or .ply)")]
     UnknownFormat { what: String },
@@ -35,11 +42,14 @@ pub enum DesignError {
     Degenerate(String),
     #[error("design model spans {extent_m:.1} m; units must be metres (did you export millimetres?)")]
     NotMetres { extent_m: f64 },
-    #[error("design model is not watertight: {open_edges} open and {nonmanifold_edges} non-manifold edges (one at {example:?}); inside and outside need a closed surface")]
+    /// A wall a few millimetres across at most: scaled down, or exported in kilometres.
+    #[error("design model spans {extent_mm:.3} mm, less than {min_mm:.0} mm; units must be metres (was it scaled by 0.001 or exported in kilometres?)")]
+    TooSmall { extent_mm: f64, min_mm: f64 },
+    #[error("design model is not watertight: {open_edges} open and {nonmanifold_edges} non-manifold edges (one at {example:?}); inside and outside need a closed surface: close the mesh where it is exported (design.path)")]
     NotWatertight { open_edges: usize, nonmanifold_edges: usize, example: [f64; 3] },
     #[error("design model is not consistently oriented: {conflicting_edges} edges are shared by triangles winding the same way (one at {example:?})")]
     NotOriented { conflicting_edges: usize, example: [f64; 3] },
-    #[error("no face of the design model looks at the scanner at {scanner:?}")]
+    #[error("no near-vertical face of the design model faces the scanner at {scanner:?} (design frame): check the design model (--design or design.path) and the scanner pose (the transform from the scan's frame to frames.design, or frames.static_scanner_pose)")]
     NoFaceTowardsScanner { scanner: [f64; 3] },
 }
 
@@ -63,7 +73,7 @@ pub enum ConfigError {
 pub enum PipelineError {
     #[error("scan has no finite points")]
     NoFinitePoints,
-    #[error("only {kept} of {total} points lie within {max_distance_mm:.0} mm of the scanned face; is the scanner pose right?")]
+    #[error("only {kept} of {total} points lie within {max_distance_mm:.0} mm (c2m.max_distance) of the scanned face; is the scanner pose right (the transform to the design frame, or frames.static_scanner_pose)?")]
     TooFewFacePoints { kept: usize, total: usize, max_distance_mm: f64 },
     /// Most points are on the face, but too few of them: the scan is far too sparse.
     #[error("only {kept} points on the scanned face ({width:.2} x {height:.2} m, about one every {spacing_mm:.0} mm), at least {needed} needed: the scan is too sparse to resolve layers; scan at a finer angular resolution or from closer")]
@@ -75,6 +85,6 @@ pub enum PipelineError {
     #[error("print plan has no layers")]
     EmptyPlan,
     /// No planar face of the design model faces the scanner: the pose is wrong, or the model.
-    #[error("{0}; check the scanner pose (the transform from the scan's frame to the design frame, or frames.static_scanner_pose)")]
+    #[error("{0}")]
     NoScannedFace(String),
 }

@@ -82,6 +82,15 @@ pub fn locate(
     let started = Instant::now();
     let cloud = decode_xyz(scan.data, scan.layout)?;
     let decode_time = started.elapsed();
+    if cloud.points.is_empty() {
+        let (width, height) = (scan.layout.width, scan.layout.height);
+        let declared = width as usize * height as usize;
+        return Err(ScanError::Decode(if declared == 0 {
+            CloudError::Empty { width, height }
+        } else {
+            CloudError::NoUsablePoints { declared, non_finite: cloud.non_finite, no_return: cloud.no_return }
+        }));
+    }
     let scanner_to_design = scanner_pose(tf, frames, scan.frame_id, at, topics)?;
     Ok(LocatedScan {
         points: cloud.points,

@@ -15,6 +15,9 @@ pub enum RecordingError {
     MissingTopics { problems: Vec<String>, present: String, truncated: Option<String> },
     #[error("message on {topic} at log time {log_time} is not a valid {type_name}: {reason}")]
     BadMessage { topic: String, log_time: u64, type_name: &'static str, reason: String },
+    /// A rosbag2 bag directory whose metadata cannot be used.
+    #[error("cannot read the rosbag2 bag: {0}")]
+    Bag(String),
     #[error("cannot write recording: {0}")]
     Write(String),
 }

@@ -2,8 +2,10 @@
 //! then a stream of scans) and a writer. Shared by the replay, the player, the simulator and
 //! the tests; it knows message layouts (`msgs`) but nothing of the pipeline.
 
+pub mod bag;
 pub mod error;
 pub mod read;
+mod stream;
 pub mod write;
 
 pub use error::RecordingError;

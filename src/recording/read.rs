@@ -11,10 +11,11 @@ use crate::msgs::schemas::{MESSAGE_ENCODING, PATH, POINT_CLOUD2, TF_MESSAGE};
 use crate::msgs::sensor_msgs::PointCloud2;
 use crate::msgs::tf2_msgs::TFMessage;
 use crate::msgs::{cdr, schemas};
+use crate::recording::stream::{Event, Stream};
 use crate::recording::RecordingError;
-use mcap::{McapError, Message, MessageStream};
+use mcap::Message;
 use serde::Deserialize;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
 
 /// What a recording holds besides the scans themselves.
@@ -33,6 +34,8 @@ pub struct RecordingSummary {
     pub skipped: Vec<SkippedMessage>,
     /// Why and where reading stopped before the end of the file, if it did.
     pub truncated: Option<String>,
+    /// What was read although it is unusual (a schema encoding other than ros2msg), per channel.
+    pub notes: Vec<String>,
 }
 
 /// A message left out, with enough context to find it in the recording.
@@ -72,10 +75,25 @@ pub fn summarize(bytes: &[u8], topics: &TopicsConfig) -> Result<RecordingSummary
 
 /// The whole-file path of [`summarize`], for files without a summary section (cut short).
 fn summarize_streamed(bytes: &[u8], topics: &TopicsConfig) -> Result<RecordingSummary, RecordingError> {
-    let mut stream = Stream::open(bytes)?;
+    let mut stream = open_stream(bytes)?;
     let mut summary = RecordingSummary::default();
     let mut counts: BTreeMap<(String, String), u64> = BTreeMap::new();
-    while let Some(msg) = stream.next_message() {
+    let mut noted = BTreeSet::new();
+    while let Some(event) = stream.next_event() {
+        let msg = match event {
+            Event::Message(msg) => msg,
+            Event::Lost { topic, log_time, reason } => {
+                if topic == topics.scan {
+                    summary.scan_count += 1;
+                } else if [&topics.tf_static, &topics.tf, &topics.path].contains(&&topic) {
+                    summary.skipped.push(SkippedMessage { topic, log_time, reason });
+                }
+                continue;
+            }
+        };
+        if noted.insert(msg.channel.id) {
+            summary.note_channel(&msg.channel, topics);
+        }
         let topic = msg.channel.topic.as_str();
         let schema = msg.channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
         *counts.entry((topic.to_string(), schema.clone())).or_insert(0) += 1;
@@ -104,6 +122,23 @@ impl RecordingSummary {
                 "{topic} carries {n} message(s) of type {schema}, not {type_name} (set {param} to the topic of the {})",
                 type_name.rsplit('/').next().unwrap_or(type_name)
             )),
+        }
+    }
+
+    /// Notes a channel of a topic we read whose schema encoding is not ros2msg.
+    fn note_channel(&mut self, channel: &mcap::Channel<'_>, topics: &TopicsConfig) {
+        let wanted = [&topics.scan, &topics.path, &topics.tf_static, &topics.tf];
+        let Some(schema) = channel.schema.as_ref().filter(|s| s.encoding != schemas::SCHEMA_ENCODING) else {
+            return;
+        };
+        if wanted.contains(&&channel.topic) {
+            self.notes.push(format!(
+                "{} declares schema encoding {:?}, not {:?}; its messages are decoded as {} by the schema name",
+                channel.topic,
+                schema.encoding,
+                schemas::SCHEMA_ENCODING,
+                schema.name
+            ));
         }
     }
 
@@ -140,6 +175,9 @@ fn summarize_indexed(bytes: &[u8], topics: &TopicsConfig) -> Option<RecordingSum
     let wanted: Vec<u16> = index.channels.iter().filter(|(_, c)| context(&c.topic)).map(|(id, _)| *id).collect();
     let mut summary = RecordingSummary::default();
     let mut counts: BTreeMap<(String, String), u64> = BTreeMap::new();
+    for channel in index.channels.values() {
+        summary.note_channel(channel, topics);
+    }
     for (id, n) in &stats.channel_message_counts {
         let channel = index.channels.get(id)?;
         let schema = channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
@@ -160,6 +198,7 @@ fn summarize_indexed(bytes: &[u8], topics: &TopicsConfig) -> Option<RecordingSum
         }
     }
     summary.topics = counts.into_iter().map(|((t, s), n)| (t, s, n)).collect();
+    summary.notes.sort();
     Some(summary)
 }
 
@@ -167,7 +206,7 @@ fn summarize_indexed(bytes: &[u8], topics: &TopicsConfig) -> Option<RecordingSum
 /// Not-an-MCAP and truncation are [`summarize`]'s to report; here they end the iteration
 /// (see [`Scans::stopped`]).
 pub fn scans<'a>(bytes: &'a [u8], topics: &TopicsConfig) -> Scans<'a> {
-    let stream = Stream::open(bytes).unwrap_or_else(|e| Stream::failed(e.to_string()));
+    let stream = open_stream(bytes).unwrap_or_else(|e| Stream::failed(e.to_string()));
     Scans { stream, topic: topics.scan.clone() }
 }
 
@@ -189,7 +228,13 @@ impl Iterator for Scans<'_> {
 
     fn next(&mut self) -> Option<Self::Item> {
         loop {
-            let msg = self.stream.next_message()?;
+            let msg = match self.stream.next_event()? {
+                Event::Message(msg) => msg,
+                Event::Lost { topic, log_time, reason } if topic == self.topic => {
+                    return Some(Err(SkippedMessage { topic, log_time, reason }));
+                }
+                Event::Lost { .. } => continue,
+            };
             if msg.channel.topic != self.topic {
                 continue;
             }
@@ -208,7 +253,10 @@ fn schema_matches(actual: &str, type_name: &str) -> bool {
     actual == type_name || actual == type_name.replacen("/msg/", "/", 1)
 }
 
-/// Decodes a message after checking its channel is what the topic should carry.
+/// Decodes a message after checking its channel is what the topic should carry: the type by
+/// the schema's name and CDR as the message encoding. The schema's own encoding and text do not
+/// matter (our message mirrors are fixed), so a channel with another schema encoding (`ros2idl`,
+/// or one we do not know) is still read; [`RecordingSummary::notes`] says so.
 fn typed<'m, T: Deserialize<'m>>(msg: &'m Message<'_>, schema_name: &str) -> Result<T, String> {
     let channel = &msg.channel;
     let actual = channel.schema.as_ref().map(|s| s.name.as_str()).unwrap_or("<none>");
@@ -218,69 +266,21 @@ fn typed<'m, T: Deserialize<'m>>(msg: &'m Message<'_>, schema_name: &str) -> Res
     if channel.message_encoding != MESSAGE_ENCODING {
         return Err(format!("message encoding is {:?}, expected {MESSAGE_ENCODING:?}", channel.message_encoding));
     }
-    if let Some(schema) = &channel.schema {
-        if schema.encoding != schemas::SCHEMA_ENCODING {
-            return Err(format!("schema encoding is {:?}, expected {:?}", schema.encoding, schemas::SCHEMA_ENCODING));
-        }
-    }
     cdr::decode_borrowed(&msg.data).map_err(|e| e.to_string())
 }
 
-/// The message stream of a recording, remembering why it stopped early.
-struct Stream<'a> {
-    inner: Option<MessageStream<'a>>,
-    read: u64,
-    last_log_time: Option<u64>,
-    stopped: Option<String>,
-}
-
-impl<'a> Stream<'a> {
-    fn open(bytes: &'a [u8]) -> Result<Self, RecordingError> {
-        let magic = mcap::MAGIC;
-        if bytes.len() < magic.len() && magic.starts_with(bytes) {
-            let stopped = Some(format!("recording is {} bytes, cut inside the MCAP magic", bytes.len()));
-            return Ok(Self { inner: None, read: 0, last_log_time: None, stopped });
-        }
-        if !bytes.starts_with(magic) {
-            let head: Vec<String> = bytes.iter().take(8).map(|b| format!("{b:02x}")).collect();
-            return Err(RecordingError::Mcap(format!("file starts with [{}], not the MCAP magic", head.join(" "))));
-        }
-        // Reading on to the end magic (rather than stopping at the data end record) is what
-        // tells a complete file from one cut at a record boundary.
-        let inner = MessageStream::new(bytes).map_err(|e| RecordingError::Mcap(e.to_string()))?;
-        Ok(Self { inner: Some(inner), read: 0, last_log_time: None, stopped: None })
+/// The message stream of a recording after checking its magic: a file cut inside the magic is
+/// a stream that read nothing, anything else without the magic is not an MCAP file.
+fn open_stream(bytes: &[u8]) -> Result<Stream<'_>, RecordingError> {
+    let magic = mcap::MAGIC;
+    if bytes.len() < magic.len() && magic.starts_with(bytes) {
+        return Ok(Stream::failed(format!("recording is {} bytes, cut inside the MCAP magic", bytes.len())));
     }
-
-    fn failed(reason: String) -> Self {
-        Self { inner: None, read: 0, last_log_time: None, stopped: Some(reason) }
+    if !bytes.starts_with(magic) {
+        let head: Vec<String> = bytes.iter().take(8).map(|b| format!("{b:02x}")).collect();
+        return Err(RecordingError::Mcap(format!("file starts with [{}], not the MCAP magic", head.join(" "))));
     }
-
-    fn next_message(&mut self) -> Option<Message<'static>> {
-        match self.inner.as_mut()?.next() {
-            Some(Ok(msg)) => {
-                self.read += 1;
-                self.last_log_time = Some(msg.log_time);
-                Some(msg)
-            }
-            Some(Err(e)) => {
-                self.stopped = Some(self.describe_stop(&e));
-                self.inner = None;
-                None
-            }
-            None => {
-                self.inner = None;
-                None
-            }
-        }
-    }
-
-    fn describe_stop(&self, e: &McapError) -> String {
-        let last = match self.last_log_time {
-            Some(t) => format!(" (last log time {t})"),
-            None => String::new(),
-        };
-        format!("stopped after {} messages{last}: {e}", self.read)
-    }
+    Ok(Stream::new(bytes))
 }
 
 #[cfg(test)]

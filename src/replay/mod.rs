@@ -4,6 +4,7 @@ pub mod error;
 pub mod outputs;
 pub mod results_mcap;
 pub mod run;
+pub mod source;
 
 pub use error::ReplayError;
 pub use run::{run, run_full, run_with, Extras, FailedScan, ProcessedScan, Progress, ReplayOptions, ReplayReport};

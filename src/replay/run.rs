@@ -12,7 +12,7 @@ use crate::msgs::convert;
 use crate::msgs::schemas::{PATH, POINT_CLOUD2};
 use crate::recording::{self, RecordingError, RecordingSummary, SkippedMessage};
 use crate::replay::outputs::ScanOutputs;
-use crate::replay::ReplayError;
+use crate::replay::{source, ReplayError};
 use crate::report::RunSummary;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -54,6 +54,9 @@ pub struct ReplayReport {
     pub skipped: Vec<SkippedMessage>,
     pub failed: Vec<FailedScan>,
     pub truncated: Option<String>,
+    /// Unusual but readable input (a bag without metadata.yaml, a missing split file, a schema
+    /// encoding other than ros2msg), each said once.
+    pub notes: Vec<String>,
     pub written: Vec<PathBuf>,
 }
 
@@ -92,6 +95,30 @@ fn check_topics(summary: &RecordingSummary, config: &Config) -> Result<(), Recor
         present: summary.topics.iter().map(|t| format!("{} ({})", t.0, t.1)).collect::<Vec<_>>().join(", "),
         truncated: summary.truncated.clone(),
     })
+}
+
+/// The design must show the scanner a face. Checked once before any scan is processed, at the
+/// first scan's pose, so that a wrong model or pose is one start-up error instead of every scan
+/// failing (or, worse, a face the scanner cannot see being measured). Nothing is checked when
+/// the first scan has no pose yet; the scans then say so one by one.
+fn check_scanned_face(
+    first_file: &std::path::Path,
+    design: &crate::core::design::DesignModel,
+    tf: &TfBuffer,
+    config: &Config,
+    tf_topics: &str,
+) -> Result<(), ReplayError> {
+    let bytes = source::read(first_file)?;
+    let Some(first) = recording::scans(&bytes, &config.topics).find_map(Result::ok) else {
+        return Ok(());
+    };
+    let (frame, stamp) = (&first.cloud.header.frame_id, first.cloud.header.stamp.to_ns());
+    let Ok(pose) = scan::scanner_pose(tf, &config.frames, frame, Some(stamp), tf_topics) else {
+        return Ok(());
+    };
+    let at = pose.translation.vector;
+    design.scanned_face([at.x, at.y, at.z])?;
+    Ok(())
 }
 
 /// How far a replay is, after each scan message (processed, failed or skipped).
@@ -135,17 +162,24 @@ pub fn run_full(
     let config = &options.config;
     let design_path = options.design.clone().ok_or(ReplayError::NoDesign)?;
     let design = files::load_design(&design_path)?;
-    let rec_name = options.recording.display().to_string();
     let t_read = Instant::now();
-    let bytes = std::fs::read(&options.recording).map_err(|source| RecordingError::Io { path: rec_name, source })?;
-    let t_summary = Instant::now();
-    let summary = recording::summarize(&bytes, &config.topics)?;
+    let source = source::recording_files(&options.recording)?;
+    let mut parts = Vec::with_capacity(source.files.len());
+    for file in &source.files {
+        let bytes = source::read(file)?;
+        let name = file.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+        parts.push((name, recording::summarize(&bytes, &config.topics)?));
+    }
+    let summary = recording::bag::merge(parts);
     tracing::debug!(
-        "read {} bytes in {:.0} ms, summarized in {:.0} ms",
-        bytes.len(),
-        (t_summary - t_read).as_secs_f64() * 1e3,
-        t_summary.elapsed().as_secs_f64() * 1e3
+        "read and summarized {} file(s) in {:.0} ms",
+        source.files.len(),
+        t_read.elapsed().as_secs_f64() * 1e3
     );
+    let notes: Vec<String> = source.notes.iter().chain(&summary.notes).cloned().collect();
+    for note in &notes {
+        tracing::warn!("{note}");
+    }
     check_topics(&summary, config)?;
     let path = summary.path.as_ref().ok_or_else(|| RecordingError::MissingTopics {
         problems: vec![format!("no readable printing path on {}", config.topics.path)],
@@ -170,6 +204,7 @@ pub fn run_full(
     };
     let tf = tf_buffer(&summary);
     let tf_topics = format!("{} or {}", config.topics.tf_static, config.topics.tf);
+    check_scanned_face(&source.files[0], &design, &tf, config, &tf_topics)?;
 
     let mut report = ReplayReport {
         document: FilamentsDocument::new(Vec::new()),
@@ -178,28 +213,34 @@ pub fn run_full(
         skipped: summary.skipped.iter().filter(|m| m.topic != config.topics.scan).cloned().collect(),
         failed: Vec::new(),
         truncated: summary.truncated.clone(),
+        notes,
         written: Vec::new(),
     };
-    let mut stream = recording::scans(&bytes, &config.topics);
-    for (n, item) in (&mut stream).enumerate() {
-        let index = n + 1;
-        let scan = match item {
-            Ok(scan) => scan,
-            Err(skipped) => {
-                tracing::warn!("scan message {index}: {skipped}");
-                report.skipped.push(skipped);
-                progress(index, 0);
-                continue;
-            }
-        };
-        outputs.counts.scans_read = index;
-        outputs.counts.messages_skipped = report.skipped.len();
-        let points_in = scan.cloud.width as usize * scan.cloud.height as usize;
-        let started = Instant::now();
-        let stamp_ns = scan.cloud.header.stamp.to_ns();
-        let layout = scan.cloud.layout();
-        let raw = RawScan { data: &scan.cloud.data, layout: &layout, frame_id: &scan.cloud.header.frame_id, stamp_ns };
-        let outcome = scan::locate(raw, &tf, &config.frames, Some(stamp_ns), &tf_topics).and_then(|located| {
+    let mut index = 0;
+    let mut cuts = Vec::new();
+    for file in &source.files {
+        let bytes = source::read(file)?;
+        let mut stream = recording::scans(&bytes, &config.topics);
+        for item in &mut stream {
+            index += 1;
+            let scan = match item {
+                Ok(scan) => scan,
+                Err(skipped) => {
+                    tracing::warn!("scan message {index}: {skipped}");
+                    report.skipped.push(skipped);
+                    progress(index, 0);
+                    continue;
+                }
+            };
+            outputs.counts.scans_read = index;
+            outputs.counts.messages_skipped = report.skipped.len();
+            let points_in = scan.cloud.width as usize * scan.cloud.height as usize;
+            let started = Instant::now();
+            let stamp_ns = scan.cloud.header.stamp.to_ns();
+            let layout = scan.cloud.layout();
+            let raw =
+                RawScan { data: &scan.cloud.data, layout: &layout, frame_id: &scan.cloud.header.frame_id, stamp_ns };
+            let outcome = scan::locate(raw, &tf, &config.frames, Some(stamp_ns), &tf_topics).and_then(|located| {
             if located.no_return + located.non_finite > 0 {
                 tracing::info!(
                     "scan {index} (stamp {stamp_ns}): dropped {} non-finite and {} (0, 0, 0) no-return point(s), kept {}",
@@ -212,45 +253,52 @@ pub fn run_full(
             let result = process_scan(input, &design, &plan, config)?;
             Ok((located.decode_time, (located.non_finite, located.no_return), result))
         });
-        let (decode_time, dropped, result) = match outcome {
-            Ok(done) => done,
-            Err(error) => {
-                let reason = error.to_string();
-                tracing::error!("scan {index} (stamp {stamp_ns}, log time {}) not processed: {reason}", scan.log_time);
-                outputs.failed(index, &scan, &error)?;
-                report.failed.push(FailedScan { index, log_time: scan.log_time, stamp_ns, reason, error });
-                progress(index, points_in);
-                continue;
+            let (decode_time, dropped, result) = match outcome {
+                Ok(done) => done,
+                Err(error) => {
+                    let reason = error.to_string();
+                    tracing::error!(
+                        "scan {index} (stamp {stamp_ns}, log time {}) not processed: {reason}",
+                        scan.log_time
+                    );
+                    outputs.failed(index, &scan, &error)?;
+                    report.failed.push(FailedScan { index, log_time: scan.log_time, stamp_ns, reason, error });
+                    progress(index, points_in);
+                    continue;
+                }
+            };
+            for w in &result.warnings {
+                tracing::warn!("scan {index} (stamp {stamp_ns}): {w}");
             }
-        };
-        for w in &result.warnings {
-            tracing::warn!("scan {index} (stamp {stamp_ns}): {w}");
+            tracing::info!(
+                "scan {index}/{} (stamp {stamp_ns}): {} points on the face, {} filaments, {}, {:.0} ms",
+                summary.scan_count,
+                result.c2m.kept,
+                result.filaments.len(),
+                config.plan.reference().describe(result.path_z_offset),
+                started.elapsed().as_secs_f64() * 1e3
+            );
+            let detected = ScanFilaments::from_result(stamp_ns, &config.frames.design, &result);
+            let mut timings = vec![("decode", decode_time)];
+            timings.extend(result.timings.iter().copied());
+            outputs.processed(index, &scan, &result, &detected, &timings, dropped)?;
+            report.document.scans.push(detected);
+            on_scan(stamp_ns, &result);
+            report.processed.push(ProcessedScan {
+                index,
+                stamp_ns,
+                filaments: result.filaments.len(),
+                points_kept: result.c2m.kept,
+                timings,
+            });
+            progress(index, points_in);
         }
-        tracing::info!(
-            "scan {index}/{} (stamp {stamp_ns}): {} points on the face, {} filaments, {}, {:.0} ms",
-            summary.scan_count,
-            result.c2m.kept,
-            result.filaments.len(),
-            config.plan.reference().describe(result.path_z_offset),
-            started.elapsed().as_secs_f64() * 1e3
-        );
-        let detected = ScanFilaments::from_result(stamp_ns, &config.frames.design, &result);
-        let mut timings = vec![("decode", decode_time)];
-        timings.extend(result.timings.iter().copied());
-        outputs.processed(index, &scan, &result, &detected, &timings, dropped)?;
-        report.document.scans.push(detected);
-        on_scan(stamp_ns, &result);
-        report.processed.push(ProcessedScan {
-            index,
-            stamp_ns,
-            filaments: result.filaments.len(),
-            points_kept: result.c2m.kept,
-            timings,
-        });
-        progress(index, points_in);
+        if let Some(why) = stream.stopped() {
+            cuts.push(if source.files.len() == 1 { why.to_string() } else { format!("{}: {why}", file.display()) });
+        }
     }
-    if let (None, Some(why)) = (&report.truncated, stream.stopped()) {
-        report.truncated = Some(why.to_string());
+    if report.truncated.is_none() && !cuts.is_empty() {
+        report.truncated = Some(cuts.join("; "));
     }
     let run = RunSummary {
         recording: options.recording.display().to_string(),
@@ -261,7 +309,7 @@ pub fn run_full(
         failed: report.failed.len(),
         skipped: report.skipped.len(),
         truncated: report.truncated.clone(),
-        notes: report.skipped.iter().map(ToString::to_string).collect(),
+        notes: report.notes.iter().cloned().chain(report.skipped.iter().map(ToString::to_string)).collect(),
     };
     report.written.extend(outputs.finish(&run)?);
     let json_path = options.out.join("filaments.json");

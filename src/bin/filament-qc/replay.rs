@@ -12,7 +12,8 @@ use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct ReplayArgs {
-    /// Recording (MCAP, as rosbag2 writes it).
+    /// Recording (MCAP, as rosbag2 writes it), or a rosbag2 bag directory (metadata.yaml and its
+    /// split .mcap files).
     #[arg(default_value = "recordings/demo.mcap")]
     recording: PathBuf,
     /// Design model (STL, OBJ or PLY, metres, design frame). Default: design.path of the params,
@@ -99,6 +100,9 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     }
     for path in &report.written {
         println!("wrote {}", path.display());
+    }
+    for note in &report.notes {
+        eprintln!("warning: {note}");
     }
     if let Some(t) = &report.truncated {
         eprintln!("warning: recording is truncated: {t}");

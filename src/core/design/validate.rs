@@ -7,6 +7,10 @@ use std::collections::HashMap;
 /// A design whose largest extent exceeds this is almost surely in millimetres.
 pub const MAX_EXTENT_M: f64 = 100.0;
 
+/// A design whose largest extent is below this is no printed wall (a 1 cm one would be a
+/// single filament's width): it was scaled wrong.
+pub const MIN_EXTENT_M: f64 = 0.01;
+
 /// A triangle whose doubled area is below this fraction of its longest edge squared is a sliver
 /// with no usable normal; it is dropped before the topology checks.
 const SLIVER_RATIO: f64 = 1e-12;
@@ -67,6 +71,9 @@ pub fn clean(vertices: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> Result<CleanM
     let extent = max_extent(&vertices);
     if extent > MAX_EXTENT_M {
         return Err(DesignError::NotMetres { extent_m: extent });
+    }
+    if extent < MIN_EXTENT_M {
+        return Err(DesignError::TooSmall { extent_mm: extent * 1e3, min_mm: MIN_EXTENT_M * 1e3 });
     }
     let mut neighbours = adjacency(&vertices, &triangles)?;
     let volume = signed_volume(&vertices, &triangles);
@@ -274,6 +281,9 @@ mod tests {
         assert!(matches!(flat, DesignError::Degenerate(_)), "{flat}");
         let mm: Vec<[f64; 3]> = v.iter().map(|p| p.map(|c| c * 1000.0 * 0.43)).collect();
         assert!(matches!(clean(mm, t.clone()), Err(DesignError::NotMetres { extent_m }) if extent_m > 400.0));
+        let km: Vec<[f64; 3]> = v.iter().map(|p| p.map(|c| c * 0.43e-3)).collect();
+        let err = clean(km, t.clone()).expect_err("kilometres");
+        assert!(matches!(err, DesignError::TooSmall { extent_mm, .. } if (extent_mm - 0.43).abs() < 1e-9), "{err}");
         v[3][1] = f64::NAN;
         let err = clean(v, t).expect_err("nan");
         assert!(err.to_string().contains("vertex 3"), "{err}");

@@ -7,6 +7,7 @@ use crate::msgs::geometry_msgs::{Point, Pose as PoseMsg, PoseStamped, Quaternion
 use crate::msgs::sensor_msgs::Image;
 use crate::msgs::std_msgs::Header;
 use crate::recording::write::{RecordingWriter, QOS_KEY};
+use mcap::MessageStream;
 use nalgebra::Point3;
 use std::io::Cursor;
 

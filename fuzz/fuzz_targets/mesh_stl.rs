@@ -1,0 +1,3 @@
+#![no_main]
+// The harness body is filament_qc::fuzz::mesh_stl (shared with tests/fuzz_regressions.rs).
+libfuzzer_sys::fuzz_target!(|data: &[u8]| filament_qc::fuzz::mesh_stl(data));

@@ -1,0 +1,64 @@
+//! Where the replay's recording comes from: one MCAP file, or a rosbag2 bag directory
+//! (`metadata.yaml` and the split `.mcap` files `ros2 bag record --max-bag-size` writes), whose
+//! files are then read one at a time, in order, so memory holds one split file at most.
+
+use crate::recording::{bag, RecordingError};
+use std::path::{Path, PathBuf};
+
+/// The MCAP files of a recording, in order, and what was noticed finding them.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RecordingFiles {
+    pub files: Vec<PathBuf>,
+    pub notes: Vec<String>,
+}
+
+/// `path` itself, or for a directory the files its `metadata.yaml` lists (else its `.mcap`
+/// files in rosbag2's split order). A listed file that is missing is noted and left out; none
+/// at all is an error.
+pub fn recording_files(path: &Path) -> Result<RecordingFiles, RecordingError> {
+    if !path.is_dir() {
+        return Ok(RecordingFiles { files: vec![path.to_path_buf()], notes: Vec::new() });
+    }
+    let dir = path.display().to_string();
+    let io = |path: &Path| {
+        let path = path.display().to_string();
+        move |source| RecordingError::Io { path, source }
+    };
+    let metadata = path.join(bag::METADATA_FILE);
+    let mut notes = Vec::new();
+    let names = match std::fs::read_to_string(&metadata) {
+        Ok(text) => bag::parse_metadata(&text)?.files,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            let mut listed = Vec::new();
+            for entry in std::fs::read_dir(path).map_err(io(path))? {
+                listed.push(entry.map_err(io(path))?.file_name().to_string_lossy().to_string());
+            }
+            let names = bag::order_split_files(listed);
+            notes.push(format!(
+                "{dir} has no {}; reading its {} .mcap file(s) in split order",
+                bag::METADATA_FILE,
+                names.len()
+            ));
+            names
+        }
+        Err(e) => return Err(io(&metadata)(e)),
+    };
+    let mut files = Vec::new();
+    for name in &names {
+        let file = path.join(name);
+        if file.is_file() {
+            files.push(file);
+        } else {
+            notes.push(format!("{name}, listed in {dir}/{}, is missing: its messages are lost", bag::METADATA_FILE));
+        }
+    }
+    if files.is_empty() {
+        return Err(RecordingError::Bag(format!("{dir} holds none of its recordings ({})", names.join(", "))));
+    }
+    Ok(RecordingFiles { files, notes })
+}
+
+/// The bytes of one file of a recording.
+pub fn read(file: &Path) -> Result<Vec<u8>, RecordingError> {
+    std::fs::read(file).map_err(|source| RecordingError::Io { path: file.display().to_string(), source })
+}

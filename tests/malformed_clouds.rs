@@ -1,0 +1,214 @@
+//! Malformed PointCloud2 scans, one per case of issue #12, each followed by a good scan in the
+//! same recording: the bad one fails with an error naming the field and the value (or, for
+//! what can be decoded, is processed with what was dropped counted), and the good scan after it
+//! is processed. Built from `recordings/demo.mcap`'s scan.
+
+use filament_qc::core::config::{Config, TopicsConfig};
+use filament_qc::msgs::builtin_interfaces::Time;
+use filament_qc::msgs::sensor_msgs::PointCloud2;
+use filament_qc::msgs::tf2_msgs::TFMessage;
+use filament_qc::recording::read::{scans, summarize};
+use filament_qc::recording::write::RecordingWriter;
+use filament_qc::replay::{self, ReplayOptions, ReplayReport};
+use std::io::Cursor;
+use std::path::PathBuf;
+use std::process::Command;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The demo's first scan (x, y, z, intensity as FLOAT32, 16 bytes a point, one row).
+fn demo_scan() -> PointCloud2 {
+    let bytes = std::fs::read(root().join("recordings/demo.mcap")).expect("demo");
+    let cloud = scans(&bytes, &TopicsConfig::default()).next().expect("scan").expect("decodes").cloud;
+    assert_eq!((cloud.height, cloud.point_step, cloud.is_bigendian), (1, 16, false));
+    let offsets: Vec<(&str, u32, u8)> = cloud.fields.iter().map(|f| (f.name.as_str(), f.offset, f.datatype)).collect();
+    assert_eq!(offsets, [("x", 0, 7), ("y", 4, 7), ("z", 8, 7), ("intensity", 12, 7)]);
+    cloud
+}
+
+/// Sets coordinate `axis` of point `i` (little endian FLOAT32).
+fn set(cloud: &mut PointCloud2, i: usize, axis: usize, value: f32) {
+    let at = i * 16 + axis * 4;
+    cloud.data[at..at + 4].copy_from_slice(&value.to_le_bytes());
+}
+
+/// The same points with every field big endian.
+fn big_endian(cloud: &PointCloud2) -> PointCloud2 {
+    let mut c = cloud.clone();
+    c.is_bigendian = true;
+    c.data.chunks_exact_mut(4).for_each(|w| w.reverse());
+    c
+}
+
+/// (name, bad scan, expected failure: `None` when the scan must be processed).
+fn cases(good: &PointCloud2) -> Vec<(&'static str, PointCloud2, Option<String>)> {
+    let n = good.width as usize;
+    let len = good.data.len();
+    let mut out = Vec::new();
+    let mut c = good.clone();
+    c.fields.retain(|f| f.name != "z");
+    out.push(("missing z", c, Some("PointCloud2 has no field named \"z\" (fields: [x, y, intensity])".to_string())));
+    let mut c = good.clone();
+    c.fields[0].datatype = 9;
+    out.push((
+        "datatype 9",
+        c,
+        Some("PointCloud2 field \"x\" has datatype 9, which is not a number type (1..=8)".into()),
+    ));
+    let mut c = good.clone();
+    c.fields[2].offset = 14;
+    out.push((
+        "offset past the point",
+        c,
+        Some("PointCloud2 field \"z\" at offset 14 with size 4 does not fit in point_step 16".into()),
+    ));
+    let mut c = good.clone();
+    c.data.truncate(len - 5);
+    let short = format!(
+        "PointCloud2 data has {} bytes, but height 1 x row_step {len} is {len}: the layout does not describe the data",
+        len - 5
+    );
+    out.push(("data short", c, Some(short)));
+    let mut c = good.clone();
+    c.data.extend([0u8; 16]);
+    let long = format!(
+        "PointCloud2 data has {} bytes, but height 1 x row_step {len} is {len}: the layout does not describe the data",
+        len + 16
+    );
+    out.push(("data long", c, Some(long)));
+    let mut c = good.clone();
+    c.row_step -= 1;
+    let row = format!("PointCloud2 row_step {} is smaller than width {n} x point_step 16", len - 1);
+    out.push(("row_step below width x point_step", c, Some(row)));
+    out.push(("big endian", big_endian(good), None));
+    let mut c = good.clone();
+    for i in (0..n).step_by(10) {
+        set(&mut c, i, 0, f32::NAN);
+        set(&mut c, (i + 5).min(n - 1), 2, f32::INFINITY);
+    }
+    out.push(("NaN and Inf points", c, None));
+    let mut c = good.clone();
+    (c.width, c.row_step, c.data) = (0, 0, Vec::new());
+    out.push(("zero points", c, Some("PointCloud2 has no points (width 0 x height 1)".into())));
+    let mut c = good.clone();
+    (0..n).for_each(|i| set(&mut c, i, 1, f32::NAN));
+    let nan = format!("PointCloud2 has no usable point: of its {n} points, {n} have a NaN or infinite coordinate and 0 are (0, 0, 0) no-return points");
+    out.push(("only NaN", c, Some(nan)));
+    let mut c = good.clone();
+    (0..n).for_each(|i| (0..3).for_each(|a| set(&mut c, i, a, 0.0)));
+    let zeros = format!("PointCloud2 has no usable point: of its {n} points, 0 have a NaN or infinite coordinate and {n} are (0, 0, 0) no-return points");
+    out.push(("only no-return", c, Some(zeros)));
+    let mut c = good.clone();
+    // Clutter: the same points 5 m further along the scanner's x axis, nowhere near the wall.
+    (0..n).for_each(|i| {
+        let x = f32::from_le_bytes(c.data[i * 16..i * 16 + 4].try_into().expect("x"));
+        set(&mut c, i, 0, x + 5.0);
+    });
+    let clutter = format!("only 0 of {n} points lie within 50 mm (c2m.max_distance) of the scanned face; is the scanner pose right (the transform to the design frame, or frames.static_scanner_pose)?");
+    out.push(("only clutter", c, Some(clutter)));
+    let mut c = good.clone();
+    (c.width, c.height, c.row_step) = (1 << 20, 1 << 20, 16 << 20);
+    let absurd = format!("PointCloud2 data has {len} bytes, but height 1048576 x row_step 16777216 is 17592186044416: the layout does not describe the data");
+    out.push(("2^40 points claimed", c, Some(absurd)));
+    out
+}
+
+/// The demo's context, then each bad scan followed by the good one, a second apart.
+fn recording(good: &PointCloud2, bad: &[PointCloud2]) -> Vec<u8> {
+    let bytes = std::fs::read(root().join("recordings/demo.mcap")).expect("demo");
+    let topics = TopicsConfig::default();
+    let summary = summarize(&bytes, &topics).expect("summary");
+    let mut w = RecordingWriter::for_topics(Cursor::new(Vec::new()), &topics).expect("writer");
+    w.write_tf(&topics.tf_static, 1, &TFMessage { transforms: summary.transforms.clone() }).expect("tf");
+    w.write_path(&topics.path, 2, summary.path.as_ref().expect("path")).expect("path");
+    let base = good.header.stamp.to_ns();
+    for (k, cloud) in bad.iter().flat_map(|b| [b, good]).enumerate() {
+        let mut c = cloud.clone();
+        c.header.stamp = Time::from_ns(base + k as i64 * 1_000_000_000);
+        w.write_cloud(&topics.scan, 10 + k as u64, &c).expect("scan");
+    }
+    w.finish().expect("finish").into_inner()
+}
+
+fn replay_file(path: &std::path::Path, out: &std::path::Path) -> ReplayReport {
+    let options = ReplayOptions {
+        recording: path.to_path_buf(),
+        design: Some(root().join("recordings/demo_design.stl")),
+        out: out.to_path_buf(),
+        config: Config::default(),
+    };
+    replay::run(&options).expect("replay runs")
+}
+
+#[test]
+fn each_malformed_scan_is_explained_and_the_next_scan_processed() {
+    let good = demo_scan();
+    let cases = cases(&good);
+    let bad: Vec<PointCloud2> = cases.iter().map(|c| c.1.clone()).collect();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("malformed.mcap");
+    std::fs::write(&path, recording(&good, &bad)).expect("write");
+    let report = replay_file(&path, &dir.path().join("out"));
+    assert!(report.skipped.is_empty(), "{:?}", report.skipped);
+    let processed: Vec<usize> = report.processed.iter().map(|p| p.index).collect();
+    let failed: Vec<(usize, &str)> = report.failed.iter().map(|f| (f.index, f.reason.as_str())).collect();
+    for (k, (name, _, expected)) in cases.iter().enumerate() {
+        let (bad_index, good_index) = (2 * k + 1, 2 * k + 2);
+        assert!(processed.contains(&good_index), "the good scan after {name:?} was not processed: {failed:?}");
+        match expected {
+            Some(reason) => {
+                assert!(failed.contains(&(bad_index, reason.as_str())), "{name}: expected {reason:?} in {failed:?}")
+            }
+            None => assert!(processed.contains(&bad_index), "{name} must be processed: {failed:?}"),
+        }
+    }
+    assert_eq!(report.failed.len(), cases.iter().filter(|c| c.2.is_some()).count(), "{failed:?}");
+    // The big-endian copy is the same scan: the same filaments as the little-endian one after it.
+    let k = cases.iter().position(|c| c.0 == "big endian").expect("case");
+    let scans = &report.document.scans;
+    let at = |index: usize| scans[processed.iter().position(|&p| p == index).expect("processed")].filaments.clone();
+    let (be, le) = (at(2 * k + 1), at(2 * k + 2));
+    assert_eq!(be.len(), 10);
+    assert_eq!(serde_json::to_string(&be).expect("json"), serde_json::to_string(&le).expect("json"));
+}
+
+#[test]
+fn dropped_points_and_failed_scans_are_logged_with_index_and_stamp() {
+    let good = demo_scan();
+    let n = good.width as usize;
+    let cases = cases(&good);
+    let pick = |name: &str| cases.iter().find(|c| c.0 == name).expect("case").1.clone();
+    let (nan, no_z) = (pick("NaN and Inf points"), pick("missing z"));
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("rec.mcap");
+    std::fs::write(&path, recording(&good, &[nan, no_z])).expect("write");
+    let output = Command::new(env!("CARGO_BIN_EXE_filament-qc"))
+        .arg("replay")
+        .arg(&path)
+        .args(["--design", &root().join("recordings/demo_design.stl").display().to_string()])
+        .args(["--out", &dir.path().join("out").display().to_string()])
+        .env("RUST_LOG", "filament_qc=info")
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("run");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    let nan_points = (0..n).step_by(10).count();
+    let inf_points = (0..n).step_by(10).map(|i| (i + 5).min(n - 1)).collect::<std::collections::BTreeSet<_>>().len();
+    let dropped = nan_points + inf_points;
+    let stamp = |k: i64| good.header.stamp.to_ns() + k * 1_000_000_000;
+    let line = format!(
+        "scan 1 (stamp {}): dropped {dropped} non-finite and 0 (0, 0, 0) no-return point(s), kept {}",
+        stamp(0),
+        n - dropped
+    );
+    assert!(stderr.contains(&line), "expected {line:?} in:\n{stderr}");
+    let line = format!(
+        "scan 3 (stamp {}, log time 12) not processed: PointCloud2 has no field named \"z\" (fields: [x, y, intensity])",
+        stamp(2)
+    );
+    assert!(stderr.contains(&line), "expected {line:?} in:\n{stderr}");
+    assert_eq!(stderr.matches("no field named").count(), 1, "logged once:\n{stderr}");
+}
