@@ -190,10 +190,18 @@ fn summarize_indexed(bytes: &[u8], topics: &TopicsConfig) -> Option<RecordingSum
         if !chunk.message_index_offsets.keys().any(|id| wanted.contains(id)) {
             continue;
         }
-        for msg in index.stream_chunk(bytes, chunk).ok()? {
-            let msg = msg.ok()?;
-            if wanted.contains(&msg.channel.id) {
-                summary.take_context(&msg, topics);
+        // Our own stream, not the crate's `stream_chunk`: that one reserves the chunk's
+        // declared uncompressed size up front, which a damaged index can make exabytes.
+        let start = usize::try_from(chunk.chunk_start_offset).ok()?;
+        let end = start.checked_add(usize::try_from(chunk.chunk_length).ok()?)?;
+        let mut stream = Stream::records(bytes, start, end, &index)?;
+        while let Some(event) = stream.next_event() {
+            match event {
+                Event::Message(msg) if wanted.contains(&msg.channel.id) => summary.take_context(&msg, topics),
+                Event::Lost { topic, log_time, reason } if context(&topic) => {
+                    summary.skipped.push(SkippedMessage { topic, log_time, reason })
+                }
+                _ => {}
             }
         }
     }

@@ -37,7 +37,11 @@ const MAX_CHUNK_BYTES: u64 = 8 << 30;
 /// Reader state over the whole file's bytes.
 pub struct Stream<'a> {
     bytes: &'a [u8],
+    /// File offset of `bytes[0]`.
+    base: usize,
     pos: usize,
+    /// The bytes end where the records end (no data end record to wait for).
+    end_is_complete: bool,
     channels: ChannelAccumulator<'static>,
     pending: VecDeque<Event>,
     /// Why the chunk just skipped was skipped, while its message index records follow it.
@@ -59,9 +63,25 @@ impl<'a> Stream<'a> {
             _ => ChannelAccumulator::default(),
         };
         let start = mcap::MAGIC.len().min(bytes.len());
+        Self::over(bytes, start, channels)
+    }
+
+    /// A stream over records only (no magic), such as one chunk record the chunk index points
+    /// at, with the channels of the file's summary. Its end is the end of the records.
+    pub fn records(bytes: &'a [u8], start: usize, end: usize, summary: &Summary) -> Option<Self> {
+        let records = bytes.get(start..end)?;
+        let mut s = Self { base: start, ..Self::over(records, 0, ChannelAccumulator::from_summary(summary)) };
+        s.end_is_complete = true;
+        Some(s)
+    }
+
+    /// Records from `bytes[start..]`, offsets counted in `bytes`.
+    fn over(bytes: &'a [u8], start: usize, channels: ChannelAccumulator<'static>) -> Self {
         Self {
-            bytes,
-            pos: start,
+            bytes: &bytes[start..],
+            base: start,
+            pos: 0,
+            end_is_complete: false,
             channels,
             pending: VecDeque::new(),
             lost_chunk: None,
@@ -74,7 +94,7 @@ impl<'a> Stream<'a> {
 
     /// A stream that yields nothing and reports `reason`.
     pub fn failed(reason: String) -> Self {
-        let mut s = Self::new(&[]);
+        let mut s = Self::over(&[], 0, ChannelAccumulator::default());
         s.done = true;
         s.stopped = Some(reason);
         s
@@ -109,8 +129,13 @@ impl<'a> Stream<'a> {
 
     /// Reads one top-level record.
     fn step(&mut self) {
-        let (pos, len) = (self.pos, self.bytes.len());
-        let rest = &self.bytes[pos..];
+        let rest = &self.bytes[self.pos..];
+        // Offsets in messages are the file's.
+        let (pos, len) = (self.base + self.pos, self.base + self.bytes.len());
+        if rest.is_empty() && self.end_is_complete {
+            self.done = true;
+            return;
+        }
         if rest.is_empty() {
             return self.stop(format!("the file ends at byte {len} before the data end record (cut short)"));
         }
@@ -133,7 +158,7 @@ impl<'a> Stream<'a> {
             ));
         }
         let body = &body[..length as usize];
-        self.pos = pos + RECORD_PREFIX + length as usize;
+        self.pos += RECORD_PREFIX + length as usize;
         if !NEEDED.contains(&opcode) {
             // Attachments, metadata, summary records: not parsed at all, so damage there costs
             // nothing (and cannot reach a parser we do not need).
