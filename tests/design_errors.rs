@@ -41,7 +41,7 @@ fn replay(recording: &Path, design: &Path, out: &Path) -> (bool, String) {
         .arg(design)
         .arg("--out")
         .arg(out)
-        .env("RUST_LOG", "filament_qc=info")
+        .env("RUST_LOG", "info")
         .env("NO_COLOR", "1")
         .output()
         .expect("run filament-qc");

@@ -34,6 +34,15 @@ fn set(cloud: &mut PointCloud2, i: usize, axis: usize, value: f32) {
     cloud.data[at..at + 4].copy_from_slice(&value.to_le_bytes());
 }
 
+/// (points with a NaN or infinite coordinate, points at (0, 0, 0)) of a little-endian cloud of
+/// the demo's layout, counted here from the bytes.
+fn dropped(cloud: &PointCloud2) -> (usize, usize) {
+    let xyz = |p: &[u8]| [0, 4, 8].map(|o| f32::from_le_bytes(p[o..o + 4].try_into().expect("f32")));
+    let points: Vec<[f32; 3]> = cloud.data.chunks_exact(16).map(xyz).collect();
+    let non_finite = points.iter().filter(|p| !p.iter().all(|c| c.is_finite())).count();
+    (non_finite, points.iter().filter(|p| **p == [0.0; 3]).count())
+}
+
 /// The same points with every field big endian.
 fn big_endian(cloud: &PointCloud2) -> PointCloud2 {
     let mut c = cloud.clone();
@@ -106,7 +115,9 @@ fn cases(good: &PointCloud2) -> Vec<(&'static str, PointCloud2, Option<String>)>
         let x = f32::from_le_bytes(c.data[i * 16..i * 16 + 4].try_into().expect("x"));
         set(&mut c, i, 0, x + 5.0);
     });
-    let clutter = format!("only 0 of {n} points lie within 50 mm (c2m.max_distance) of the scanned face; is the scanner pose right (the transform to the design frame, or frames.static_scanner_pose)?");
+    let (non_finite, zeros) = dropped(good);
+    let usable = n - non_finite - zeros;
+    let clutter = format!("only 0 of {usable} points lie within 50 mm (c2m.max_distance) of the scanned face; is the scanner pose right (the transform to the design frame, or frames.static_scanner_pose)?");
     out.push(("only clutter", c, Some(clutter)));
     let mut c = good.clone();
     (c.width, c.height, c.row_step) = (1 << 20, 1 << 20, 16 << 20);
@@ -183,26 +194,25 @@ fn dropped_points_and_failed_scans_are_logged_with_index_and_stamp() {
     let (nan, no_z) = (pick("NaN and Inf points"), pick("missing z"));
     let dir = tempfile::tempdir().expect("tempdir");
     let path = dir.path().join("rec.mcap");
-    std::fs::write(&path, recording(&good, &[nan, no_z])).expect("write");
+    std::fs::write(&path, recording(&good, &[nan.clone(), no_z])).expect("write");
     let output = Command::new(env!("CARGO_BIN_EXE_filament-qc"))
         .arg("replay")
         .arg(&path)
         .args(["--design", &root().join("recordings/demo_design.stl").display().to_string()])
         .args(["--out", &dir.path().join("out").display().to_string()])
-        .env("RUST_LOG", "filament_qc=info")
+        .env("RUST_LOG", "info")
         .env("NO_COLOR", "1")
         .output()
         .expect("run");
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(output.status.success(), "{stderr}");
-    let nan_points = (0..n).step_by(10).count();
-    let inf_points = (0..n).step_by(10).map(|i| (i + 5).min(n - 1)).collect::<std::collections::BTreeSet<_>>().len();
-    let dropped = nan_points + inf_points;
+    let (non_finite, zeros) = dropped(&nan);
+    assert!(non_finite > dropped(&good).0 + n / 10, "the case adds NaN and Inf points");
     let stamp = |k: i64| good.header.stamp.to_ns() + k * 1_000_000_000;
     let line = format!(
-        "scan 1 (stamp {}): dropped {dropped} non-finite and 0 (0, 0, 0) no-return point(s), kept {}",
+        "scan 1 (stamp {}): dropped {non_finite} non-finite and {zeros} (0, 0, 0) no-return point(s), kept {}",
         stamp(0),
-        n - dropped
+        n - non_finite - zeros
     );
     assert!(stderr.contains(&line), "expected {line:?} in:\n{stderr}");
     let line = format!(
