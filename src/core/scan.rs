@@ -82,6 +82,9 @@ pub fn locate(
     let started = Instant::now();
     let cloud = decode_xyz(scan.data, scan.layout)?;
     let decode_time = started.elapsed();
+    let scanner_to_design = scanner_pose(tf, frames, scan.frame_id, at, topics)?;
+    // After the pose: a scan that is empty and has no pose is reported for its pose, the
+    // configuration problem that also spoils every later scan.
     if cloud.points.is_empty() {
         let (width, height) = (scan.layout.width, scan.layout.height);
         let declared = width as usize * height as usize;
@@ -91,7 +94,6 @@ pub fn locate(
             CloudError::NoUsablePoints { declared, non_finite: cloud.non_finite, no_return: cloud.no_return }
         }));
     }
-    let scanner_to_design = scanner_pose(tf, frames, scan.frame_id, at, topics)?;
     Ok(LocatedScan {
         points: cloud.points,
         non_finite: cloud.non_finite,

@@ -45,7 +45,8 @@ fn missing_plan_and_pose_are_reported_not_panicked() {
     assert_eq!(*stamp_ns, 1_000_000_005);
     assert_eq!(diagnostics.status[0].level, DiagnosticStatus::ERROR);
     s.config.frames.static_scanner_pose = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
-    let events = run_jobs(&shared, &s, vec![job(1, &[[0.0, 0.0, 0.0, 0.0]])], 1);
+    // A point with a return: an empty cloud would be refused before the plan is asked for.
+    let events = run_jobs(&shared, &s, vec![job(1, &[[1.0, 0.0, 0.0, 0.0]])], 1);
     let Event::Failed { error, .. } = &events[0] else { panic!("{events:?}") };
     assert_eq!(error, &ScanError::NoPlan { topic: "/printing_path".into() });
     assert_eq!(error.to_string(), "no printing path received on /printing_path yet");
