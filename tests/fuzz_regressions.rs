@@ -17,8 +17,11 @@ use filament_qc::msgs::nav_msgs::Path as PathMsg;
 use filament_qc::msgs::std_msgs::Header;
 use filament_qc::msgs::tf2_msgs::TFMessage;
 use filament_qc::recording::write::RecordingWriter;
+use std::alloc::{GlobalAlloc, Layout, System};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 fn fuzz_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fuzz")
@@ -34,16 +37,56 @@ fn inputs(kind: &str, target: &str) -> Vec<PathBuf> {
     files
 }
 
-/// Runs a harness, turning a panic into a message naming the input.
+/// The system allocator, remembering the largest single request since the last reset: a
+/// harness that reserves what a damaged length field claims (gigabytes that the OS hands out
+/// lazily, so nothing crashes here) is caught by size, as libFuzzer's malloc limit does.
+struct Watching;
+
+static LARGEST: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Watching {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        LARGEST.fetch_max(layout.size(), Ordering::Relaxed);
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        LARGEST.fetch_max(new_size, Ordering::Relaxed);
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Watching = Watching;
+
+/// No single allocation may exceed this for inputs of a few kilobytes (the decoders allocate
+/// at most a small multiple of their input).
+const MAX_ALLOCATION: usize = 64 << 20;
+
+/// The tests take turns, so that the largest allocation seen belongs to the input being run.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+/// Runs a harness, turning a panic or an oversized allocation into a message naming the input.
 fn run(target: &str, harness: fn(&[u8]), what: &str, input: &[u8]) -> Result<(), String> {
+    LARGEST.store(0, Ordering::Relaxed);
     catch_unwind(AssertUnwindSafe(|| harness(input))).map_err(|e| {
         let msg = e.downcast_ref::<String>().cloned().or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()));
         format!("{target}: {what} panicked: {}", msg.unwrap_or_default())
-    })
+    })?;
+    match LARGEST.load(Ordering::Relaxed) {
+        n if n > MAX_ALLOCATION => Err(format!("{target}: {what} allocated {n} bytes at once")),
+        _ => Ok(()),
+    }
 }
 
 #[test]
 fn every_target_has_seeds_and_every_seed_and_regression_passes() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let mut failures = Vec::new();
     for &(target, harness) in TARGETS {
         let seeds = inputs("seeds", target);
@@ -74,8 +117,21 @@ impl Rng {
     }
 }
 
+/// Writes a failing mutation to `target/fuzz_failures/`, to be reproduced with `cargo fuzz run
+/// TARGET FILE` and, once fixed, copied to `fuzz/regressions/TARGET/`.
+fn keep(target: &str, seed: &Path, round: usize, input: &[u8]) -> String {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fuzz_failures").join(target);
+    let name = format!("{}-mutation-{round}", seed.file_name().unwrap_or_default().to_string_lossy());
+    let written = std::fs::create_dir_all(&dir).and_then(|()| std::fs::write(dir.join(&name), input));
+    match written {
+        Ok(()) => dir.join(name).display().to_string(),
+        Err(e) => format!("nowhere: {e}"),
+    }
+}
+
 #[test]
 fn seed_mutations_never_panic() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let mut failures = Vec::new();
     for &(target, harness) in TARGETS {
         for file in inputs("seeds", target) {
@@ -100,7 +156,7 @@ fn seed_mutations_never_panic() {
                     m[at] = [0x00, 0xFF, 0x7F, 0x80, rng.next() as u8][(rng.next() % 5) as usize];
                 }
                 if let Err(e) = run(target, harness, &format!("{name} mutation {round}"), &m) {
-                    failures.push(e);
+                    failures.push(format!("{e} (input kept as {})", keep(target, &file, round, &m)));
                 }
             }
         }

@@ -4,6 +4,7 @@
 
 pub mod bag;
 pub mod error;
+mod lengths;
 pub mod read;
 mod stream;
 pub mod write;

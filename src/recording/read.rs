@@ -166,7 +166,7 @@ fn summarize_indexed(bytes: &[u8], topics: &TopicsConfig) -> Option<RecordingSum
     if !bytes.starts_with(mcap::MAGIC) {
         return None;
     }
-    let index = mcap::Summary::read(bytes).ok()??;
+    let index = crate::recording::stream::summary(bytes)?;
     let stats = index.stats.as_ref()?;
     if index.chunk_indexes.is_empty() {
         return None;

@@ -9,6 +9,7 @@
 //! the records and the channel bookkeeping are still its own (`parse_record`,
 //! `ChannelAccumulator`).
 
+use crate::recording::lengths;
 use mcap::read::{parse_record, ChannelAccumulator};
 use mcap::records::{op, ChunkHeader, Record};
 use mcap::{Channel, Message, Summary};
@@ -58,9 +59,9 @@ impl<'a> Stream<'a> {
     /// Channels come from the summary section when the file has a readable one, so that
     /// messages after a damaged chunk still find the channel declared inside it.
     pub fn new(bytes: &'a [u8]) -> Self {
-        let channels = match Summary::read(bytes) {
-            Ok(Some(summary)) => ChannelAccumulator::from_summary(&summary),
-            _ => ChannelAccumulator::default(),
+        let channels = match summary(bytes) {
+            Some(summary) => ChannelAccumulator::from_summary(&summary),
+            None => ChannelAccumulator::default(),
         };
         let start = mcap::MAGIC.len().min(bytes.len());
         Self::over(bytes, start, channels)
@@ -164,7 +165,8 @@ impl<'a> Stream<'a> {
             // nothing (and cannot reach a parser we do not need).
             return;
         }
-        match parse_record(opcode, body) {
+        let parsed = lengths::check(opcode, body).and_then(|()| parse_record(opcode, body).map_err(|e| e.to_string()));
+        match parsed {
             Ok(Record::Chunk { header, data }) => self.chunk(pos, header, &data),
             Ok(Record::MessageIndex(index)) => {
                 if let Some(reason) = &self.lost_chunk {
@@ -262,7 +264,9 @@ impl<'a> Stream<'a> {
                 return Err(format!("a {} record of {length} bytes with {} left", record_name(opcode), body.len()));
             }
             if matches!(opcode, op::SCHEMA | op::CHANNEL | op::MESSAGE) {
-                let record = parse_record(opcode, &body[..length as usize]).map_err(|e| e.to_string())?;
+                let body = &body[..length as usize];
+                lengths::check(opcode, body)?;
+                let record = parse_record(opcode, body).map_err(|e| e.to_string())?;
                 self.take(record, pos);
             }
             records = &body[length as usize..];
@@ -296,6 +300,12 @@ impl<'a> Stream<'a> {
             tracing::info!("recovered {recovered} message(s) from the chunk cut at the end of the file");
         }
     }
+}
+
+/// The file's summary section, when it has one that reads (its length prefixes checked first).
+pub fn summary(bytes: &[u8]) -> Option<Summary> {
+    lengths::check_summary(bytes).ok()?;
+    Summary::read(bytes).ok().flatten()
 }
 
 /// The message of a record, owning its data (the chunk's buffer is dropped after it).
