@@ -20,6 +20,7 @@ pub mod core;
 pub mod document;
 pub mod eval;
 pub mod files;
+pub mod fuzz;
 pub mod msgs;
 pub mod recording;
 pub mod render;

@@ -83,6 +83,17 @@ pub fn locate(
     let cloud = decode_xyz(scan.data, scan.layout)?;
     let decode_time = started.elapsed();
     let scanner_to_design = scanner_pose(tf, frames, scan.frame_id, at, topics)?;
+    // After the pose: a scan that is empty and has no pose is reported for its pose, the
+    // configuration problem that also spoils every later scan.
+    if cloud.points.is_empty() {
+        let (width, height) = (scan.layout.width, scan.layout.height);
+        let declared = width as usize * height as usize;
+        return Err(ScanError::Decode(if declared == 0 {
+            CloudError::Empty { width, height }
+        } else {
+            CloudError::NoUsablePoints { declared, non_finite: cloud.non_finite, no_return: cloud.no_return }
+        }));
+    }
     Ok(LocatedScan {
         points: cloud.points,
         non_finite: cloud.non_finite,
