@@ -148,9 +148,5 @@ fn moving_scanner_case(dir: &Path) -> (PathBuf, PathBuf) {
     );
     let bytes = sim::recording::moving_scanner_recording(&case, &Config::default().topics, &[Pose::identity(), moved])
         .expect("recording");
-    let (vertices, triangles) = case.design_mesh();
-    let (rec, design) = (dir.join("moving.mcap"), dir.join("moving_design.stl"));
-    std::fs::write(&rec, bytes).expect("write recording");
-    std::fs::write(&design, filament_qc::core::design::to_binary_stl(&vertices, &triangles)).expect("write design");
-    (rec, design)
+    write_case(dir, "moving", &case, &bytes)
 }

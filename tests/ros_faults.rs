@@ -117,11 +117,7 @@ fn two_scan_case(dir: &Path) -> (PathBuf, PathBuf) {
     spec.scans = vec![spec.layers - 1, spec.layers];
     let case = sim::simulate(&spec, 2).expect("simulate");
     let bytes = sim::recording::case_recording(&case, &Config::default().topics).expect("recording");
-    let (vertices, triangles) = case.design_mesh();
-    let (rec, design) = (dir.join("two.mcap"), dir.join("two_design.stl"));
-    std::fs::write(&rec, bytes).expect("write recording");
-    std::fs::write(&design, filament_qc::core::design::to_binary_stl(&vertices, &triangles)).expect("write design");
-    (rec, design)
+    write_case(dir, "two", &case, &bytes)
 }
 
 #[test]
@@ -196,7 +192,7 @@ fn a_scan_cut_short_in_transport_is_reported_and_the_next_one_processed() {
     );
     assert!(message.contains(&want), "{message:?} does not say {want:?}");
     assert!(
-        message.contains(&format!("needs {}", cut["declared_bytes"].as_u64().expect("declared_bytes"))),
+        message.contains(&format!("is {}", cut["declared_bytes"].as_u64().expect("declared_bytes"))),
         "{message}"
     );
     compare_scans(&run.doc, &expected_messages(&rec, &design, tmp.path(), &shipped_config()));

@@ -229,6 +229,12 @@ impl Scans<'_> {
     pub fn stopped(&self) -> Option<&str> {
         self.stream.stopped.as_deref()
     }
+
+    /// File offset up to which the recording has been read: the bytes before it are not
+    /// needed again by this iteration.
+    pub fn consumed(&self) -> usize {
+        self.stream.consumed()
+    }
 }
 
 impl Iterator for Scans<'_> {

@@ -101,6 +101,11 @@ impl<'a> Stream<'a> {
         s
     }
 
+    /// File offset up to which the records have been read.
+    pub fn consumed(&self) -> usize {
+        self.base + self.pos
+    }
+
     pub fn next_event(&mut self) -> Option<Event> {
         loop {
             if let Some(event) = self.pending.pop_front() {

@@ -221,7 +221,9 @@ pub fn run_full(
     for file in &source.files {
         let bytes = source::read(file)?;
         let mut stream = recording::scans(&bytes, &config.topics);
-        for item in &mut stream {
+        while let Some(item) = stream.next() {
+            // The scan is decoded: the file before it is not needed again.
+            bytes.release_before(stream.consumed());
             index += 1;
             let scan = match item {
                 Ok(scan) => scan,

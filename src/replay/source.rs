@@ -58,7 +58,54 @@ pub fn recording_files(path: &Path) -> Result<RecordingFiles, RecordingError> {
     Ok(RecordingFiles { files, notes })
 }
 
+/// The bytes of one file of a recording: mapped (read-only), or read whole where the file
+/// cannot be mapped (a pipe, say).
+pub struct RecordingBytes {
+    map: Option<memmap2::Mmap>,
+    owned: Vec<u8>,
+    /// Bytes before this offset have been handed back to the kernel.
+    released: std::cell::Cell<usize>,
+}
+
+impl std::ops::Deref for RecordingBytes {
+    type Target = [u8];
+    fn deref(&self) -> &[u8] {
+        self.map.as_deref().unwrap_or(&self.owned)
+    }
+}
+
+impl RecordingBytes {
+    /// Hands the mapped pages before `offset` back to the kernel: a replay done with a scan
+    /// does not keep it resident, so its memory stays that of one scan however long the
+    /// recording. The mapping stays valid: a page touched again is read again from the file.
+    pub fn release_before(&self, offset: usize) {
+        let Some(map) = &self.map else { return };
+        const PAGE: usize = 4096;
+        let end = (offset.min(map.len()) / PAGE) * PAGE;
+        let start = self.released.get();
+        if end <= start {
+            return;
+        }
+        // SAFETY: a read-only, private file mapping: DONTNEED drops the resident copies of
+        // its pages, which later accesses fault in again from the file unchanged. No slice
+        // into the mapping is invalidated (the mapping itself stays).
+        let dropped = unsafe { map.unchecked_advise_range(memmap2::UncheckedAdvice::DontNeed, start, end - start) };
+        if dropped.is_ok() {
+            self.released.set(end);
+        }
+    }
+}
+
 /// The bytes of one file of a recording.
-pub fn read(file: &Path) -> Result<Vec<u8>, RecordingError> {
-    std::fs::read(file).map_err(|source| RecordingError::Io { path: file.display().to_string(), source })
+pub fn read(file: &Path) -> Result<RecordingBytes, RecordingError> {
+    let io = |source| RecordingError::Io { path: file.display().to_string(), source };
+    let f = std::fs::File::open(file).map_err(io)?;
+    // SAFETY: mapped read-only. A recording that another process truncates while it is replayed
+    // would fault (SIGBUS) on the lost pages; rosbag2 only ever appends to a file it records.
+    match unsafe { memmap2::Mmap::map(&f) } {
+        Ok(map) => Ok(RecordingBytes { map: Some(map), owned: Vec::new(), released: std::cell::Cell::new(0) }),
+        Err(_) => {
+            Ok(RecordingBytes { map: None, owned: std::fs::read(file).map_err(io)?, released: std::cell::Cell::new(0) })
+        }
+    }
 }

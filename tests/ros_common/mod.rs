@@ -450,9 +450,14 @@ pub fn write_paper_case(dir: &Path) -> (PathBuf, PathBuf) {
     assert!(points >= 900_000, "paper preset has {points} points");
     println!("paper wall: {points} points");
     let bytes = sim::recording::case_recording(&case, &Config::default().topics).expect("recording");
+    write_case(dir, "paper", &case, &bytes)
+}
+
+/// A simulated case's recording (`bytes`) and design mesh as `dir/<stem>.mcap` and
+/// `dir/<stem>_design.stl`.
+pub fn write_case(dir: &Path, stem: &str, case: &filament_qc::sim::SimCase, bytes: &[u8]) -> (PathBuf, PathBuf) {
     let (vertices, triangles) = case.design_mesh();
-    let rec = dir.join("paper.mcap");
-    let design = dir.join("paper_design.stl");
+    let (rec, design) = (dir.join(format!("{stem}.mcap")), dir.join(format!("{stem}_design.stl")));
     std::fs::write(&rec, bytes).expect("write recording");
     std::fs::write(&design, filament_qc::core::design::to_binary_stl(&vertices, &triangles)).expect("write design");
     (rec, design)
