@@ -191,10 +191,7 @@ fn a_scan_cut_short_in_transport_is_reported_and_the_next_one_processed() {
         cut["data_bytes"].as_u64().expect("data_bytes")
     );
     assert!(message.contains(&want), "{message:?} does not say {want:?}");
-    assert!(
-        message.contains(&format!("is {}", cut["declared_bytes"].as_u64().expect("declared_bytes"))),
-        "{message}"
-    );
+    assert!(message.contains(&format!("is {}", cut["declared_bytes"].as_u64().expect("declared_bytes"))), "{message}");
     compare_scans(&run.doc, &expected_messages(&rec, &design, tmp.path(), &shipped_config()));
     let failed = run.node_log.lines().filter(|l| l.contains("ros::logger:") && l.contains("not processed")).count();
     assert_eq!(failed, 1, "{}", run.node_log);
