@@ -82,7 +82,7 @@ pub enum PipelineError {
     RasterTooLarge { width: usize, height: usize, pixel_size_mm: f64, face_w: f64, face_h: f64 },
     #[error("no printed material found on the face")]
     NoMaterial,
-    #[error("print plan has no layers")]
+    #[error("print plan has no layers: no pose of the printing path is above the bed (finite z > 0)")]
     EmptyPlan,
     /// No planar face of the design model faces the scanner: the pose is wrong, or the model.
     #[error("{0}")]

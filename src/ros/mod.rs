@@ -17,6 +17,7 @@ pub mod node;
 mod outputs_tests;
 pub mod padded;
 pub mod params;
+pub mod plan_input;
 pub mod player;
 pub mod qos_match;
 pub mod queue;

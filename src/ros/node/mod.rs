@@ -13,6 +13,7 @@ use super::error::RosError;
 use super::logger::Logger;
 use super::names;
 use super::params;
+use super::plan_input;
 use super::qos_match::{EndpointQos, QosWatch, Remote};
 use super::queue::BoundedQueue;
 use super::status;
@@ -153,24 +154,15 @@ impl Inputs {
 
     fn path(&self, path: &PathMsg) {
         lock(&self.shared.counters).paths_received += 1;
-        let design = &self.config.frames.design;
-        let frame = path.header.frame_id.trim_start_matches('/');
-        if !frame.is_empty() && frame != design {
-            let got = &path.header.frame_id;
-            self.log
-                .warn(&format!("printing path is in frame {got:?}, not the design frame {design:?}; using it as is"));
-        }
-        match convert::print_plan(path, self.config.plan.layer_z_tolerance) {
-            Ok(plan) => {
-                self.log.info(&format!(
-                    "printing path: {} poses, {} layers, nominal layer height {:.1} mm",
-                    path.poses.len(),
-                    plan.layer_count(),
-                    plan.nominal_layer_height() * 1e3
-                ));
-                *lock(&self.shared.plan) = Some(plan);
+        let update = plan_input::path_update(path, &self.config, &self.path_topic);
+        for line in &update.lines {
+            match line {
+                plan_input::Line::Info(l) => self.log.info(l),
+                plan_input::Line::Warn(l) => self.log.warn(l),
             }
-            Err(e) => self.log.warn(&format!("printing path on {} ignored: {e}", self.path_topic)),
+        }
+        if let Some(plan) = update.plan {
+            *lock(&self.shared.plan) = Some(plan);
         }
     }
 
