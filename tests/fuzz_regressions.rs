@@ -7,7 +7,7 @@
 //! `cargo test --test fuzz_regressions -- --ignored write_seeds` rewrites the seed corpus.
 
 use filament_qc::core::config::TopicsConfig;
-use filament_qc::core::design::{box_mesh, to_binary_stl};
+use filament_qc::core::design::{box_mesh, to_ascii_stl, to_binary_stl};
 use filament_qc::fuzz::TARGETS;
 use filament_qc::msgs::builtin_interfaces::Time;
 use filament_qc::msgs::cdr;
@@ -212,19 +212,6 @@ fn layout_input(dims: [u32; 4], big: bool, fields: &[(u8, u32, u8)], data: &[u8]
     out
 }
 
-fn ascii_stl(v: &[[f64; 3]], t: &[[u32; 3]]) -> String {
-    let mut s = String::from("solid box\n");
-    for tri in t {
-        s += "facet normal 0 0 0\nouter loop\n";
-        for &i in tri {
-            let p = v[i as usize];
-            s += &format!("vertex {} {} {}\n", p[0], p[1], p[2]);
-        }
-        s += "endloop\nendfacet\n";
-    }
-    s + "endsolid box\n"
-}
-
 fn obj(v: &[[f64; 3]], t: &[[u32; 3]]) -> String {
     let mut s = String::from("o box\n");
     for p in v {
@@ -313,7 +300,7 @@ fn write_seeds() {
 
     let (v, t) = box_mesh([0.0, 0.0, 0.0], [0.4, 0.2, 0.6]);
     write("mesh_stl", "box_binary.stl", &to_binary_stl(&v, &t));
-    write("mesh_stl", "box_ascii.stl", ascii_stl(&v, &t).as_bytes());
+    write("mesh_stl", "box_ascii.stl", to_ascii_stl(&v, &t).as_bytes());
     write("mesh_obj", "box.obj", obj(&v, &t).as_bytes());
     write("mesh_ply", "box_ascii.ply", &ply(&v, &t, false));
     write("mesh_ply", "box_binary.ply", &ply(&v, &t, true));

@@ -99,6 +99,21 @@ pub fn read_obj(bytes: &[u8]) -> Result<RawMesh, DesignError> {
     })
 }
 
+/// ASCII STL of a mesh: the other STL dialect the loader reads (tests and fuzz seeds). Normals
+/// are written as zero, which readers recompute from the winding.
+pub fn to_ascii_stl(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> String {
+    let mut s = String::from("solid filament_qc\n");
+    let at = |i: u32| vertices.get(i as usize).copied().unwrap_or([f64::NAN; 3]);
+    for t in triangles {
+        s += "facet normal 0 0 0\nouter loop\n";
+        for p in t.map(at) {
+            s += &format!("vertex {} {} {}\n", p[0], p[1], p[2]);
+        }
+        s += "endloop\nendfacet\n";
+    }
+    s + "endsolid filament_qc\n"
+}
+
 /// Binary STL of a mesh (what the simulator ships as the design file). Normals are recomputed
 /// from the winding, which is what readers trust anyway.
 pub fn to_binary_stl(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<u8> {

@@ -137,6 +137,11 @@ pub fn box_mesh(min: [f64; 3], max: [f64; 3]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) 
     mesh_io::box_mesh(min, max)
 }
 
+/// ASCII STL text of a mesh.
+pub fn to_ascii_stl(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> String {
+    mesh_io::to_ascii_stl(vertices, triangles)
+}
+
 /// Binary STL bytes of a mesh (what the simulator ships as the design file).
 pub fn to_binary_stl(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<u8> {
     mesh_io::to_binary_stl(vertices, triangles)

@@ -247,26 +247,13 @@ fn ply_text(v: &[V], t: &[[u32; 3]]) -> String {
     s
 }
 
-fn ascii_stl(v: &[V], t: &[[u32; 3]]) -> String {
-    let mut s = String::from("solid wall\n");
-    for tri in t {
-        s += "facet normal 0 0 0\nouter loop\n";
-        for &i in tri {
-            let p = v[i as usize];
-            s += &format!("vertex {} {} {}\n", p[0], p[1], p[2]);
-        }
-        s += "endloop\nendfacet\n";
-    }
-    s + "endsolid wall\n"
-}
-
 #[test]
 fn every_format_loads_the_same_box() {
     let (lo, hi) = ([0.0, 0.0, 0.0], [0.5, 0.25, 1.25]);
     let (v, t) = box_mesh(lo, hi);
     let files: [(Vec<u8>, MeshFormat); 4] = [
         (to_binary_stl(&v, &t), MeshFormat::Stl),
-        (ascii_stl(&v, &t).into_bytes(), MeshFormat::Stl),
+        (to_ascii_stl(&v, &t).into_bytes(), MeshFormat::Stl),
         (obj_text(&v, &t).into_bytes(), MeshFormat::Obj),
         (ply_text(&v, &t).into_bytes(), MeshFormat::Ply),
     ];
@@ -313,7 +300,7 @@ fn garbage_and_mutated_files_never_panic() {
     let (v, t) = box_mesh([0.0; 3], [0.5, 0.25, 1.25]);
     let seeds: [(Vec<u8>, MeshFormat); 4] = [
         (to_binary_stl(&v, &t), MeshFormat::Stl),
-        (ascii_stl(&v, &t).into_bytes(), MeshFormat::Stl),
+        (to_ascii_stl(&v, &t).into_bytes(), MeshFormat::Stl),
         (obj_text(&v, &t).into_bytes(), MeshFormat::Obj),
         (ply_text(&v, &t).into_bytes(), MeshFormat::Ply),
     ];
