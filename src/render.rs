@@ -169,6 +169,7 @@ mod tests {
             pixel_size: 0.001,
             sampling,
             material_top: Some(h as f64 * 0.001),
+            column_top: vec![Some(h as f64 * 0.001); w as usize],
         }
     }
 

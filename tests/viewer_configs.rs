@@ -42,7 +42,7 @@ fn face_point_fields() -> Vec<String> {
         width: 1.0,
         height: 1.0,
     };
-    let points = FacePoints { u: vec![0.1], v: vec![0.1], d: vec![0.001] };
+    let points = FacePoints { u: vec![0.1], v: vec![0.1], d: vec![0.001], edge: Vec::new() };
     let cloud = outputs::face_cloud(&points, &face, &[], &Header::new(Time { sec: 0, nanosec: 0 }, "wall"));
     cloud.fields.iter().map(|f| f.name.clone()).collect()
 }

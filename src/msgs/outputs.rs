@@ -436,6 +436,7 @@ mod tests {
             u: vec![0.5, 0.5, 1.0, 0.2],
             v: vec![0.03, 0.07, 0.059, 0.5],
             d: vec![0.004, -0.002, 0.0, 0.0],
+            edge: Vec::new(),
         };
         let fils = [filament(1, 0.0, 0.05), filament(2, 0.05, 0.1)];
         let hdr = Header::new(crate::msgs::builtin_interfaces::Time { sec: 3, nanosec: 0 }, "wall");

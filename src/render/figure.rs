@@ -187,6 +187,7 @@ fn colour_bar(root: &Area<'_>, range: f64, at: (i32, i32), height: u32, text: bo
             sufficient: true,
         },
         material_top: None,
+        column_top: Vec::new(),
     };
     let colours = render_deviation(&pixel, range);
     for y in 0..steps {
@@ -241,6 +242,7 @@ mod tests {
             pixel_size: 0.001,
             sampling,
             material_top: Some(h as f64 * 0.001),
+            column_top: vec![Some(h as f64 * 0.001); w as usize],
         }
     }
 

@@ -24,6 +24,12 @@ pub struct FacePoints {
     pub u: Vec<f32>,
     pub v: Vec<f32>,
     pub d: Vec<f32>,
+    /// (u, v) of points inside the face rectangle and within `max_distance` of its plane whose
+    /// nearest design feature is another face: the wall's top or an end. They carry no
+    /// deviation of the scanned face, but they say where the material ends: a rounded or
+    /// slumped top recedes from the face plane until the design's top face is nearer, and
+    /// without them the material would seem to stop below its real top.
+    pub edge: Vec<[f32; 2]>,
 }
 
 impl FacePoints {
@@ -126,6 +132,7 @@ fn classify(
                 u: Vec::with_capacity(chunk.len()),
                 v: Vec::with_capacity(chunk.len()),
                 d: Vec::with_capacity(chunk.len()),
+                edge: Vec::new(),
             };
             let mut stats = C2mStats { input: chunk.len(), ..Default::default() };
             for q in chunk {
@@ -150,6 +157,7 @@ fn classify(
                     let d = design.signed_distance_f64(design_point) as f64;
                     if (d.abs() - w.abs()).abs() > FACE_TOL_M {
                         stats.off_face += 1;
+                        out.edge.push([u as f32, v as f32]);
                         continue;
                     }
                     if d.abs() > max_distance {
@@ -167,12 +175,19 @@ fn classify(
         })
         .collect();
     let kept = parts.iter().map(|(p, _)| p.len()).sum();
-    let mut out = FacePoints { u: Vec::with_capacity(kept), v: Vec::with_capacity(kept), d: Vec::with_capacity(kept) };
+    let edges = parts.iter().map(|(p, _)| p.edge.len()).sum();
+    let mut out = FacePoints {
+        u: Vec::with_capacity(kept),
+        v: Vec::with_capacity(kept),
+        d: Vec::with_capacity(kept),
+        edge: Vec::with_capacity(edges),
+    };
     let mut stats = C2mStats::default();
     for (part, s) in parts {
         out.u.extend_from_slice(&part.u);
         out.v.extend_from_slice(&part.v);
         out.d.extend_from_slice(&part.d);
+        out.edge.extend_from_slice(&part.edge);
         stats.input += s.input;
         stats.non_finite += s.non_finite;
         stats.off_face += s.off_face;
@@ -246,6 +261,28 @@ mod tests {
     }
 
     #[test]
+    fn a_receding_top_is_kept_as_edge_points() {
+        // A slumped top: 15 mm behind the face plane, 5 mm below the design's top, where the
+        // top face is nearer than the scanned one. Not a deviation of the face, but material.
+        let design = wall();
+        let pose = pose();
+        let face = design.scanned_face(pose.translation.vector.into()).expect("face");
+        let at = |u: f64, v: f64, w: f64| to_scanner(&pose, face.to_design(u, v) + Vector3::from(face.normal) * w);
+        let mut points: Vec<[f32; 3]> =
+            (0..2000).map(|i| at(0.01 + 0.0002 * i as f64, 0.2 + 0.0007 * i as f64, 0.001)).collect();
+        points.extend((0..50).map(|i| at(0.1 + 0.004 * i as f64, WALL[2] - 0.005, -0.015)));
+        // Too far from the plane to be the face's material: neither kept nor an edge.
+        points.push(at(0.2, WALL[2] - 0.005, -0.08));
+        let (out, stats) = face_points(&points, &pose, &design, &face, &C2mConfig { max_distance: 0.05 }).expect("c2m");
+        assert_eq!((stats.kept, stats.off_face, stats.too_far), (2000, 50, 1));
+        assert_eq!(out.edge.len(), 50);
+        for (i, [u, v]) in out.edge.iter().enumerate() {
+            let (u, v) = (f64::from(*u), f64::from(*v));
+            assert!((u - (0.1 + 0.004 * i as f64)).abs() < 1e-5 && (v - (WALL[2] - 0.005)).abs() < 1e-5, "{u} {v}");
+        }
+    }
+
+    #[test]
     fn fast_path_matches_exact_queries() {
         // A long wall, so that the clearance grid covers most of the face.
         let (v, t) = box_mesh([0.0; 3], [3.0, 0.3, 1.5]);
@@ -266,6 +303,7 @@ mod tests {
         assert_eq!(fast.1, exact.1);
         assert_eq!(fast.0.u, exact.0.u);
         assert_eq!(fast.0.v, exact.0.v);
+        assert_eq!(fast.0.edge, exact.0.edge);
         for (a, b) in fast.0.d.iter().zip(&exact.0.d) {
             assert!((a - b).abs() < 1e-5, "{a} vs {b}");
         }

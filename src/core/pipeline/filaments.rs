@@ -128,21 +128,16 @@ fn at_least(upper: &Boundary, lower: &Boundary) -> (Vec<[f64; 2]>, Vec<[f64; 2]>
     (polyline, sigma)
 }
 
-/// The top of the material per bin of u: the v of the top edge of the highest known pixel,
-/// median over the bin's columns; `material_top` where a bin has no data. With its sigma per
+/// The top of the material per bin of u: the v of the top edge of the highest pixel the
+/// material reaches ([`DeviationMap::column_top`]), median over the bin's columns; `material_top` where a bin has no data. With its sigma per
 /// point: the standard error of that median from the spread of the bin's column tops, and the
 /// pixel the top falls in.
 pub fn material_top_polyline(map: &DeviationMap, material_top: f64, width: f64) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
-    let (w, h) = map.image.dimensions();
-    let column_top: Vec<Option<f64>> = (0..w)
-        .map(|x| {
-            (0..h)
-                .find(|&y| map.image.get_pixel(x, y).0[0].is_finite())
-                .map(|y| map.v_of(y as f64) + 0.5 * map.pixel_size)
-        })
-        .collect();
+    let column_top = &map.column_top;
     let per_bin = ((TOP_STEP / map.pixel_size).round() as usize).max(1);
     let pixel_sigma = map.pixel_size / 12f64.sqrt();
+    let spacing = map.sampling.mean_spacing;
+    let sampling_sigma = if spacing.is_finite() { spacing / 12f64.sqrt() } else { 0.0 };
     let mut polyline = Vec::new();
     let mut sigma = Vec::new();
     for (b, chunk) in column_top.chunks(per_bin).enumerate() {
@@ -158,9 +153,12 @@ pub fn material_top_polyline(map: &DeviationMap, material_top: f64, width: f64) 
             let mut dev: Vec<f64> = tops.iter().map(|t| (t - v).abs()).collect();
             let dmid = dev.len() / 2;
             dev.select_nth_unstable_by(dmid, f64::total_cmp);
-            // Standard error of a median: 1.25 times that of a mean (1.4826 MAD / sqrt n).
-            let spread = 1.25 * 1.4826 * dev[dmid] / (tops.len() as f64).sqrt();
-            (v, spread.hypot(pixel_sigma))
+            // Neighbouring columns' tops come from the same few scan lines, so their errors are
+            // shared, not averaged away: the spread of one column's top (1.4826 MAD), beside
+            // the sampling's own (a column's highest point lies anywhere within one point
+            // spacing below the true top) and the pixel's.
+            let spread = 1.4826 * dev[dmid];
+            (v, spread.hypot(sampling_sigma).hypot(pixel_sigma))
         };
         let u = ((b * per_bin) as f64 + 0.5 * chunk.len() as f64) * map.pixel_size;
         if u < width {
@@ -253,5 +251,26 @@ mod tests {
             assert!(polyline_at(&raised, u) >= 0.03 - 1e-12, "u {u}");
             assert!((polyline_at(&raised, u) - want).abs() < 0.011, "u {u}");
         }
+    }
+
+    #[test]
+    fn the_material_top_is_uncertain_by_the_point_spacing() {
+        // Every column reaches 60 mm exactly: no spread. A scan sampled every 4 mm still leaves
+        // the true top anywhere within one spacing above the highest point.
+        let image = crate::core::pipeline::DeviationImage::from_pixel(100, 60, image::Luma([0.0]));
+        let mut map = DeviationMap::fully_measured(image, 0.001);
+        map.sampling.mean_spacing = 0.004;
+        let (top, sigma) = material_top_polyline(&map, 0.06, 0.1);
+        assert!(top.iter().all(|p| (p[1] - 0.06).abs() < 1e-12), "{top:?}");
+        let want = (0.004f64.powi(2) / 12.0 + 0.001f64.powi(2) / 12.0).sqrt();
+        assert!(sigma.iter().all(|s| (s[1] - want).abs() < 1e-12), "{sigma:?} vs {want}");
+        // Columns whose tops scatter (-2, -1, 0, 1, 2 mm in every bin of five) keep that
+        // scatter: a MAD of 1 mm, not divided by the square root of the columns.
+        for x in 0..100 {
+            map.column_top[x] = Some(0.06 + 0.001 * ((x % 5) as f64 - 2.0));
+        }
+        let (_, sigma) = material_top_polyline(&map, 0.06, 0.1);
+        let want = 0.0014826f64.hypot(want);
+        assert!(sigma.iter().all(|s| (s[1] - want).abs() < 1e-9), "{sigma:?} vs {want}");
     }
 }

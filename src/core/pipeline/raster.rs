@@ -29,6 +29,10 @@ pub struct DeviationMap {
     /// Top of the printed material (v of the top edge of the highest row measured at least
     /// `min_row_coverage` times as densely as a typical material row), None without data.
     pub material_top: Option<f64>,
+    /// Per column, the v of the top edge of the highest pixel that the material reaches: a
+    /// face point, a filled pixel, or a point nearest the design's top or ends
+    /// ([`FacePoints::edge`]); None where the column has none.
+    pub column_top: Vec<Option<f64>>,
 }
 
 impl DeviationMap {
@@ -47,6 +51,7 @@ impl DeviationMap {
                 sufficient: true,
             },
             material_top: Some(h as f64 * pixel_size),
+            column_top: vec![Some(h as f64 * pixel_size); w as usize],
             image,
             pixel_size,
         }
@@ -100,7 +105,11 @@ pub fn rasterize(points: &FacePoints, face: &Face, config: &RasterConfig) -> Res
     let (width, height) = image_size(face, px)?;
     let bin::Binned { mut values, measured, row_points } = bin::bin_points(points, px, width, height);
 
-    let top_row = material_top_row(&measured, width, config.min_row_coverage);
+    // Where the material is: measured pixels and the pixels of edge points (a top that
+    // recedes from the face plane), for the top of the material only.
+    let mut material = measured.clone();
+    mark_edges(&points.edge, px, width, height, &mut material);
+    let top_row = material_top_row(&material, width, config.min_row_coverage);
     let material_top = top_row.map(|y| (height - y) as f64 * px);
     let mut sampling = sampling(&row_points, &measured, width, top_row, px);
 
@@ -111,9 +120,27 @@ pub fn rasterize(points: &FacePoints, face: &Face, config: &RasterConfig) -> Res
         sampling.unfilled_pixels = counts.unfilled;
     }
 
+    let column_top = (0..width)
+        .map(|x| {
+            (0..height)
+                .find(|&y| material[y * width + x] != 0 || values[y * width + x].is_finite())
+                .map(|y| (height - y) as f64 * px)
+        })
+        .collect();
     let image = to_image(width, height, values, f32::NAN);
     let measured = to_image(width, height, measured, 0u8);
-    Ok(DeviationMap { image, measured, pixel_size: px, sampling, material_top })
+    Ok(DeviationMap { image, measured, pixel_size: px, sampling, material_top, column_top })
+}
+
+/// Sets the pixel of every edge point inside the image in `mask` (row 0 at the top).
+fn mark_edges(edge: &[[f32; 2]], px: f64, width: usize, height: usize, mask: &mut [u8]) {
+    for &[u, v] in edge {
+        let (x, yb) = (u as f64 / px, v as f64 / px);
+        // The comparisons also reject NaN coordinates.
+        if x >= 0.0 && x < width as f64 && yb >= 0.0 && yb < height as f64 {
+            mask[(height - 1 - yb as usize) * width + x as usize] = 255;
+        }
+    }
 }
 
 /// Image size covering the face; the small tolerance keeps 0.43 m / 1 mm at 430 pixels, not 431.

@@ -122,6 +122,36 @@ fn material_top_sampling_and_no_filling_above_it() {
 }
 
 #[test]
+fn edge_points_raise_the_material_top_but_not_the_map() {
+    // Face points up to v = 60 mm; above, to 72 mm, only edge points (a top receding from the
+    // face plane until the design's top face is nearer): the material reaches 72 mm.
+    let px = 0.001;
+    let mut pts = FacePoints::default();
+    for i in 0..200 {
+        for j in 0..120 {
+            push(&mut pts, (i as f32 + 0.5) * 0.0005, (j as f32 + 0.5) * 0.0005, 0.001);
+        }
+        for j in 120..144 {
+            pts.edge.push([(i as f32 + 0.5) * 0.0005, (j as f32 + 0.5) * 0.0005]);
+        }
+    }
+    let map = rasterize(&pts, &face(0.1, 0.1), &config(px, 0.0)).expect("raster");
+    let top = map.material_top.expect("material");
+    assert!((top - 0.072).abs() < 1e-12, "top {top}");
+    assert_eq!(map.column_top.len(), 100);
+    assert!(map.column_top.iter().all(|t| t.is_some_and(|t| (t - 0.072).abs() < 1e-12)), "{:?}", map.column_top);
+    // The map itself holds only deviations of the face: nothing known where only edge points fell.
+    let edge_rows = (28..40u32).flat_map(|y| (0..100u32).map(move |x| (x, y)));
+    assert!(edge_rows.clone().all(|(x, y)| map.image.get_pixel(x, y)[0].is_nan()));
+    assert!(edge_rows.clone().all(|(x, y)| map.measured.get_pixel(x, y)[0] == 0));
+    // Without them, the top is where the face points end.
+    pts.edge.clear();
+    let map = rasterize(&pts, &face(0.1, 0.1), &config(px, 0.0)).expect("raster");
+    assert!((map.material_top.expect("material") - 0.06).abs() < 1e-12);
+    assert!(map.column_top.iter().all(|t| t.is_some_and(|t| (t - 0.06).abs() < 1e-12)));
+}
+
+#[test]
 fn sparse_scan_is_reported_insufficient() {
     let mut pts = FacePoints::default();
     for i in 0..50 {
@@ -195,7 +225,8 @@ fn hole_filling_matches_brute_force_nearest() {
 fn timing_2000x1700_5m_points() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let n = 5_000_000;
-    let mut pts = FacePoints { u: Vec::with_capacity(n), v: Vec::with_capacity(n), d: Vec::with_capacity(n) };
+    let mut pts =
+        FacePoints { u: Vec::with_capacity(n), v: Vec::with_capacity(n), d: Vec::with_capacity(n), edge: Vec::new() };
     // Scan-line order, like a TLS: columns of points bottom to top.
     for i in 0..n {
         let u = (i / 2500) as f32 * 0.001 + rng.random_range(0.0..0.001);
