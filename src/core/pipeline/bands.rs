@@ -1,7 +1,9 @@
 //! Vertical profiles of the deviation map, one per band of columns: the raw material the groove
 //! estimator matches its templates against. Only measured pixels count (hole-filled ones are
 //! copies of their neighbours and would fake agreement); short runs of rows without a measured
-//! pixel, as a scan sparser than the pixel grid leaves them, are bridged linearly.
+//! pixel, as a scan sparser than the pixel grid leaves them, are bridged linearly and marked:
+//! a bridged row fills a template and lets a band cover a groove's window, but it is no
+//! measurement, so the matched filter takes no evidence and no noise estimate from it.
 
 use crate::core::pipeline::raster::DeviationMap;
 
@@ -14,6 +16,9 @@ pub struct Bands {
     pub band_width_px: usize,
     pub pixel_size: f64,
     pub values: Vec<f32>,
+    /// Like `values`: true where the row was bridged (interpolated between measured rows), so
+    /// it carries no measurement of its own.
+    pub bridged: Vec<bool>,
 }
 
 impl Bands {
@@ -30,9 +35,9 @@ impl Bands {
         let max_gap = (2.0 * spacing_px).ceil().max(2.0) as usize;
         let raw = map.image.as_raw();
         let measured = map.measured.as_raw();
-        let values: Vec<f32> = (0..count)
+        let profiles: Vec<(Vec<f32>, Vec<bool>)> = (0..count)
             .into_par_iter()
-            .flat_map_iter(|b| {
+            .map(|b| {
                 let x0 = b * band_width_px;
                 let x1 = (x0 + band_width_px).min(w);
                 let mut buf = Vec::with_capacity(band_width_px);
@@ -49,11 +54,24 @@ impl Bands {
                         median(&mut buf)
                     })
                     .collect();
+                let before: Vec<bool> = profile.iter().map(|v| v.is_finite()).collect();
                 bridge_short_gaps(&mut profile, max_gap);
-                profile
+                let bridged = profile.iter().zip(&before).map(|(v, was)| v.is_finite() && !was).collect();
+                (profile, bridged)
             })
             .collect();
-        Self { count, rows: h, band_width_px, pixel_size: px, values }
+        let mut values = Vec::with_capacity(count * h);
+        let mut bridged = Vec::with_capacity(count * h);
+        for (v, b) in profiles {
+            values.extend(v);
+            bridged.extend(b);
+        }
+        Self { count, rows: h, band_width_px, pixel_size: px, values, bridged }
+    }
+
+    /// Per row of band `b`: bridged rather than measured.
+    pub fn bridged_of(&self, b: usize) -> &[bool] {
+        &self.bridged[b * self.rows..(b + 1) * self.rows]
     }
 
     pub fn band(&self, b: usize) -> &[f32] {
@@ -133,6 +151,25 @@ mod tests {
         bridge_short_gaps(&mut p, 2);
         assert_eq!(&p[..3], &[1.0, 2.0, 3.0]);
         assert!(p[3].is_nan() && p[5].is_nan() && p[6] == 7.0);
+    }
+
+    #[test]
+    fn bridged_rows_are_marked() {
+        // 4 x 30 px, all measured but rows 10 (one row: bridged) and 20-27 (too long: a hole).
+        let image = crate::core::pipeline::DeviationImage::from_fn(4, 30, |_, y| image::Luma([y as f32 * 1e-4]));
+        let mut map = DeviationMap::fully_measured(image, 0.001);
+        for x in 0..4 {
+            for y in [10].into_iter().chain(20..28) {
+                map.measured.put_pixel(x, 29 - y, image::Luma([0]));
+            }
+        }
+        let bands = Bands::from_map(&map, 0.004);
+        assert_eq!(bands.count, 1);
+        let bridged: Vec<usize> = (0..30).filter(|&r| bands.bridged_of(0)[r]).collect();
+        assert_eq!(bridged, [10]);
+        // Image row 29 - r holds (29 - r) * 1e-4: row 10 halfway between rows 9 and 11.
+        assert!((bands.band(0)[10] - 19.0e-4).abs() < 1e-7, "interpolated");
+        assert!(bands.band(0)[24].is_nan());
     }
 
     #[test]

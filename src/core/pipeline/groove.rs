@@ -178,7 +178,7 @@ impl StateGrid {
     }
 }
 
-/// The band's measured rows inside the template's window around centre `v`, beside the
+/// The band's measured rows (not the bridged ones) inside the template's window around centre `v`, beside the
 /// template shifted there (the data are never interpolated: resampling a textured profile at
 /// sub-pixel shifts smooths it, and the match would lock onto whole pixels). Both whitened by
 /// the AR(2) filter `e_j = x_j - phi1 x_{j-1} - phi2 x_{j-2}`; each sample weighted by a taper
@@ -189,18 +189,26 @@ struct Window {
     w: Vec<f64>,
     /// Template sample nearest to each row.
     j: Vec<usize>,
+    /// The row of each sample.
+    r: Vec<usize>,
+    /// Taper weight of every row with a value, bridged ones included: how much of the window
+    /// the band covers (bridged rows add coverage but no evidence).
+    coverage: f64,
 }
 
 impl Window {
     fn new() -> Self {
-        Self { p: Vec::new(), g: Vec::new(), w: Vec::new(), j: Vec::new() }
+        Self { p: Vec::new(), g: Vec::new(), w: Vec::new(), j: Vec::new(), r: Vec::new(), coverage: 0.0 }
     }
 
-    fn fill(&mut self, profile: &[f32], t: &Template, v: f64, phi: [f64; 2]) {
+    /// `bridged[r]`: row r was interpolated, not measured (see [`Bands::bridged`]).
+    fn fill(&mut self, profile: &[f32], bridged: &[bool], t: &Template, v: f64, phi: [f64; 2]) {
         self.p.clear();
         self.g.clear();
         self.w.clear();
         self.j.clear();
+        self.r.clear();
+        self.coverage = 0.0;
         let px = t.pixel_size;
         let (lo, hi) = t.extent();
         // The whitening filter looks two rows back, so the first two rows only feed it.
@@ -222,18 +230,20 @@ impl Window {
                 continue;
             }
             let w = taper(tau, px, lo, hi);
-            if w > 0.0 {
+            self.coverage += w;
+            if w > 0.0 && !bridged.get(r).copied().unwrap_or(false) {
                 self.p.push(pw);
                 self.g.push(gw);
                 self.w.push(w);
                 self.j.push((tau / px + t.below as f64).round().max(0.0) as usize);
+                self.r.push(r);
             }
         }
     }
 
     /// Weighted sums over the window.
     fn sums(&self) -> Sums {
-        let mut s = Sums::default();
+        let mut s = Sums { coverage: self.coverage, ..Sums::default() };
         for ((&a, &b), &w) in self.p.iter().zip(&self.g).zip(&self.w) {
             s.n += w;
             s.p += w * a;
@@ -260,6 +270,8 @@ fn taper(tau: f64, px: f64, lo: f64, hi: f64) -> f64 {
 /// Weighted sums of a matched filter.
 #[derive(Default)]
 struct Sums {
+    /// Window weight of the rows with a value, measured or bridged (the others: measured only).
+    coverage: f64,
     n: f64,
     p: f64,
     g: f64,
@@ -289,7 +301,7 @@ pub fn log_likelihood_ratios(bands: &Bands, t: &Template, grid: &StateGrid, phi:
     use rayon::prelude::*;
     let needed = 0.5 * full_weight(t);
     let llr = |m: &Sums| {
-        if m.n < needed {
+        if m.coverage < needed || m.n <= 0.0 {
             return 0.0;
         }
         let (cross, energy) = m.centred();
@@ -301,9 +313,9 @@ pub fn log_likelihood_ratios(bands: &Bands, t: &Template, grid: &StateGrid, phi:
             .into_par_iter()
             .flat_map_iter(|b| {
                 let mut win = Window::new();
-                let profile = bands.band(b);
+                let (profile, bridged) = (bands.band(b), bands.bridged_of(b));
                 (0..grid.states).map(move |s| {
-                    win.fill(profile, t, grid.v(s), phi);
+                    win.fill(profile, bridged, t, grid.v(s), phi);
                     llr(&win.sums())
                 })
             })
@@ -314,7 +326,8 @@ pub fn log_likelihood_ratios(bands: &Bands, t: &Template, grid: &StateGrid, phi:
         .flat_map_iter(|b| {
             let whitened = whiten(bands.band(b), phi);
             let phases = &phases;
-            (0..grid.states).map(move |s| llr(&phases.sums(&whitened, s)))
+            let bridged = bands.bridged_of(b);
+            (0..grid.states).map(move |s| llr(&phases.sums(&whitened, bridged, s)))
         })
         .collect()
 }
@@ -376,7 +389,7 @@ impl Phases {
     }
 
     /// The matched filter's sums for state `s` over a whitened profile.
-    fn sums(&self, whitened: &[f64], s: usize) -> Sums {
+    fn sums(&self, whitened: &[f64], bridged: &[bool], s: usize) -> Sums {
         let (q, m) = (s % self.per_pixel, (s / self.per_pixel) as i64);
         let (k0, values) = &self.table[q];
         let mut out = Sums::default();
@@ -387,6 +400,10 @@ impl Phases {
             }
             let Some(&p) = whitened.get(r as usize) else { break };
             if p.is_finite() {
+                out.coverage += w;
+                if bridged.get(r as usize).copied().unwrap_or(false) {
+                    continue;
+                }
                 out.n += w;
                 out.p += w * p;
                 out.g += w * g;
@@ -399,10 +416,12 @@ impl Phases {
 }
 
 /// Whitened residuals of band `b` against the template centred at `v`, each band at its own
-/// best level, indexed like the template's samples (NaN where no row was measured).
+/// best level, indexed like the template's samples (NaN where no row was measured, and at
+/// bridged rows: their interpolated values fit any template better than a measurement would,
+/// and would understate the noise).
 pub fn residuals(bands: &Bands, b: usize, t: &Template, v: f64, phi: [f64; 2]) -> Vec<f64> {
     let mut win = Window::new();
-    win.fill(bands.band(b), t, v, phi);
+    win.fill(bands.band(b), bands.bridged_of(b), t, v, phi);
     let mut out = vec![f64::NAN; t.len()];
     let m = win.sums();
     if m.n < 1.0 {
@@ -421,9 +440,9 @@ pub fn residuals(bands: &Bands, b: usize, t: &Template, v: f64, phi: [f64; 2]) -
 /// template, 0: no groove), on the unwhitened profile; None when too little is measured.
 pub fn amplitude(bands: &Bands, b: usize, t: &Template, v: f64) -> Option<f64> {
     let mut win = Window::new();
-    win.fill(bands.band(b), t, v, [0.0, 0.0]);
+    win.fill(bands.band(b), bands.bridged_of(b), t, v, [0.0, 0.0]);
     let m = win.sums();
-    if m.n < 0.5 * full_weight(t) {
+    if m.coverage < 0.5 * full_weight(t) || m.n <= 0.0 {
         return None;
     }
     let (cross, energy) = m.centred();
@@ -495,16 +514,17 @@ mod tests {
             })
             .collect();
         values[rows + 58] = f32::NAN;
-        let bands = Bands { count: 3, rows, band_width_px: 5, pixel_size: 0.001, values };
+        let bridged = vec![false; values.len()];
+        let bands = Bands { count: 3, rows, band_width_px: 5, pixel_size: 0.001, values, bridged };
         let t = template_of(|tau: f64| 0.003 * (1.0 - (tau.abs() / 0.008).min(1.0)), 20, 25);
         let grid = StateGrid { v0: 0.0412, step: 0.00025, states: 160 };
         let fast = log_likelihood_ratios(&bands, &t, &grid, [0.6, -0.2], 1e-7);
         let mut win = Window::new();
         for b in 0..3 {
             for s in 0..grid.states {
-                win.fill(bands.band(b), &t, grid.v(s), [0.6, -0.2]);
+                win.fill(bands.band(b), bands.bridged_of(b), &t, grid.v(s), [0.6, -0.2]);
                 let m = win.sums();
-                let slow = if m.n < 0.5 * full_weight(&t) {
+                let slow = if m.coverage < 0.5 * full_weight(&t) || m.n <= 0.0 {
                     0.0
                 } else {
                     let (cross, energy) = m.centred();
@@ -514,6 +534,41 @@ mod tests {
                 assert!((got - slow).abs() <= 1e-4 * slow.abs().max(1.0), "band {b} state {s}: {got} vs {slow}");
             }
         }
+    }
+
+    #[test]
+    fn bridged_rows_cover_the_window_but_give_no_evidence() {
+        // One groove profile; every third row bridged. Whatever a bridged row holds, the
+        // evidence is the measured rows'; counted as measured, the same rows would change it.
+        let rows = 120;
+        let groove = |r: usize| {
+            let v = (r as f64 + 0.5) * 0.001;
+            (0.003 * (1.0 - ((v - 0.06).abs() / 0.008).min(1.0))) as f32
+        };
+        let mut values: Vec<f32> = (0..rows).map(groove).collect();
+        let mut wild = values.clone();
+        let bridged: Vec<bool> = (0..rows).map(|r| r % 3 == 1).collect();
+        for (r, w) in wild.iter_mut().enumerate() {
+            if bridged[r] {
+                *w = if r % 2 == 0 { 0.02 } else { -0.02 };
+            }
+        }
+        values.extend(wild);
+        let bridged: Vec<bool> = bridged.iter().chain(&bridged).copied().collect();
+        let bands = Bands { count: 2, rows, band_width_px: 5, pixel_size: 0.001, values, bridged };
+        let t = template_of(|tau: f64| 0.003 * (1.0 - (tau.abs() / 0.008).min(1.0)), 20, 25);
+        let grid = StateGrid { v0: 0.0412, step: 0.00025, states: 160 };
+        let llr = log_likelihood_ratios(&bands, &t, &grid, [0.0, 0.0], 1e-7);
+        let (a, b) = llr.split_at(grid.states);
+        assert!(a.iter().any(|&l| l > 1.0), "the groove gives evidence");
+        assert_eq!(a, b);
+        let counted = Bands { bridged: vec![false; 2 * rows], ..bands.clone() };
+        let llr = log_likelihood_ratios(&counted, &t, &grid, [0.0, 0.0], 1e-7);
+        assert_ne!(&llr[grid.states..], b, "wild rows counted as measurements would change it");
+        // Residuals are measured rows only: NaN at the bridged ones.
+        let r = residuals(&bands, 1, &t, 0.06, [0.0, 0.0]);
+        assert!(r.iter().filter(|x| x.is_finite()).all(|x| x.abs() < 1e-4), "{r:?}");
+        assert!(r.iter().filter(|x| x.is_nan()).count() >= t.len() / 3 - 1, "{r:?}");
     }
 
     #[test]

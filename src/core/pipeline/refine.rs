@@ -350,7 +350,8 @@ const NOISE_FLOOR: f64 = 1e-5;
 /// Variance of one groove's whitened residuals at the bands' best matches.
 fn groove_variance(bands: &Bands, t: &Template, at: &[f64], phi: [f64; 2]) -> Option<f64> {
     let values = at.iter().enumerate().flat_map(|(b, &v)| groove::residuals(bands, b, t, v, phi));
-    noise::robust_variance(values).map(|v| v.max(NOISE_FLOOR * NOISE_FLOOR))
+    let values = noise::robust_variance(values);
+    values.map(|v| v.max(NOISE_FLOOR * NOISE_FLOOR))
 }
 
 /// Bands per texture piece (`texture`, from [`texture_bands`]; when the layers' middles gave
