@@ -1,5 +1,6 @@
 //! The `filaments.json` document (schema `filament-qc/filaments/v1`). Ground-truth labels use
 //! the same document, so evaluation reads detections and labels with one parser.
+//! [`DocumentWriter`] writes one scan at a time, so a replay need not hold the whole document.
 
 use crate::core::geometry::Face;
 use crate::core::pipeline::model::{FilamentFlag, FilamentMeasures};
@@ -74,6 +75,53 @@ pub struct FilamentRecord {
 impl FilamentsDocument {
     pub fn new(scans: Vec<ScanFilaments>) -> Self {
         Self { schema: FILAMENTS_SCHEMA.to_string(), scans }
+    }
+
+    /// A filaments.json document (detections or labels) from its file.
+    pub fn read(path: &std::path::Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        serde_json::from_str(&text).map_err(|e| format!("{} is not a filaments.json document: {e}", path.display()))
+    }
+}
+
+/// Writes a [`FilamentsDocument`] scan by scan, byte for byte as `serde_json::to_string_pretty`
+/// writes the whole document (plus a final newline): a replay of thousands of scans then holds
+/// one scan's filaments, not all of them (about 70 kB each), and the file is the same one the
+/// schema, the golden tests and other tools read. Pretty JSON escapes every newline inside a
+/// string, so indenting a scan's own pretty text line by line nests it exactly as serde would.
+pub struct DocumentWriter<W: std::io::Write> {
+    out: W,
+    scans: usize,
+}
+
+impl<W: std::io::Write> DocumentWriter<W> {
+    /// Writes the head of the document: its schema and the opening of `scans`.
+    pub fn new(mut out: W) -> std::io::Result<Self> {
+        let schema = serde_json::to_string(FILAMENTS_SCHEMA).map_err(std::io::Error::other)?;
+        write!(out, "{{\n  \"schema\": {schema},\n  \"scans\": [")?;
+        Ok(Self { out, scans: 0 })
+    }
+
+    /// Appends one scan.
+    pub fn scan(&mut self, scan: &ScanFilaments) -> std::io::Result<()> {
+        let text = serde_json::to_string_pretty(scan).map_err(std::io::Error::other)?;
+        self.out.write_all(if self.scans == 0 { b"\n" } else { b",\n" })?;
+        for (i, line) in text.lines().enumerate() {
+            if i > 0 {
+                self.out.write_all(b"\n")?;
+            }
+            self.out.write_all(b"    ")?;
+            self.out.write_all(line.as_bytes())?;
+        }
+        self.scans += 1;
+        Ok(())
+    }
+
+    /// Closes `scans` and the document; returns the writer, flushed.
+    pub fn finish(mut self) -> std::io::Result<W> {
+        self.out.write_all(if self.scans == 0 { b"]\n}\n" } else { b"\n  ]\n}\n" })?;
+        self.out.flush()?;
+        Ok(self.out)
     }
 }
 
@@ -155,4 +203,44 @@ pub fn filament_table(scan: &ScanFilaments) -> String {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scan(stamp_ns: i64, filaments: u32) -> ScanFilaments {
+        let record = |i: u32| {
+            let mut f = FilamentRecord::geometry(i, vec![[0.0, 0.01 * i as f64], [0.5, 0.011]], vec![[0.0, 0.02]]);
+            f.upper_sigma = vec![1e-4];
+            f.confidence = Some(0.75);
+            f.planned_layer = Some(i + 1);
+            f
+        };
+        ScanFilaments {
+            stamp_ns,
+            frame_id: "wall \"A\"\n".into(),
+            face: FaceFrame { origin: [0.0, -1.5, f64::NAN], u_axis: [1.0, 0.0, 0.0], v_axis: [0.0, 0.0, 1.0], size: None },
+            filaments: (0..filaments).map(record).collect(),
+            missing_layers: if filaments == 0 { vec![1, 2] } else { Vec::new() },
+            path_z_offset: (filaments > 1).then_some(0.002),
+        }
+    }
+
+    fn streamed(doc: &FilamentsDocument) -> String {
+        let mut w = DocumentWriter::new(Vec::new()).expect("head");
+        for s in &doc.scans {
+            w.scan(s).expect("scan");
+        }
+        String::from_utf8(w.finish().expect("finish")).expect("utf-8")
+    }
+
+    #[test]
+    fn the_streamed_document_is_the_pretty_document_byte_for_byte() {
+        for scans in [vec![], vec![scan(1, 0)], vec![scan(1, 2), scan(-5, 0), scan(i64::MAX, 1)]] {
+            let doc = FilamentsDocument::new(scans);
+            let whole = serde_json::to_string_pretty(&doc).expect("json") + "\n";
+            assert_eq!(streamed(&doc), whole);
+        }
+    }
 }

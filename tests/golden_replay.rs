@@ -2,6 +2,8 @@
 //! and scores against its labels at least at the paper's level. Regenerate the summary with
 //! `FQC_REGENERATE_GOLDEN=1 cargo test --test golden_replay` after an intended change.
 
+mod common;
+
 use filament_qc::core::config::{Config, Method};
 use filament_qc::document::FilamentsDocument;
 use filament_qc::eval::{self, EvalParams, PolygonSet};
@@ -22,18 +24,18 @@ fn shipped_config() -> Config {
     Config::from_ros_params_yaml(&text, "filament_qc.yaml", "filament_qc").expect("params")
 }
 
-fn replay_demo(out: &Path) -> replay::ReplayReport {
+fn replay_demo(out: &Path) -> common::Replayed {
     replay_demo_with(out, shipped_config())
 }
 
-fn replay_demo_with(out: &Path, config: Config) -> replay::ReplayReport {
+fn replay_demo_with(out: &Path, config: Config) -> common::Replayed {
     let options = ReplayOptions {
         recording: root().join("recordings/demo.mcap"),
         design: Some(root().join("recordings/demo_design.stl")),
         out: out.to_path_buf(),
         config,
     };
-    replay::run(&options).expect("replay of the shipped recording")
+    common::replay(&options)
 }
 
 fn mm(x: f64) -> f64 {
@@ -96,11 +98,8 @@ fn shipped_recording_matches_golden_summary() {
     assert_close(&expected, &actual, "summary");
 
     // The outputs the contract names exist and parse.
-    let written: FilamentsDocument =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("filaments.json")).expect("filaments.json"))
-            .expect("schema");
+    let written = &report.document;
     assert_eq!(written.schema, "filament-qc/filaments/v1");
-    assert_eq!(written, report.document);
     let stamp = written.scans[0].stamp_ns;
     let png = image::open(dir.path().join(format!("deviation_{stamp}.png"))).expect("png");
     assert_eq!((png.width(), png.height()), (430, 581));
@@ -130,4 +129,23 @@ fn evaluate_demo(config: Config) -> eval::Evaluation {
     let label_scan = labels.scans.iter().find(|s| s.stamp_ns == detections.stamp_ns).expect("labels for the scan");
     eval::evaluate(&PolygonSet::from(label_scan), &PolygonSet::from(detections), &EvalParams::default())
         .expect("evaluate")
+}
+
+/// filaments.json is written scan by scan as the replay goes; the file must be byte for byte the
+/// pretty-printed document of the scans the replay handed out.
+#[test]
+fn the_streamed_filaments_json_is_the_whole_document() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let options = ReplayOptions {
+        recording: root().join("recordings/demo.mcap"),
+        design: Some(root().join("recordings/demo_design.stl")),
+        out: dir.path().to_path_buf(),
+        config: shipped_config(),
+    };
+    let mut seen = Vec::new();
+    replay::run_with(&options, &mut |scan, _| seen.push(scan.clone())).expect("replay");
+    assert!(!seen.is_empty());
+    let whole = serde_json::to_string_pretty(&FilamentsDocument::new(seen)).expect("json") + "\n";
+    let written = std::fs::read_to_string(dir.path().join("filaments.json")).expect("filaments.json");
+    assert!(written == whole, "filaments.json differs from the whole document");
 }

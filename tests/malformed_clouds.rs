@@ -3,13 +3,15 @@
 //! what can be decoded, is processed with what was dropped counted), and the good scan after it
 //! is processed. Built from `recordings/demo.mcap`'s scan.
 
+mod common;
+
 use filament_qc::core::config::{Config, TopicsConfig};
 use filament_qc::msgs::builtin_interfaces::Time;
 use filament_qc::msgs::sensor_msgs::PointCloud2;
 use filament_qc::msgs::tf2_msgs::TFMessage;
 use filament_qc::recording::read::{scans, summarize};
 use filament_qc::recording::write::RecordingWriter;
-use filament_qc::replay::{self, ReplayOptions, ReplayReport};
+use filament_qc::replay::ReplayOptions;
 use std::io::Cursor;
 use std::path::PathBuf;
 use std::process::Command;
@@ -143,14 +145,14 @@ fn recording(good: &PointCloud2, bad: &[PointCloud2]) -> Vec<u8> {
     w.finish().expect("finish").into_inner()
 }
 
-fn replay_file(path: &std::path::Path, out: &std::path::Path) -> ReplayReport {
+fn replay_file(path: &std::path::Path, out: &std::path::Path) -> common::Replayed {
     let options = ReplayOptions {
         recording: path.to_path_buf(),
         design: Some(root().join("recordings/demo_design.stl")),
         out: out.to_path_buf(),
         config: Config::default(),
     };
-    replay::run(&options).expect("replay runs")
+    common::replay(&options)
 }
 
 #[test]

@@ -5,6 +5,8 @@
 //! cannot is counted with its reason, and the exit status is non-zero only when no scan at all
 //! could be processed.
 
+mod common;
+
 use filament_qc::core::config::{Config, TopicsConfig};
 use filament_qc::msgs::builtin_interfaces::Time;
 use filament_qc::msgs::cdr;
@@ -13,7 +15,8 @@ use filament_qc::msgs::tf2_msgs::TFMessage;
 use filament_qc::recording::read::{scans, summarize};
 use filament_qc::recording::write::RecordingWriter;
 use filament_qc::recording::RecordingSummary;
-use filament_qc::replay::{self, ReplayOptions, ReplayReport};
+use common::Replayed;
+use filament_qc::replay::ReplayOptions;
 use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
@@ -84,17 +87,17 @@ fn records(bytes: &[u8]) -> Vec<(usize, u8, usize)> {
 const CHUNK: u8 = 0x06;
 const DATA_END: u8 = 0x0F;
 
-fn replay_path(recording: &Path, out: &Path) -> ReplayReport {
+fn replay_path(recording: &Path, out: &Path) -> Replayed {
     let options = ReplayOptions {
         recording: recording.to_path_buf(),
         design: Some(design()),
         out: out.to_path_buf(),
         config: Config::default(),
     };
-    replay::run(&options).expect("replay runs")
+    common::replay(&options)
 }
 
-fn replay_bytes(dir: &Path, bytes: &[u8]) -> ReplayReport {
+fn replay_bytes(dir: &Path, bytes: &[u8]) -> Replayed {
     let path = dir.join("rec.mcap");
     std::fs::write(&path, bytes).expect("write");
     replay_path(&path, &dir.join("out"))
@@ -117,7 +120,7 @@ fn cli(recording: &Path, out: &Path) -> (bool, String) {
     (output.status.success(), String::from_utf8_lossy(&output.stderr).to_string())
 }
 
-fn stamps(report: &ReplayReport) -> Vec<i64> {
+fn stamps(report: &Replayed) -> Vec<i64> {
     report.document.scans.iter().map(|s| s.stamp_ns).collect()
 }
 
@@ -343,7 +346,7 @@ fn a_bag_whose_last_split_is_cut_keeps_everything_before_and_names_the_file() {
     std::fs::write(&last, &bytes[..bytes.len() / 2]).expect("cut");
     let report = replay_path(&bag, &dir.path().join("out"));
     assert_eq!(stamps(&report), [demo_stamp(0), demo_stamp(1)]);
-    let truncated = report.truncated.expect("truncated");
+    let truncated = report.truncated.clone().expect("truncated");
     assert!(truncated.starts_with("bag_2.mcap: stopped after 0 messages: the file ends at byte"), "{truncated}");
     let (ok, stderr) = cli(&bag, &dir.path().join("cli"));
     assert!(ok, "{stderr}");

@@ -4,7 +4,7 @@
 mod common;
 
 use filament_qc::core::config::Config;
-use filament_qc::replay::{self, ReplayOptions};
+use filament_qc::replay::ReplayOptions;
 use std::path::Path;
 
 fn replay(recording: &Path, out: &Path) -> filament_qc::document::FilamentsDocument {
@@ -15,7 +15,7 @@ fn replay(recording: &Path, out: &Path) -> filament_qc::document::FilamentsDocum
         out: out.to_path_buf(),
         config: Config::default(),
     };
-    let report = replay::run(&options).expect("replay");
+    let report = common::replay(&options);
     assert!(report.skipped.is_empty() && report.failed.is_empty(), "{:?} {:?}", report.skipped, report.failed);
     report.document
 }

@@ -3,13 +3,15 @@
 //! good scan before and after them is still in filaments.json. A cut-off recording still yields
 //! the scans before the cut.
 
+mod common;
+
 use filament_qc::core::config::{Config, TopicsConfig};
 use filament_qc::core::design::to_binary_stl;
 use filament_qc::msgs::builtin_interfaces::Time;
 use filament_qc::msgs::convert::encode_xyzi;
 use filament_qc::msgs::sensor_msgs::PointCloud2;
 use filament_qc::msgs::std_msgs::Header;
-use filament_qc::replay::{self, ReplayOptions};
+use filament_qc::replay::ReplayOptions;
 use filament_qc::sim::{self, recording::case_recording, WallSpec};
 use std::path::Path;
 
@@ -53,7 +55,7 @@ fn troubled_recording() -> (Vec<u8>, Vec<u8>, i64) {
     (recording, to_binary_stl(&v, &t), scans[1].cloud.header.stamp.to_ns())
 }
 
-fn replay_bytes(dir: &Path, recording: &[u8], design: &[u8]) -> replay::ReplayReport {
+fn replay_bytes(dir: &Path, recording: &[u8], design: &[u8]) -> common::Replayed {
     std::fs::write(dir.join("rec.mcap"), recording).expect("write");
     std::fs::write(dir.join("design.stl"), design).expect("write");
     let options = ReplayOptions {
@@ -62,7 +64,7 @@ fn replay_bytes(dir: &Path, recording: &[u8], design: &[u8]) -> replay::ReplayRe
         out: dir.join("out"),
         config: Config::default(),
     };
-    replay::run(&options).expect("replay runs")
+    common::replay(&options)
 }
 
 #[test]

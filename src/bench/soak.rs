@@ -91,24 +91,26 @@ fn mb(bytes: u64) -> f64 {
     bytes as f64 / 1e6
 }
 
-/// The scanner pose, path, design and the one scan every message copies.
-struct Fixture {
-    dir: tempfile::TempDir,
-    design: PathBuf,
+/// The scanner pose, path, design and the one scan every message copies, in a temporary
+/// folder (the design file; recordings written there). Also used by tests/replay_memory.rs.
+pub struct Fixture {
+    pub dir: tempfile::TempDir,
+    pub design: PathBuf,
     tf: TFMessage,
     path: Path,
     cloud: PointCloud2,
-    points: usize,
+    pub points: usize,
 }
 
 impl Fixture {
-    fn build(o: &SoakOptions) -> Result<Self, String> {
+    /// The demo wall (simulated with `seed`) scanned at the spacing that gives about `points`.
+    pub fn build(points: usize, seed: u64) -> Result<Self, String> {
         let mut spec = WallSpec::demo();
         // Points go as 1 / spacing^2: one trial scan at the shipped spacing tells the scale.
-        let trial = sim::simulate(&spec, o.seed).map_err(|e| e.to_string())?;
+        let trial = sim::simulate(&spec, seed).map_err(|e| e.to_string())?;
         let trial_points = trial.scans.last().map_or(0, |s| s.points.len()).max(1);
-        spec.scanner.spacing *= (trial_points as f64 / o.points.max(1) as f64).sqrt();
-        let case = sim::simulate(&spec, o.seed).map_err(|e| e.to_string())?;
+        spec.scanner.spacing *= (trial_points as f64 / points.max(1) as f64).sqrt();
+        let case = sim::simulate(&spec, seed).map_err(|e| e.to_string())?;
         let dir = tempfile::tempdir().map_err(|e| format!("cannot create a temporary folder: {e}"))?;
         let design = dir.path().join("soak_design.stl");
         let (v, t) = case.design_mesh();
@@ -142,7 +144,7 @@ pub fn run(o: &SoakOptions) -> Result<i32, String> {
         return Ok(code);
     }
     let started = Instant::now();
-    let fixture = Fixture::build(o)?;
+    let fixture = Fixture::build(o.points, o.seed)?;
     println!(
         "scan: {} points ({:.1} MB of PointCloud2 data), demo wall seed {}; simulated in {:.1} s",
         fixture.points,
@@ -355,7 +357,7 @@ fn summarize(o: &SoakOptions, rows: &[Row]) {
 }
 
 /// Writes a recording of `n` copies of the scan, streamed to disk.
-fn write_recording(f: &Fixture, n: usize, file: &FsPath) -> Result<(), String> {
+pub fn write_recording(f: &Fixture, n: usize, file: &FsPath) -> Result<(), String> {
     let topics = TopicsConfig::default();
     let out = std::fs::File::create(file).map_err(|e| format!("cannot create {}: {e}", file.display()))?;
     let mut w = RecordingWriter::for_topics(std::io::BufWriter::new(out), &topics).map_err(|e| e.to_string())?;

@@ -7,4 +7,6 @@ pub mod run;
 pub mod source;
 
 pub use error::ReplayError;
-pub use run::{run, run_full, run_with, Extras, FailedScan, ProcessedScan, Progress, ReplayOptions, ReplayReport};
+pub use run::{
+    run, run_full, run_with, Extras, FailedScan, OnScan, ProcessedScan, Progress, ReplayOptions, ReplayReport,
+};

@@ -1,13 +1,14 @@
-//! Files the replay writes: filaments.json; per scan the plain deviation PNG (one pixel per map
-//! cell: the image labels are drawn on in CVAT) and the deviation figure (scales, colour bar,
-//! layer numbers, boundaries); results.mcap ([`super::results_mcap`]) and report.html
-//! ([`crate::report`]). Each scan's outputs are written when it is done; nothing of it is kept.
+//! Files the replay writes: filaments.json ([`crate::document::DocumentWriter`]); per scan the
+//! plain deviation PNG (one pixel per map cell: the image labels are drawn on in CVAT) and the
+//! deviation figure (scales, colour bar, layer numbers, boundaries); results.mcap
+//! ([`super::results_mcap`]) and report.html ([`crate::report`]). Each scan's outputs are
+//! written when it is done; nothing of it is kept but its file names.
 
 use crate::core::config::Config;
 use crate::core::pipeline::model::Verdict;
 use crate::core::pipeline::ScanResult;
 use crate::core::scan::ScanError;
-use crate::document::{FilamentsDocument, ScanFilaments};
+use crate::document::{DocumentWriter, FilamentsDocument, ScanFilaments};
 use crate::eval::{self, EvalParams, Evaluation, PolygonSet};
 use crate::recording::{RecordingSummary, ScanMessage};
 use crate::render::figure::{self, Figure, LayerMark};
@@ -17,12 +18,16 @@ use crate::replay::results_mcap::{Counts, ResultsWriter, ScanRecord};
 use crate::replay::ReplayError;
 use crate::report::{self, EvalSection, ReportWriter, RunSummary, ScanSection};
 use image::RgbImage;
+use std::fs::File;
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 /// Colour range of the plain deviation PNG: +-15 mm saturates (kept fixed so that labelling
 /// sessions see the same colours from scan to scan; the figure's range comes from the data).
 const PNG_RANGE: f64 = 0.015;
+/// The detections' document, written scan by scan.
+const JSON: &str = "filaments.json";
 /// Sampling step of the measured tops in the height plot: the boundaries' own vertex spacing.
 const TRACE_STEP: f64 = 0.005;
 
@@ -32,13 +37,6 @@ fn write_err(path: &Path) -> impl FnOnce(std::io::Error) -> ReplayError + '_ {
 
 fn render_err(path: &Path) -> impl FnOnce(RenderError) -> ReplayError + '_ {
     move |e| ReplayError::Write { path: path.display().to_string(), source: std::io::Error::other(e.to_string()) }
-}
-
-pub fn write_json(path: &Path, document: &FilamentsDocument) -> Result<(), ReplayError> {
-    let text = serde_json::to_string_pretty(document)
-        .map_err(|e| std::io::Error::other(e.to_string()))
-        .map_err(write_err(path))?;
-    std::fs::write(path, text + "\n").map_err(write_err(path))
 }
 
 /// The paper's Figure 4/5 view: deviation map in colour, (paper method) edge pixels in grey,
@@ -124,9 +122,10 @@ pub fn layer_traces(result: &ScanResult) -> Vec<LayerTrace> {
         .collect()
 }
 
-/// Everything the replay writes besides filaments.json, scan by scan.
+/// Everything the replay writes, scan by scan.
 pub struct ScanOutputs {
     out: PathBuf,
+    document: DocumentWriter<BufWriter<File>>,
     results: ResultsWriter,
     report: ReportWriter,
     labels: Option<FilamentsDocument>,
@@ -149,8 +148,12 @@ impl ScanOutputs {
         let results = ResultsWriter::create(&results_path, config, tf, summary.path.clone())?;
         let report_path = out.join("report.html");
         let report = ReportWriter::create(&report_path).map_err(write_err(&report_path))?;
+        let json_path = out.join(JSON);
+        let json = File::create(&json_path).map_err(write_err(&json_path))?;
+        let document = DocumentWriter::new(BufWriter::new(json)).map_err(write_err(&json_path))?;
         Ok(Self {
             out: out.to_path_buf(),
+            document,
             results,
             report,
             labels,
@@ -176,7 +179,7 @@ impl ScanOutputs {
         }
     }
 
-    /// Writes the PNGs, the scan's messages in results.mcap and its report section.
+    /// Writes the scan's filaments, PNGs, messages in results.mcap and report section.
     #[allow(clippy::too_many_arguments)]
     pub fn processed(
         &mut self,
@@ -188,6 +191,8 @@ impl ScanOutputs {
         dropped: (usize, usize),
     ) -> Result<(), ReplayError> {
         let stamp_ns = detected.stamp_ns;
+        let json_path = self.out.join(JSON);
+        self.document.scan(detected).map_err(write_err(&json_path))?;
         let png = self.png_path("deviation", stamp_ns, index);
         write_deviation_png(&png, result)?;
         self.written.push(png);
@@ -253,13 +258,17 @@ impl ScanOutputs {
         self.report.failed(index, scan.cloud.header.stamp.to_ns(), &error.to_string()).map_err(write_err(&report_path))
     }
 
-    /// Closes results.mcap and writes report.html; returns every file written.
+    /// Closes results.mcap and filaments.json and writes report.html; returns every file
+    /// written.
     pub fn finish(mut self, summary: &RunSummary) -> Result<Vec<PathBuf>, ReplayError> {
         let mut summary = summary.clone();
         summary.notes.extend(self.eval_problems.iter().cloned());
         self.written.push(self.results.finish()?);
         let report_path = self.out.join("report.html");
         self.written.push(self.report.finish(&summary).map_err(write_err(&report_path))?);
+        let json_path = self.out.join(JSON);
+        self.document.finish().map_err(write_err(&json_path))?;
+        self.written.push(json_path);
         Ok(self.written)
     }
 }

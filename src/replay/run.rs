@@ -47,9 +47,11 @@ pub struct ProcessedScan {
     pub timings: Vec<(&'static str, Duration)>,
 }
 
+/// How the replay went. The detections themselves are in the files written (filaments.json,
+/// [`crate::document::FilamentsDocument::read`]) and go to `on_scan` as they are made: kept
+/// here they would grow with every scan.
 #[derive(Debug)]
 pub struct ReplayReport {
-    pub document: FilamentsDocument,
     pub processed: Vec<ProcessedScan>,
     pub skipped: Vec<SkippedMessage>,
     pub failed: Vec<FailedScan>,
@@ -145,10 +147,14 @@ pub fn run(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
     run_with(options, &mut |_, _| {})
 }
 
-/// Replays every scan; `on_scan(stamp_ns, result)` sees each result before it is dropped.
+/// What `on_scan` is given for each processed scan before it is dropped: its filaments as
+/// filaments.json has them, and the whole result.
+pub type OnScan<'a> = dyn FnMut(&ScanFilaments, &ScanResult) + 'a;
+
+/// Replays every scan; `on_scan` sees each one's filaments and result before they are dropped.
 pub fn run_with(
     options: &ReplayOptions,
-    on_scan: &mut dyn FnMut(i64, &ScanResult),
+    on_scan: &mut OnScan<'_>,
 ) -> Result<ReplayReport, ReplayError> {
     run_full(options, Extras::default(), on_scan)
 }
@@ -157,20 +163,14 @@ pub fn run_with(
 pub fn run_full(
     options: &ReplayOptions,
     mut extras: Extras<'_>,
-    on_scan: &mut dyn FnMut(i64, &ScanResult),
+    on_scan: &mut OnScan<'_>,
 ) -> Result<ReplayReport, ReplayError> {
     let config = &options.config;
     let design_path = options.design.clone().ok_or(ReplayError::NoDesign)?;
     let design = files::load_design(&design_path)?;
     let t_read = Instant::now();
     let source = source::recording_files(&options.recording)?;
-    let mut parts = Vec::with_capacity(source.files.len());
-    for file in &source.files {
-        let bytes = source::read(file)?;
-        let name = file.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
-        parts.push((name, recording::summarize(&bytes, &config.topics)?));
-    }
-    let summary = recording::bag::merge(parts);
+    let summary = source::summarize(&source, &config.topics)?;
     tracing::debug!(
         "read and summarized {} file(s) in {:.0} ms",
         source.files.len(),
@@ -207,7 +207,6 @@ pub fn run_full(
     check_scanned_face(&source.files[0], &design, &tf, config, &tf_topics)?;
 
     let mut report = ReplayReport {
-        document: FilamentsDocument::new(Vec::new()),
         processed: Vec::new(),
         // Bad scan messages are counted once, by the scan stream below.
         skipped: summary.skipped.iter().filter(|m| m.topic != config.topics.scan).cloned().collect(),
@@ -284,8 +283,7 @@ pub fn run_full(
             let mut timings = vec![("decode", decode_time)];
             timings.extend(result.timings.iter().copied());
             outputs.processed(index, &scan, &result, &detected, &timings, dropped)?;
-            report.document.scans.push(detected);
-            on_scan(stamp_ns, &result);
+            on_scan(&detected, &result);
             report.processed.push(ProcessedScan {
                 index,
                 stamp_ns,
@@ -314,8 +312,5 @@ pub fn run_full(
         notes: report.notes.iter().cloned().chain(report.skipped.iter().map(ToString::to_string)).collect(),
     };
     report.written.extend(outputs.finish(&run)?);
-    let json_path = options.out.join("filaments.json");
-    super::outputs::write_json(&json_path, &report.document)?;
-    report.written.push(json_path);
     Ok(report)
 }

@@ -2,7 +2,8 @@
 //! (`metadata.yaml` and the split `.mcap` files `ros2 bag record --max-bag-size` writes), whose
 //! files are then read one at a time, in order, so memory holds one split file at most.
 
-use crate::recording::{bag, RecordingError};
+use crate::core::config::TopicsConfig;
+use crate::recording::{self, bag, RecordingError, RecordingSummary};
 use std::path::{Path, PathBuf};
 
 /// The MCAP files of a recording, in order, and what was noticed finding them.
@@ -56,6 +57,19 @@ pub fn recording_files(path: &Path) -> Result<RecordingFiles, RecordingError> {
         return Err(RecordingError::Bag(format!("{dir} holds none of its recordings ({})", names.join(", "))));
     }
     Ok(RecordingFiles { files, notes })
+}
+
+/// The summary of every file of the recording, merged (split files in order; see
+/// [`bag::merge`]). Each file is mapped, summarized and unmapped in turn. The replay and
+/// `replay --publish` both start here.
+pub fn summarize(source: &RecordingFiles, topics: &TopicsConfig) -> Result<RecordingSummary, RecordingError> {
+    let mut parts = Vec::with_capacity(source.files.len());
+    for file in &source.files {
+        let bytes = read(file)?;
+        let name = file.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+        parts.push((name, recording::summarize(&bytes, topics)?));
+    }
+    Ok(bag::merge(parts))
 }
 
 /// The bytes of one file of a recording: mapped (read-only), or read whole where the file

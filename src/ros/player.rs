@@ -1,7 +1,9 @@
 //! `filament-qc replay --publish`: plays a recording onto ROS 2 topics at its recorded pace
 //! (like `ros2 bag play`, with a rate factor), so a live node can be tested from a recording.
 //! The transforms and the printing path go out first, latched (transient local) as a print
-//! cell publishes them; then each scan at its log time.
+//! cell publishes them; then each scan at its log time. The recording is a file or a rosbag2
+//! bag directory, read as the replay reads it ([`crate::replay::source`]): split files one at
+//! a time, each scan's pages handed back once it is published.
 
 use super::error::RosError;
 use super::padded::Padded;
@@ -12,6 +14,7 @@ use crate::msgs::sensor_msgs::PointCloud2;
 use crate::msgs::tf2_msgs::TFMessage;
 use crate::msgs::RosMessage;
 use crate::recording::{self, SkippedMessage};
+use crate::replay::source;
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::{Context, MessageTypeName, NodeName, NodeOptions};
 use std::time::{Duration, Instant};
@@ -33,11 +36,16 @@ pub struct PlayReport {
     pub transforms: usize,
     pub path_poses: usize,
     pub skipped: Vec<SkippedMessage>,
+    /// How the recording was found (a bag without metadata.yaml, a missing split file) and
+    /// where it was cut short, each said once.
+    pub notes: Vec<String>,
 }
 
-pub fn play(bytes: &[u8], options: &PlayOptions) -> Result<PlayReport, RosError> {
+/// Plays `recording` (an MCAP file or a rosbag2 bag directory).
+pub fn play(recording: &std::path::Path, options: &PlayOptions) -> Result<PlayReport, RosError> {
     let topics = &options.topics;
-    let summary = recording::summarize(bytes, topics)?;
+    let source = source::recording_files(recording)?;
+    let summary = source::summarize(&source, topics)?;
     let participant = DomainParticipantBuilder::new(options.domain_id)
         .socket_receive_buffer_size(options.socket_receive_buffer)
         .build()
@@ -70,7 +78,10 @@ pub fn play(bytes: &[u8], options: &PlayOptions) -> Result<PlayReport, RosError>
         .create_publisher::<Padded<PointCloud2>>(&scan_topic, Some(scan_qos.profile()))
         .map_err(RosError::dds(&topics.scan))?;
 
-    let mut report = PlayReport { skipped: summary.skipped.clone(), ..PlayReport::default() };
+    // Bad scan messages are counted once, by the scan streams below.
+    let skipped = summary.skipped.iter().filter(|m| m.topic != topics.scan).cloned().collect();
+    let notes = source.notes.iter().chain(&summary.notes).chain(&summary.truncated).cloned().collect();
+    let mut report = PlayReport { skipped, notes, ..PlayReport::default() };
     std::thread::sleep(options.wait);
     if !summary.transforms.is_empty() {
         tf_pub
@@ -91,21 +102,26 @@ pub fn play(bytes: &[u8], options: &PlayOptions) -> Result<PlayReport, RosError>
     let rate = if options.rate > 0.0 { options.rate } else { 1.0 };
     let started = Instant::now();
     let mut first_log_time = None;
-    for item in recording::scans(bytes, topics) {
-        let scan = match item {
-            Ok(scan) => scan,
-            Err(skipped) => {
-                report.skipped.push(skipped);
-                continue;
+    for file in &source.files {
+        let bytes = source::read(file)?;
+        let mut stream = recording::scans(&bytes, topics);
+        while let Some(item) = stream.next() {
+            bytes.release_before(stream.consumed());
+            let scan = match item {
+                Ok(scan) => scan,
+                Err(skipped) => {
+                    report.skipped.push(skipped);
+                    continue;
+                }
+            };
+            let t0 = *first_log_time.get_or_insert(scan.log_time);
+            let due = Duration::from_nanos(((scan.log_time.saturating_sub(t0)) as f64 / rate) as u64);
+            if let Some(wait) = due.checked_sub(started.elapsed()) {
+                std::thread::sleep(wait);
             }
-        };
-        let t0 = *first_log_time.get_or_insert(scan.log_time);
-        let due = Duration::from_nanos(((scan.log_time.saturating_sub(t0)) as f64 / rate) as u64);
-        if let Some(wait) = due.checked_sub(started.elapsed()) {
-            std::thread::sleep(wait);
+            scan_pub.publish(Padded::new(scan.cloud)).map_err(RosError::dds(&topics.scan))?;
+            report.scans += 1;
         }
-        scan_pub.publish(Padded::new(scan.cloud)).map_err(RosError::dds(&topics.scan))?;
-        report.scans += 1;
     }
     // Reliable samples are acknowledged asynchronously: give the last one time to arrive.
     std::thread::sleep(options.wait);

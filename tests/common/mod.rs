@@ -55,3 +55,26 @@ pub fn run(python: &FsPath, script: &str, args: &[&FsPath]) -> String {
     assert!(status.success(), "{} failed ({status}):\n{stderr}", script.display());
     std::fs::read_to_string(&out_path).expect("stdout")
 }
+
+/// A replay's report and the filaments.json it wrote (the report keeps no detections: they are
+/// only in the files, so a long replay does not hold them).
+#[derive(Debug)]
+pub struct Replayed {
+    pub report: filament_qc::replay::ReplayReport,
+    pub document: filament_qc::document::FilamentsDocument,
+}
+
+impl std::ops::Deref for Replayed {
+    type Target = filament_qc::replay::ReplayReport;
+    fn deref(&self) -> &Self::Target {
+        &self.report
+    }
+}
+
+/// Runs the replay and reads back the filaments.json it wrote.
+pub fn replay(options: &filament_qc::replay::ReplayOptions) -> Replayed {
+    let report = filament_qc::replay::run(options).expect("replay runs");
+    let document = filament_qc::document::FilamentsDocument::read(&options.out.join("filaments.json"))
+        .expect("the replay's filaments.json");
+    Replayed { report, document }
+}

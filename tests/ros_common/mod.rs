@@ -368,7 +368,8 @@ pub fn expected_messages(rec: &Path, design: &Path, dir: &Path, config: &Config)
         config: config.clone(),
     };
     let mut expected = Vec::new();
-    replay::run_with(&options, &mut |stamp_ns, result| {
+    replay::run_with(&options, &mut |scan, result| {
+        let stamp_ns = scan.stamp_ns;
         let stamp =
             Time { sec: stamp_ns.div_euclid(1_000_000_000) as i32, nanosec: stamp_ns.rem_euclid(1_000_000_000) as u32 };
         let header = Header::new(stamp, config.frames.design.clone());

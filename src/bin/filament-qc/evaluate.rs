@@ -33,8 +33,7 @@ pub struct EvaluateArgs {
 }
 
 fn read_document(path: &PathBuf) -> Result<FilamentsDocument> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("{} is not a filaments.json document", path.display()))
+    FilamentsDocument::read(path).map_err(anyhow::Error::msg)
 }
 
 /// Label sets keyed by scan stamp.

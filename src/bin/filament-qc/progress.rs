@@ -42,6 +42,14 @@ impl ScanProgress {
         }
     }
 
+    /// Prints `text` to stdout without tearing the bar (hidden while it is printed).
+    pub fn print(&self, text: &str) {
+        match &self.bar {
+            Some(bar) => bar.suspend(|| print!("{text}")),
+            None => print!("{text}"),
+        }
+    }
+
     pub fn finish(&self) {
         if let Some(bar) = &self.bar {
             bar.finish_and_clear();

@@ -2,7 +2,7 @@
 //! recording played onto ROS 2 topics.
 
 use crate::params::ParamsArgs;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use filament_qc::document::FilamentsDocument;
 use filament_qc::files;
 use filament_qc::replay::{self, Extras, Progress, ReplayOptions};
@@ -45,7 +45,6 @@ pub struct ReplayArgs {
 
 fn run_publish(args: &ReplayArgs) -> Result<()> {
     let config = args.params.load()?;
-    let bytes = std::fs::read(&args.recording).with_context(|| format!("cannot read {}", args.recording.display()))?;
     let domain_id = domain_id_from_env()?;
     let valid = args.rate > 0.0 && args.rate.is_finite() && args.wait >= 0.0 && args.wait.is_finite();
     if !valid {
@@ -58,7 +57,7 @@ fn run_publish(args: &ReplayArgs) -> Result<()> {
         domain_id,
         socket_receive_buffer: usize::try_from(config.dds.socket_receive_buffer).unwrap_or(usize::MAX),
     };
-    let report = play(&bytes, &options)?;
+    let report = play(&args.recording, &options)?;
     println!(
         "published {} scan(s), {} transform(s), a path of {} poses from {}",
         report.scans,
@@ -66,6 +65,9 @@ fn run_publish(args: &ReplayArgs) -> Result<()> {
         report.path_poses,
         args.recording.display()
     );
+    for note in &report.notes {
+        eprintln!("warning: {note}");
+    }
     for s in &report.skipped {
         eprintln!("warning: {s}");
     }
@@ -80,24 +82,19 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     let design = files::design_path(args.design.as_deref(), &config, Some(&args.recording));
     let options = ReplayOptions { recording: args.recording.clone(), design, out: args.out.clone(), config };
     let labels = match &args.labels {
-        Some(path) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-            let doc: FilamentsDocument = serde_json::from_str(&text)
-                .with_context(|| format!("{} is not a filaments.json document", path.display()))?;
-            Some(doc)
-        }
+        Some(path) => Some(FilamentsDocument::read(path).map_err(anyhow::Error::msg)?),
         None => None,
     };
-    let mut shown = crate::progress::ScanProgress::new();
-    let mut on_progress = |p: Progress| shown.update(p);
+    // Each scan's table is printed as the scan is done: the replay keeps no scan's filaments.
+    let shown = std::cell::RefCell::new(crate::progress::ScanProgress::new());
+    let mut on_progress = |p: Progress| shown.borrow_mut().update(p);
     let extras = Extras { labels, on_progress: Some(&mut on_progress) };
-    let report = replay::run_full(&options, extras, &mut |_, _| {});
-    shown.finish();
+    let report = replay::run_full(&options, extras, &mut |scan, _| {
+        let table = filament_qc::document::filament_table(scan);
+        shown.borrow().print(&format!("scan stamp {} ({} filaments):\n{table}", scan.stamp_ns, scan.filaments.len()));
+    });
+    shown.borrow().finish();
     let report = report?;
-    for scan in &report.document.scans {
-        println!("scan stamp {} ({} filaments):", scan.stamp_ns, scan.filaments.len());
-        print!("{}", filament_qc::document::filament_table(scan));
-    }
     for path in &report.written {
         println!("wrote {}", path.display());
     }
@@ -114,7 +111,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
             report.failed.len()
         );
     }
-    if report.document.scans.is_empty() {
+    if report.processed.is_empty() {
         let why =
             report.failed.first().map(|f| f.reason.clone()).or_else(|| report.skipped.first().map(|m| m.to_string()));
         bail!("no scan of {} could be processed: {}", args.recording.display(), why.unwrap_or_default());
