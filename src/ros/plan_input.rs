@@ -20,6 +20,9 @@ pub struct PathUpdate {
     /// The new plan; None keeps the one the node has.
     pub plan: Option<PrintPlan>,
     pub lines: Vec<Line>,
+    /// Why the path gave no plan ("ignored (N poses): ..."), for the status to say while the
+    /// node has no plan: "waiting for printing path (nothing on ...)" would not be true.
+    pub ignored: Option<String>,
 }
 
 /// The plan of `path` (received on `topic`) and what to log.
@@ -41,14 +44,12 @@ pub fn path_update(path: &Path, config: &Config, topic: &str) -> PathUpdate {
                 plan.layer_count(),
                 plan.nominal_layer_height() * 1e3
             )));
-            PathUpdate { plan: Some(plan), lines }
+            PathUpdate { plan: Some(plan), lines, ignored: None }
         }
         Err(e) => {
-            lines.push(Line::Warn(format!(
-                "printing path on {topic} ignored ({} poses): {e}; the previous path stays",
-                path.poses.len()
-            )));
-            PathUpdate { plan: None, lines }
+            let why = format!("ignored ({} poses): {e}", path.poses.len());
+            lines.push(Line::Warn(format!("printing path on {topic} {why}; the previous path stays")));
+            PathUpdate { plan: None, lines, ignored: Some(why) }
         }
     }
 }
@@ -88,6 +89,10 @@ mod tests {
             w,
             "printing path on /printing_path ignored (0 poses): print plan has no layers: no pose of the printing \
              path is above the bed (finite z > 0); the previous path stays"
+        );
+        assert_eq!(
+            u.ignored.as_deref(),
+            Some("ignored (0 poses): print plan has no layers: no pose of the printing path is above the bed (finite z > 0)")
         );
         // Only bed-level moves (z <= 0) give no layer either.
         assert_eq!(update(&path("wall", &[0.0, -0.01])).plan, None);

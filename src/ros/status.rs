@@ -21,6 +21,8 @@ use crate::msgs::diagnostic_msgs::DiagnosticStatus;
 pub struct State<'a> {
     /// A printing path has been received (and parsed).
     pub path: bool,
+    /// Why the last printing path received gave no plan, if it did not.
+    pub path_ignored: Option<&'a str>,
     /// The scanner pose is known: a transform design frame -> scanner frame (the last scan's;
     /// any transform before the first scan, when the scanner frame is not known yet), or
     /// `frames.static_scanner_pose`.
@@ -62,7 +64,10 @@ pub fn decide(state: &State<'_>, names: &Names<'_>, config: &DiagnosticsConfig) 
     }
     let mut missing = Vec::new();
     if !state.path {
-        missing.push(format!("printing path (nothing on {})", names.path_topic));
+        missing.push(match state.path_ignored {
+            Some(why) => format!("printing path (the last one on {} was {why})", names.path_topic),
+            None => format!("printing path (nothing on {})", names.path_topic),
+        });
     }
     if !state.transform {
         missing.push(match state.scanner_frame {
@@ -100,7 +105,15 @@ mod tests {
     };
 
     fn start() -> State<'static> {
-        State { path: false, transform: false, scanner_frame: None, scans_received: 0, last: None, since_scan_s: 0.5 }
+        State {
+            path: false,
+            path_ignored: None,
+            transform: false,
+            scanner_frame: None,
+            scans_received: 0,
+            last: None,
+            since_scan_s: 0.5,
+        }
     }
 
     fn off() -> DiagnosticsConfig {
@@ -132,6 +145,19 @@ mod tests {
     }
 
     #[test]
+    fn a_path_that_gave_no_plan_is_not_called_nothing() {
+        let why = "ignored (0 poses): print plan has no layers";
+        let s = State { path_ignored: Some(why), transform: true, ..start() };
+        let (level, msg) = decide(&s, &NAMES, &off());
+        assert_eq!(level, D::WARN);
+        assert_eq!(
+            msg,
+            "waiting for printing path (the last one on /printing_path was ignored (0 poses): print plan has no \
+             layers), first scan (nothing on /scan)"
+        );
+    }
+
+    #[test]
     fn waiting_for_the_first_scan_alone_is_ok() {
         let s = State { path: true, transform: true, ..start() };
         assert_eq!(decide(&s, &NAMES, &off()), (D::OK, "waiting for first scan (nothing on /scan)".to_string()));
@@ -153,6 +179,7 @@ mod tests {
     fn after_a_scan_its_result_is_repeated() {
         let done = State {
             path: true,
+            path_ignored: None,
             transform: true,
             scanner_frame: Some("tls"),
             scans_received: 1,
@@ -169,6 +196,7 @@ mod tests {
         let cfg = DiagnosticsConfig { max_scan_age: 600.0, ..DiagnosticsConfig::default() };
         let done = State {
             path: true,
+            path_ignored: None,
             transform: true,
             scanner_frame: Some("tls"),
             scans_received: 1,

@@ -80,6 +80,9 @@ pub const TF_CACHE: Duration = Duration::from_secs(10);
 pub struct Shared {
     pub tf: Mutex<TfBuffer>,
     pub plan: Mutex<Option<PrintPlan>>,
+    /// Why the last printing path gave no plan (see `plan_input::PathUpdate::ignored`); None
+    /// once a path gave one.
+    pub path_ignored: Mutex<Option<String>>,
     pub counters: Mutex<Counters>,
     /// The last scan received: when, and its `header.frame_id` (the scanner frame).
     pub last_scan: Mutex<Option<(Instant, String)>>,
@@ -92,6 +95,7 @@ impl Default for Shared {
         Self {
             tf: Mutex::new(TfBuffer::with_cache(TF_CACHE)),
             plan: Mutex::new(None),
+            path_ignored: Mutex::new(None),
             counters: Mutex::new(Counters::default()),
             last_scan: Mutex::new(None),
             last_status: Mutex::new(None),

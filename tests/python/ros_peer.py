@@ -32,7 +32,12 @@ A print cell's other conditions, each behind a flag:
   and a new one has subscribed (the caller restarts it), which must pick the latched path and
   transform up again, then sends the other scans;
 - --cut-first: first sends a copy of the first scan cut short in transport (its data half as
-  long as height * row_step says) and records the node's diagnostics about it under "cut".
+  long as height * row_step says) and records the node's diagnostics about it under "cut";
+- --empty-path-first: the latched path is first an empty one; the first status saying it was
+  ignored is recorded under "empty_path", then the recording's path replaces it;
+- --expect-failure: every scan is expected to fail (say, no transform to the design frame):
+  for each, the distinct status messages while it is held and the status reporting it are
+  recorded under "failures", instead of waiting for results.
 """
 
 import argparse
@@ -52,8 +57,8 @@ from cyclonedds.util import duration
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from ros_types import (Clock, DiagnosticArray, FilamentArray, Log, MarkerArray, Path, PointCloud2, QualityReport,
-                       TFMessage, Time)
+from ros_types import (Clock, DiagnosticArray, FilamentArray, Header, Log, MarkerArray, Path, PointCloud2,
+                       QualityReport, TFMessage, Time)
 
 NODE = "/filament_qc"
 SIM_TIME = (4242, 500_000_000)
@@ -172,6 +177,8 @@ def main():
     ap.add_argument("--rejoin", action="store_true")
     ap.add_argument("--restart", action="store_true")
     ap.add_argument("--cut-first", action="store_true")
+    ap.add_argument("--empty-path-first", action="store_true")
+    ap.add_argument("--expect-failure", action="store_true")
     args = ap.parse_args()
     started = time.monotonic()
 
@@ -226,7 +233,10 @@ def main():
         # Latched: a node that starts later still gets them.
         for cdr in messages["/tf_static"]:
             tf_w.write(raw(TFMessage, cdr))
-        path_w.write(raw(Path, messages["/printing_path"][-1]))
+        if args.empty_path_first:
+            path_w.write(Path(header=Header(stamp=Time(sec=1, nanosec=0), frame_id=path.header.frame_id), poses=[]))
+        else:
+            path_w.write(raw(Path, messages["/printing_path"][-1]))
 
     if not args.late_inputs:
         # Published before the node exists: only transient-local durability gets them to it.
@@ -251,6 +261,27 @@ def main():
 
     def waiting(s):
         return any("waiting" in st.message for st in s.status)
+
+    empty_path = None
+    if args.empty_path_first:
+        def ignored(s):
+            return any("was ignored" in st.message for st in s.status)
+        deadline = time.monotonic() + args.timeout
+        while empty_path is None and time.monotonic() < deadline:
+            inboxes["diagnostics"].poll()
+            hit = inboxes["diagnostics"].find(ignored)
+            if hit is not None:
+                empty_path = {"level": hit[1].status[0].level, "message": hit[1].status[0].message}
+            time.sleep(0.05)
+        if empty_path is None:
+            seen = [st.message for _, s in inboxes["diagnostics"].items for st in s.status]
+            raise SystemExit(f"FAIL: no status about the empty path within {args.timeout} s: {seen}")
+        print(f"empty path: {empty_path['message']!r}", flush=True)
+        path_w.write(raw(Path, messages["/printing_path"][-1]))
+        # From now on only statuses made once the recording's path is there count.
+        inboxes["diagnostics"].items.clear()
+        waiting_before = waiting
+        waiting = lambda s: waiting_before(s) and not ignored(s)  # noqa: E731
 
     # The 1 s status, before any scan was sent: it must say what the node waits for (a node
     # this peer rejoins has results already, so any status will do).
@@ -306,7 +337,31 @@ def main():
         return entry, latency
 
     results = []
-    if args.late_inputs:
+    failures = []
+    if args.expect_failure:
+        for log_time, cdr in messages["/scan"]:
+            stamp = stamp_of(cdr)
+            publish_tf_until(log_time)
+            scan_w.write(raw(PointCloud2, cdr))
+            accept = stamped_as(stamp)
+            held, failed, seen = [], None, 0
+            deadline = time.monotonic() + args.timeout
+            while failed is None and time.monotonic() < deadline:
+                inboxes["diagnostics"].poll()
+                for _, s in inboxes["diagnostics"].items[seen:]:
+                    if accept(s):
+                        failed = {"level": s.status[0].level, "message": s.status[0].message}
+                        break
+                    if s.status[0].message not in [m for _, m in held]:
+                        held.append((s.status[0].level, s.status[0].message))
+                seen = len(inboxes["diagnostics"].items)
+                time.sleep(0.02)
+            if failed is None:
+                raise SystemExit(f"FAIL: no status reporting scan {stamp} within {args.timeout} s: {held}")
+            print(f"scan {stamp} failed: {failed['message']!r}", flush=True)
+            failures.append({"stamp": list(stamp), "held": [{"level": l, "message": m} for l, m in held],
+                             **failed})
+    elif args.late_inputs:
         # Scans first: the node has neither the path nor a transform yet and must hold them.
         sent = []
         for log_time, cdr in messages["/scan"]:
@@ -377,6 +432,10 @@ def main():
     doc = {"scans": results, "before_scan": to_plain(before[1])}
     if args.cut_first:
         doc["cut"] = cut
+    if args.empty_path_first:
+        doc["empty_path"] = empty_path
+    if args.expect_failure:
+        doc["failures"] = failures
     if "rosout" in inboxes:
         time.sleep(0.3)
         # take() returns at most 50 samples: drain until nothing is left.

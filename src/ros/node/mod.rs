@@ -161,6 +161,7 @@ impl Inputs {
                 plan_input::Line::Warn(l) => self.log.warn(l),
             }
         }
+        *lock(&self.shared.path_ignored) = update.ignored;
         if let Some(plan) = update.plan {
             *lock(&self.shared.plan) = Some(plan);
         }
@@ -207,6 +208,7 @@ impl StatusSource {
         let last_scan = lock(&self.shared.last_scan).clone();
         let last = lock(&self.shared.last_status).clone();
         let path = lock(&self.shared.plan).is_some();
+        let path_ignored = lock(&self.shared.path_ignored).clone();
         let frames = &self.config.frames;
         let transform = match &last_scan {
             Some((_, frame)) => {
@@ -218,6 +220,7 @@ impl StatusSource {
         let since_scan = last_scan.as_ref().map_or(self.started, |(at, _)| *at).elapsed();
         let state = status::State {
             path,
+            path_ignored: path_ignored.as_deref(),
             transform,
             scanner_frame: last_scan.as_ref().map(|(_, f)| f.as_str()),
             scans_received: counters.scans_received,
