@@ -1,7 +1,9 @@
 //! Design model problems stop the replay at start-up with the cause, what was found and what to
 //! change, before any scan is measured against a wrong model: a missing file, an open or a
 //! non-manifold mesh, a wall 1000 times too large or too small, and a model none of whose faces
-//! the scanner sees.
+//! the scanner sees. The node refuses the same models at start-up with the same texts.
+
+mod ros_common;
 
 use filament_qc::core::config::TopicsConfig;
 use filament_qc::core::design::to_binary_stl;
@@ -144,4 +146,30 @@ fn a_model_whose_faces_the_scanner_does_not_see_stops_the_replay_at_start_up() {
     );
     assert!(stderr.contains(&expected), "expected {expected:?} in:\n{stderr}");
     assert!(!stderr.contains("scan 1"), "no scan may be processed:\n{stderr}");
+}
+
+/// `filament-qc node` given a design it must refuse exits at start-up, before it joins DDS,
+/// with the replay's text. Inside a loopback-only network namespace all the same, in case it
+/// ever got as far as DDS.
+#[test]
+fn the_node_refuses_a_bad_design_at_start_up_with_the_same_text() {
+    const NAME: &str = "the_node_refuses_a_bad_design_at_start_up_with_the_same_text";
+    if !ros_common::enter_loopback_netns(NAME) {
+        return;
+    }
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (v, t) = demo_design();
+    let missing = dir.path().join("wall.stl");
+    let open = write_stl(dir.path(), "open.stl", &v, &t[1..]);
+    let mm = write_stl(dir.path(), "mm.stl", &v.iter().map(|p| p.map(|c| c * 1000.0)).collect::<Vec<_>>(), &t);
+    for design in [missing, open, mm] {
+        let want = load_error(&design);
+        let mut node = Command::new(env!("CARGO_BIN_EXE_filament-qc"));
+        node.arg("node").arg("--design").arg(&design).env("NO_COLOR", "1");
+        let out = ros_common::run_with_deadline(node, std::time::Duration::from_secs(30)).expect("node exits");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "the node started with {}", design.display());
+        assert!(stderr.contains(&want), "{stderr:?} does not say {want:?}");
+    }
+    println!("PEER OK: the node refused every bad design");
 }

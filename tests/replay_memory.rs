@@ -72,7 +72,10 @@ fn replay(f: &Fixture, n: usize) -> (isize, Vec<isize>) {
 
 #[test]
 fn replay_memory_does_not_grow_with_the_number_of_scans() {
-    let fixture = Fixture::build(20_000, 1).expect("fixture");
+    // FQC_REPLAY_MEMORY_POINTS: the scan size (default 20 000 points, a quick run; bench soak
+    // uses 229 000).
+    let points = std::env::var("FQC_REPLAY_MEMORY_POINTS").ok().and_then(|v| v.parse().ok()).unwrap_or(20_000);
+    let fixture = Fixture::build(points, 1).expect("fixture");
     let (peak_20, _) = replay(&fixture, 20);
     let (peak_60, live) = replay(&fixture, 60);
     let (at_10, at_60) = (live[9], live[59]);

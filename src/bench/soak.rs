@@ -374,12 +374,13 @@ pub fn write_recording(f: &Fixture, n: usize, file: &FsPath) -> Result<(), Strin
 }
 
 /// Replays recordings of `every` and of `scans` copies of the scan in child processes and
-/// prints each one's peak RSS, sampled from /proc while it runs.
+/// prints each one's peak RSS (VmHWM) and the highest anonymous RSS sampled from /proc every
+/// 50 ms while it runs: the heap and stacks, without the mapped recording's file pages.
 fn soak_replay(o: &SoakOptions, f: &Fixture) -> Result<i32, String> {
     let mut counts = vec![o.every.max(1).min(o.scans), o.scans];
     counts.dedup();
-    println!("| scans in the recording | MCAP MB | replay s | peak RSS MB |");
-    println!("|---:|---:|---:|---:|");
+    println!("| scans in the recording | MCAP MB | replay s | peak RSS MB | max anonymous RSS MB |");
+    println!("|---:|---:|---:|---:|---:|");
     for n in counts {
         let rec = f.dir.path().join(format!("soak_{n}.mcap"));
         write_recording(f, n, &rec)?;
@@ -399,10 +400,11 @@ fn soak_replay(o: &SoakOptions, f: &Fixture) -> Result<i32, String> {
             .stderr(Stdio::from(out))
             .spawn()
             .map_err(|e| format!("cannot start filament-qc replay: {e}"))?;
-        let mut peak = 0;
+        let (mut peak, mut anon) = (0, 0);
         let status = loop {
             if let Some(m) = Memory::of(child.id()) {
                 peak = peak.max(m.peak);
+                anon = anon.max(m.anon);
             }
             match child.try_wait() {
                 Ok(Some(status)) => break status,
@@ -413,7 +415,7 @@ fn soak_replay(o: &SoakOptions, f: &Fixture) -> Result<i32, String> {
         if !status.success() {
             return Err(format!("replay of {n} scans failed ({status}):\n{}", log_tail(&log)));
         }
-        println!("| {n} | {:.0} | {:.1} | {:.1} |", mb(size), t0.elapsed().as_secs_f64(), mb(peak));
+        println!("| {n} | {:.0} | {:.1} | {:.1} | {:.1} |", mb(size), t0.elapsed().as_secs_f64(), mb(peak), mb(anon));
         let _ = std::fs::remove_file(&rec);
     }
     Ok(0)

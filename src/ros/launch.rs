@@ -3,9 +3,8 @@
 use super::args::split_ros_args;
 use super::node::{self, NodeSetup};
 use super::worker::{PipelineProcessor, Processor};
-use crate::core::design::{DesignModel, MeshFormat};
-use anyhow::{bail, Context as _, Result};
-use std::path::{Path, PathBuf};
+use anyhow::{bail, Result};
+use std::path::PathBuf;
 use std::sync::Arc;
 
 /// What `filament-qc node` was given besides the ROS arguments.
@@ -15,13 +14,6 @@ pub struct LaunchOptions {
     pub params: Option<PathBuf>,
     /// Everything after the node's own options, `--ros-args ...` included.
     pub ros_args: Vec<String>,
-}
-
-fn load_design(path: &Path) -> Result<DesignModel> {
-    let name = path.display().to_string();
-    let format = MeshFormat::from_path(&name)?;
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read design model {name}"))?;
-    Ok(DesignModel::from_bytes(&bytes, format)?)
 }
 
 pub fn setup(options: &LaunchOptions) -> Result<(NodeSetup, Arc<dyn Processor + Send + Sync>)> {
@@ -37,7 +29,8 @@ pub fn setup(options: &LaunchOptions) -> Result<(NodeSetup, Arc<dyn Processor + 
         (None, "") => bail!("no design model: pass --design or set design.path"),
         (None, p) => PathBuf::from(p),
     };
-    let design = load_design(&path)?;
+    // The replay's loader: the same checks and the same texts (which parameter to change).
+    let design = crate::files::load_design(&path)?;
     let processor: Arc<dyn Processor + Send + Sync> = Arc::new(PipelineProcessor { design, config: config.clone() });
     Ok((setup, processor))
 }

@@ -1,4 +1,5 @@
-//! The node's per-scan buffers go back to the operating system when freed.
+//! The node's (and `filament-qc replay`'s) per-scan buffers go back to the operating system
+//! when freed.
 //!
 //! glibc serves allocations above its mmap threshold with mmap and unmaps them on free, but
 //! after the first such free it raises the threshold up to 32 MiB, so from then on the scan,
