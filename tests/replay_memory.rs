@@ -1,7 +1,7 @@
 //! `replay` writes each scan's outputs as it goes and keeps none of them (issue 12, "Memory
 //! bounded"): replaying 60 copies of a scan peaks no higher than replaying 20 (within 10 %),
 //! and the live heap when the 60th scan is done is that when the 10th was, give or take what
-//! the report keeps per scan (its file names and stage times, under 1 kB). Live heap is
+//! the report keeps per scan (its file names and stage times, about 1.5 kB). Live heap is
 //! counted by this test's global allocator, so the figures do not depend on the machine's
 //! load or on glibc. With every scan's filaments kept until the end, as before filaments.json
 //! was streamed (about 30 kB a scan here), the heap grew 1.5 MB from scan 10 to 60 and the

@@ -4,8 +4,8 @@
 //!   its next scan processed;
 //! - the node is restarted mid-print: the new node picks the latched path and transform up
 //!   again and processes the next scan;
-//! - a scan cut short in transport: reported with what is wrong with it, and the next scan is
-//!   processed.
+//! - a scan cut short in transport, or one without a z field: reported on /diagnostics with
+//!   what is wrong with it, logged once, and the next scan is processed.
 //!
 //! Results must equal the offline replay of the same recording, scan by scan.
 
@@ -195,4 +195,24 @@ fn a_scan_cut_short_in_transport_is_reported_and_the_next_one_processed() {
     compare_scans(&run.doc, &expected_messages(&rec, &design, tmp.path(), &shipped_config()));
     let failed = run.node_log.lines().filter(|l| l.contains("ros::logger:") && l.contains("not processed")).count();
     assert_eq!(failed, 1, "{}", run.node_log);
+}
+
+#[test]
+fn a_scan_without_a_z_field_is_named_on_diagnostics_and_the_next_one_processed() {
+    const NAME: &str = "a_scan_without_a_z_field_is_named_on_diagnostics_and_the_next_one_processed";
+    if !enter_netns(NAME) {
+        return;
+    }
+    let rec = manifest().join("recordings/demo.mcap");
+    let design = manifest().join("recordings/demo_design.stl");
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let options = RunOptions { peer_flags: &["--rename-field-first", "z:q"], ..Default::default() };
+    let run = run_peer_and_node_with(&rec, &design, tmp.path(), &options);
+    let renamed = &run.doc["renamed"];
+    let want = "scan not processed: PointCloud2 has no field named \"z\" (fields: [x, y, q, intensity])";
+    assert_eq!((renamed["level"].as_u64(), renamed["message"].as_str()), (Some(2), Some(want)), "{renamed}");
+    compare_scans(&run.doc, &expected_messages(&rec, &design, tmp.path(), &shipped_config()));
+    let logged = &want["scan not processed: ".len()..];
+    let lines = run.node_log.lines().filter(|l| l.contains("ros::logger:") && l.contains(logged)).count();
+    assert_eq!(lines, 1, "not logged once:\n{}", run.node_log);
 }

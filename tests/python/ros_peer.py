@@ -33,6 +33,8 @@ A print cell's other conditions, each behind a flag:
   transform up again, then sends the other scans;
 - --cut-first: first sends a copy of the first scan cut short in transport (its data half as
   long as height * row_step says) and records the node's diagnostics about it under "cut";
+- --rename-field-first OLD:NEW: first sends a copy of the first scan with its field OLD
+  renamed NEW and records the node's diagnostics about it under "renamed";
 - --empty-path-first: the latched path is first an empty one; the first status saying it was
   ignored is recorded under "empty_path", then the recording's path replaces it;
 - --expect-failure: every scan is expected to fail (say, no transform to the design frame):
@@ -94,10 +96,10 @@ def read_recording(path):
     return out, decoded_path
 
 
-def cut_cloud(cdr, stamp_sec):
-    """A recorded PointCloud2 (CDR, little endian) with half its data dropped and the stamp's
-    seconds replaced: height, width and row_step still describe the whole cloud."""
-    body = memoryview(cdr)[4:]  # CDR alignment counts from after the encapsulation header
+def cloud_layout(body):
+    """Where the parts of a recorded PointCloud2's CDR body (little endian, after the
+    encapsulation header: CDR alignment counts from there) are: each field's (name, offset of
+    the name's bytes) and the offset of the data's length."""
 
     def align(off, n):
         return (off + n - 1) // n * n
@@ -107,11 +109,33 @@ def cut_cloud(cdr, stamp_sec):
     off = align(off + 4 + n, 4) + 8  # frame_id, height, width
     (fields,) = struct.unpack_from("<I", body, off)
     off += 4
+    names = []
     for _ in range(fields):
         (n,) = struct.unpack_from("<I", body, off)
+        names.append((bytes(body[off + 4:off + 4 + n - 1]).decode(), off + 4))  # without its NUL
         off = align(off + 4 + n, 4) + 4 + 1  # name, offset, datatype
         off = align(off, 4) + 4  # count
-    off = align(off + 1, 4) + 8  # is_bigendian, point_step, row_step
+    return names, align(off + 1, 4) + 8  # is_bigendian, point_step, row_step
+
+
+def renamed_field(cdr, old, new, stamp_sec):
+    """A recorded PointCloud2 with field `old` renamed `new` (as long) and the stamp's seconds
+    replaced."""
+    names, _ = cloud_layout(memoryview(cdr)[4:])
+    out = bytearray(cdr)
+    hits = [at for name, at in names if name == old]
+    if len(new) != len(old) or len(hits) != 1:
+        raise SystemExit(f"FAIL: cannot rename {old!r} to {new!r} in fields {[n for n, _ in names]}")
+    out[4 + hits[0]:4 + hits[0] + len(old)] = new.encode()
+    struct.pack_into("<i", out, 4, stamp_sec)
+    return bytes(out)
+
+
+def cut_cloud(cdr, stamp_sec):
+    """A recorded PointCloud2 (CDR, little endian) with half its data dropped and the stamp's
+    seconds replaced: height, width and row_step still describe the whole cloud."""
+    body = memoryview(cdr)[4:]
+    _, off = cloud_layout(body)
     (size,) = struct.unpack_from("<I", body, off)
     keep = size // 2
     out = bytearray(cdr[:4]) + bytearray(body[:off]) + struct.pack("<I", keep) + bytes(body[off + 4:off + 4 + keep])
@@ -178,6 +202,7 @@ def main():
     ap.add_argument("--restart", action="store_true")
     ap.add_argument("--cut-first", action="store_true")
     ap.add_argument("--empty-path-first", action="store_true")
+    ap.add_argument("--rename-field-first")
     ap.add_argument("--expect-failure", action="store_true")
     args = ap.parse_args()
     started = time.monotonic()
@@ -382,24 +407,29 @@ def main():
             entry.update(stamp=list(stamp), latency_s=latency, write_s=0.0, points_bytes=size)
             results.append(entry)
     else:
-        cut = None
-        if args.cut_first:
-            first = messages["/scan"][0][1]
-            bad, size, keep = cut_cloud(first, stamp_of(first)[0] - 1)
+        def send_bad(bad, what):
+            """Sends a bad scan; returns the level and message of the status reporting it."""
             bad_stamp = stamp_of(bad)
             scan_w.write(raw(PointCloud2, bad))
             accept = stamped_as(bad_stamp)
             deadline = time.monotonic() + args.timeout
-            while cut is None and time.monotonic() < deadline:
+            while time.monotonic() < deadline:
                 inboxes["diagnostics"].poll()
                 hit = inboxes["diagnostics"].find(accept)
                 if hit is not None:
-                    cut = {"level": hit[1].status[0].level, "message": hit[1].status[0].message,
-                           "data_bytes": keep, "declared_bytes": size}
+                    print(f"{what} scan {bad_stamp}: {hit[1].status[0].message!r}", flush=True)
+                    return {"level": hit[1].status[0].level, "message": hit[1].status[0].message}
                 time.sleep(0.01)
-            if cut is None:
-                raise SystemExit(f"FAIL: no diagnostics about the cut scan {bad_stamp} within {args.timeout} s")
-            print(f"cut scan {bad_stamp}: {cut['message']!r}", flush=True)
+            raise SystemExit(f"FAIL: no diagnostics about the {what} scan {bad_stamp} within {args.timeout} s")
+
+        cut = renamed = None
+        first = messages["/scan"][0][1]
+        if args.cut_first:
+            bad, size, keep = cut_cloud(first, stamp_of(first)[0] - 1)
+            cut = dict(send_bad(bad, "cut"), data_bytes=keep, declared_bytes=size)
+        if args.rename_field_first:
+            old, new = args.rename_field_first.split(":")
+            renamed = send_bad(renamed_field(first, old, new, stamp_of(first)[0] - 2), "renamed")
         for i, (log_time, cdr) in enumerate(messages["/scan"]):
             if args.restart and i == 1:
                 # The new node's readers are new endpoints: wait until one shows up on /scan.
@@ -432,6 +462,8 @@ def main():
     doc = {"scans": results, "before_scan": to_plain(before[1])}
     if args.cut_first:
         doc["cut"] = cut
+    if args.rename_field_first:
+        doc["renamed"] = renamed
     if args.empty_path_first:
         doc["empty_path"] = empty_path
     if args.expect_failure:
