@@ -220,7 +220,12 @@ mod tests {
         ScanFilaments {
             stamp_ns,
             frame_id: "wall \"A\"\n".into(),
-            face: FaceFrame { origin: [0.0, -1.5, f64::NAN], u_axis: [1.0, 0.0, 0.0], v_axis: [0.0, 0.0, 1.0], size: None },
+            face: FaceFrame {
+                origin: [0.0, -1.5, f64::NAN],
+                u_axis: [1.0, 0.0, 0.0],
+                v_axis: [0.0, 0.0, 1.0],
+                size: None,
+            },
             filaments: (0..filaments).map(record).collect(),
             missing_layers: if filaments == 0 { vec![1, 2] } else { Vec::new() },
             path_z_offset: (filaments > 1).then_some(0.002),

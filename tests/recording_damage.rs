@@ -7,6 +7,7 @@
 
 mod common;
 
+use common::Replayed;
 use filament_qc::core::config::{Config, TopicsConfig};
 use filament_qc::msgs::builtin_interfaces::Time;
 use filament_qc::msgs::cdr;
@@ -15,7 +16,6 @@ use filament_qc::msgs::tf2_msgs::TFMessage;
 use filament_qc::recording::read::{scans, summarize};
 use filament_qc::recording::write::RecordingWriter;
 use filament_qc::recording::RecordingSummary;
-use common::Replayed;
 use filament_qc::replay::ReplayOptions;
 use std::collections::BTreeMap;
 use std::io::Cursor;

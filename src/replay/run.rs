@@ -152,10 +152,7 @@ pub fn run(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
 pub type OnScan<'a> = dyn FnMut(&ScanFilaments, &ScanResult) + 'a;
 
 /// Replays every scan; `on_scan` sees each one's filaments and result before they are dropped.
-pub fn run_with(
-    options: &ReplayOptions,
-    on_scan: &mut OnScan<'_>,
-) -> Result<ReplayReport, ReplayError> {
+pub fn run_with(options: &ReplayOptions, on_scan: &mut OnScan<'_>) -> Result<ReplayReport, ReplayError> {
     run_full(options, Extras::default(), on_scan)
 }
 

@@ -32,7 +32,7 @@ pub struct EvaluateArgs {
     match_iou: f64,
 }
 
-fn read_document(path: &PathBuf) -> Result<FilamentsDocument> {
+fn read_document(path: &std::path::Path) -> Result<FilamentsDocument> {
     FilamentsDocument::read(path).map_err(anyhow::Error::msg)
 }
 
