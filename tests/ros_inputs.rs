@@ -3,15 +3,17 @@
 //! in a private loopback-only network namespace (ROBUSTNESS.md, "Printing path and transforms
 //! on the live node"):
 //! - an empty path is ignored: the status names it and why, not "nothing on /printing_path";
-//!   the next valid path is used and the scans come out as the offline replay's;
+//!   the next valid path is used, and an empty path between two scans leaves it in place (the
+//!   newest *valid* path wins): both scans come out as the offline replay's;
 //! - a scanner transform from the wrong parent (no chain to `frames.design`): the scan is held
 //!   with a status naming the transform it waits for, then fails naming what is known.
 
 mod ros_common;
 
-use filament_qc::core::config::TopicsConfig;
+use filament_qc::core::config::{Config, TopicsConfig};
 use filament_qc::msgs::tf2_msgs::TFMessage;
 use filament_qc::recording::{self, RecordingWriter};
+use filament_qc::sim::{self, WallSpec};
 use ros_common::*;
 use std::path::{Path, PathBuf};
 
@@ -19,15 +21,24 @@ fn demo() -> (PathBuf, PathBuf) {
     (manifest().join("recordings/demo.mcap"), manifest().join("recordings/demo_design.stl"))
 }
 
+/// Two scans of one wall (one layer apart), the scanner pose on /tf_static.
+fn two_scan_case(dir: &Path) -> (PathBuf, PathBuf) {
+    let mut spec = WallSpec::demo();
+    spec.scans = vec![spec.layers - 1, spec.layers];
+    let case = sim::simulate(&spec, 2).expect("simulate");
+    let bytes = sim::recording::case_recording(&case, &Config::default().topics).expect("recording");
+    write_case(dir, "two", &case, &bytes)
+}
+
 #[test]
-fn an_empty_path_is_named_on_diagnostics_and_the_next_path_used() {
-    const NAME: &str = "an_empty_path_is_named_on_diagnostics_and_the_next_path_used";
+fn an_empty_path_is_named_on_diagnostics_and_the_valid_path_kept() {
+    const NAME: &str = "an_empty_path_is_named_on_diagnostics_and_the_valid_path_kept";
     if !enter_netns(NAME) {
         return;
     }
-    let (rec, design) = demo();
     let tmp = tempfile::tempdir().expect("tempdir");
-    let options = RunOptions { peer_flags: &["--empty-path-first"], ..Default::default() };
+    let (rec, design) = two_scan_case(tmp.path());
+    let options = RunOptions { peer_flags: &["--empty-path-first", "--empty-path-between"], ..Default::default() };
     let run = run_peer_and_node_with(&rec, &design, tmp.path(), &options);
     let status = &run.doc["empty_path"];
     let message = status["message"].as_str().expect("a status about the empty path");
@@ -38,9 +49,13 @@ fn an_empty_path_is_named_on_diagnostics_and_the_next_path_used() {
     assert!(message.starts_with(&want), "{message:?} does not start with {want:?}");
     assert!(message.ends_with("first scan (nothing on /scan)"), "{message:?}");
     let logged = format!("printing path on /printing_path {why}; the previous path stays");
-    // Once by the node's logger (its /rosout copy is echoed on a line of its own).
-    let lines = run.node_log.lines().filter(|l| l.contains("ros::logger:") && l.contains(&logged)).count();
-    assert_eq!(lines, 1, "{logged:?} not logged once:\n{}", run.node_log);
+    // Once per empty path by the node's logger (its /rosout copy is echoed on a line of its
+    // own), the second before the second scan was processed.
+    let lines: Vec<&str> = run.node_log.lines().filter(|l| l.contains("ros::logger:")).collect();
+    let ignored: Vec<usize> = (0..lines.len()).filter(|&i| lines[i].contains(&logged)).collect();
+    let published: Vec<usize> = (0..lines.len()).filter(|&i| lines[i].contains("filaments published")).collect();
+    assert_eq!((ignored.len(), published.len()), (2, 2), "{logged:?} not logged twice:\n{}", run.node_log);
+    assert!(published[0] < ignored[1] && ignored[1] < published[1], "{}", run.node_log);
     compare_scans(&run.doc, &expected_messages(&rec, &design, tmp.path(), &shipped_config()));
 }
 

@@ -37,6 +37,8 @@ A print cell's other conditions, each behind a flag:
   renamed NEW and records the node's diagnostics about it under "renamed";
 - --empty-path-first: the latched path is first an empty one; the first status saying it was
   ignored is recorded under "empty_path", then the recording's path replaces it;
+- --empty-path-between: an empty path replaces the latched one after the first scan's results
+  (1 s before the next scan), which must be processed with the plan the node has;
 - --expect-failure: every scan is expected to fail (say, no transform to the design frame):
   for each, the distinct status messages while it is held and the status reporting it are
   recorded under "failures", instead of waiting for results.
@@ -202,6 +204,7 @@ def main():
     ap.add_argument("--restart", action="store_true")
     ap.add_argument("--cut-first", action="store_true")
     ap.add_argument("--empty-path-first", action="store_true")
+    ap.add_argument("--empty-path-between", action="store_true")
     ap.add_argument("--rename-field-first")
     ap.add_argument("--expect-failure", action="store_true")
     args = ap.parse_args()
@@ -254,12 +257,15 @@ def main():
         while pending_tf and pending_tf[0][0] <= log_time:
             dyn_tf_w.write(raw(TFMessage, pending_tf.pop(0)[1]))
 
+    def empty_path_msg():
+        return Path(header=Header(stamp=Time(sec=1, nanosec=0), frame_id=path.header.frame_id), poses=[])
+
     def publish_inputs():
         # Latched: a node that starts later still gets them.
         for cdr in messages["/tf_static"]:
             tf_w.write(raw(TFMessage, cdr))
         if args.empty_path_first:
-            path_w.write(Path(header=Header(stamp=Time(sec=1, nanosec=0), frame_id=path.header.frame_id), poses=[]))
+            path_w.write(empty_path_msg())
         else:
             path_w.write(raw(Path, messages["/printing_path"][-1]))
 
@@ -299,7 +305,7 @@ def main():
                 empty_path = {"level": hit[1].status[0].level, "message": hit[1].status[0].message}
             time.sleep(0.05)
         if empty_path is None:
-            seen = [st.message for _, s in inboxes["diagnostics"].items for st in s.status]
+            seen = sorted({st.message for _, s in inboxes["diagnostics"].items for st in s.status})
             raise SystemExit(f"FAIL: no status about the empty path within {args.timeout} s: {seen}")
         print(f"empty path: {empty_path['message']!r}", flush=True)
         path_w.write(raw(Path, messages["/printing_path"][-1]))
@@ -431,6 +437,11 @@ def main():
             old, new = args.rename_field_first.split(":")
             renamed = send_bad(renamed_field(first, old, new, stamp_of(first)[0] - 2), "renamed")
         for i, (log_time, cdr) in enumerate(messages["/scan"]):
+            if args.empty_path_between and i == 1:
+                # Replaces the latched path; the node must keep the plan it has.
+                path_w.write(empty_path_msg())
+                print("EMPTY PATH between the scans", flush=True)
+                time.sleep(1.0)
             if args.restart and i == 1:
                 # The new node's readers are new endpoints: wait until one shows up on /scan.
                 old = set(scan_w.get_matched_subscriptions())
