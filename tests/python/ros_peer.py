@@ -39,6 +39,9 @@ A print cell's other conditions, each behind a flag:
   ignored is recorded under "empty_path", then the recording's path replaces it;
 - --empty-path-between: an empty path replaces the latched one after the first scan's results
   (1 s before the next scan), which must be processed with the plan the node has;
+- --burst N: instead of one scan at a time, N copies of the first scan (stamps 1 s apart)
+  20 ms apart, faster than the node processes them; the first status whose counters account
+  for all N (processed + failed + dropped by the queue) is recorded under "burst";
 - --expect-failure: every scan is expected to fail (say, no transform to the design frame):
   for each, the distinct status messages while it is held and the status reporting it are
   recorded under "failures", instead of waiting for results.
@@ -207,6 +210,7 @@ def main():
     ap.add_argument("--empty-path-between", action="store_true")
     ap.add_argument("--rename-field-first")
     ap.add_argument("--expect-failure", action="store_true")
+    ap.add_argument("--burst", type=int)
     args = ap.parse_args()
     started = time.monotonic()
 
@@ -369,7 +373,34 @@ def main():
 
     results = []
     failures = []
-    if args.expect_failure:
+    burst = None
+    if args.burst:
+        first = messages["/scan"][0][1]
+        for k in range(args.burst):
+            cdr = bytearray(first)
+            struct.pack_into("<i", cdr, 4, stamp_of(first)[0] + k)
+            scan_w.write(raw(PointCloud2, bytes(cdr)))
+            time.sleep(0.02)
+        keys = ("scans_received", "scans_processed", "scans_failed", "queue_drops")
+
+        def counts(s):
+            c = {kv.key: kv.value for st in s.status for kv in st.values}
+            return {k: int(c[k]) for k in keys} if all(k in c for k in keys) else None
+
+        deadline = time.monotonic() + args.timeout
+        while burst is None and time.monotonic() < deadline:
+            inboxes["diagnostics"].poll()
+            for _, s in inboxes["diagnostics"].items:
+                c = counts(s)
+                if c and c["scans_processed"] + c["scans_failed"] + c["queue_drops"] >= args.burst:
+                    burst = c
+                    break
+            time.sleep(0.05)
+        if burst is None:
+            seen = [counts(s) for _, s in inboxes["diagnostics"].items[-3:]]
+            raise SystemExit(f"FAIL: the node never accounted for {args.burst} scans within {args.timeout} s: {seen}")
+        print(f"burst of {args.burst}: {burst}", flush=True)
+    elif args.expect_failure:
         for log_time, cdr in messages["/scan"]:
             stamp = stamp_of(cdr)
             publish_tf_until(log_time)
@@ -479,6 +510,8 @@ def main():
         doc["empty_path"] = empty_path
     if args.expect_failure:
         doc["failures"] = failures
+    if args.burst:
+        doc["burst"] = burst
     if "rosout" in inboxes:
         time.sleep(0.3)
         # take() returns at most 50 samples: drain until nothing is left.
