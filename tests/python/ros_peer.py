@@ -32,7 +32,19 @@ A print cell's other conditions, each behind a flag:
   and a new one has subscribed (the caller restarts it), which must pick the latched path and
   transform up again, then sends the other scans;
 - --cut-first: first sends a copy of the first scan cut short in transport (its data half as
-  long as height * row_step says) and records the node's diagnostics about it under "cut".
+  long as height * row_step says) and records the node's diagnostics about it under "cut";
+- --rename-field-first OLD:NEW: first sends a copy of the first scan with its field OLD
+  renamed NEW and records the node's diagnostics about it under "renamed";
+- --empty-path-first: the latched path is first an empty one; the first status saying it was
+  ignored is recorded under "empty_path", then the recording's path replaces it;
+- --empty-path-between: an empty path replaces the latched one after the first scan's results
+  (1 s before the next scan), which must be processed with the plan the node has;
+- --burst N: instead of one scan at a time, N copies of the first scan (stamps 1 s apart)
+  20 ms apart, faster than the node processes them; the first status whose counters account
+  for all N (processed + failed + dropped by the queue) is recorded under "burst";
+- --expect-failure: every scan is expected to fail (say, no transform to the design frame):
+  for each, the distinct status messages while it is held and the status reporting it are
+  recorded under "failures", instead of waiting for results.
 """
 
 import argparse
@@ -52,8 +64,8 @@ from cyclonedds.util import duration
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from ros_types import (Clock, DiagnosticArray, FilamentArray, Log, MarkerArray, Path, PointCloud2, QualityReport,
-                       TFMessage, Time)
+from ros_types import (Clock, DiagnosticArray, FilamentArray, Header, Log, MarkerArray, Path, PointCloud2,
+                       QualityReport, TFMessage, Time)
 
 NODE = "/filament_qc"
 SIM_TIME = (4242, 500_000_000)
@@ -89,10 +101,10 @@ def read_recording(path):
     return out, decoded_path
 
 
-def cut_cloud(cdr, stamp_sec):
-    """A recorded PointCloud2 (CDR, little endian) with half its data dropped and the stamp's
-    seconds replaced: height, width and row_step still describe the whole cloud."""
-    body = memoryview(cdr)[4:]  # CDR alignment counts from after the encapsulation header
+def cloud_layout(body):
+    """Where the parts of a recorded PointCloud2's CDR body (little endian, after the
+    encapsulation header: CDR alignment counts from there) are: each field's (name, offset of
+    the name's bytes) and the offset of the data's length."""
 
     def align(off, n):
         return (off + n - 1) // n * n
@@ -102,11 +114,33 @@ def cut_cloud(cdr, stamp_sec):
     off = align(off + 4 + n, 4) + 8  # frame_id, height, width
     (fields,) = struct.unpack_from("<I", body, off)
     off += 4
+    names = []
     for _ in range(fields):
         (n,) = struct.unpack_from("<I", body, off)
+        names.append((bytes(body[off + 4:off + 4 + n - 1]).decode(), off + 4))  # without its NUL
         off = align(off + 4 + n, 4) + 4 + 1  # name, offset, datatype
         off = align(off, 4) + 4  # count
-    off = align(off + 1, 4) + 8  # is_bigendian, point_step, row_step
+    return names, align(off + 1, 4) + 8  # is_bigendian, point_step, row_step
+
+
+def renamed_field(cdr, old, new, stamp_sec):
+    """A recorded PointCloud2 with field `old` renamed `new` (as long) and the stamp's seconds
+    replaced."""
+    names, _ = cloud_layout(memoryview(cdr)[4:])
+    out = bytearray(cdr)
+    hits = [at for name, at in names if name == old]
+    if len(new) != len(old) or len(hits) != 1:
+        raise SystemExit(f"FAIL: cannot rename {old!r} to {new!r} in fields {[n for n, _ in names]}")
+    out[4 + hits[0]:4 + hits[0] + len(old)] = new.encode()
+    struct.pack_into("<i", out, 4, stamp_sec)
+    return bytes(out)
+
+
+def cut_cloud(cdr, stamp_sec):
+    """A recorded PointCloud2 (CDR, little endian) with half its data dropped and the stamp's
+    seconds replaced: height, width and row_step still describe the whole cloud."""
+    body = memoryview(cdr)[4:]
+    _, off = cloud_layout(body)
     (size,) = struct.unpack_from("<I", body, off)
     keep = size // 2
     out = bytearray(cdr[:4]) + bytearray(body[:off]) + struct.pack("<I", keep) + bytes(body[off + 4:off + 4 + keep])
@@ -172,6 +206,11 @@ def main():
     ap.add_argument("--rejoin", action="store_true")
     ap.add_argument("--restart", action="store_true")
     ap.add_argument("--cut-first", action="store_true")
+    ap.add_argument("--empty-path-first", action="store_true")
+    ap.add_argument("--empty-path-between", action="store_true")
+    ap.add_argument("--rename-field-first")
+    ap.add_argument("--expect-failure", action="store_true")
+    ap.add_argument("--burst", type=int)
     args = ap.parse_args()
     started = time.monotonic()
 
@@ -222,11 +261,17 @@ def main():
         while pending_tf and pending_tf[0][0] <= log_time:
             dyn_tf_w.write(raw(TFMessage, pending_tf.pop(0)[1]))
 
+    def empty_path_msg():
+        return Path(header=Header(stamp=Time(sec=1, nanosec=0), frame_id=path.header.frame_id), poses=[])
+
     def publish_inputs():
         # Latched: a node that starts later still gets them.
         for cdr in messages["/tf_static"]:
             tf_w.write(raw(TFMessage, cdr))
-        path_w.write(raw(Path, messages["/printing_path"][-1]))
+        if args.empty_path_first:
+            path_w.write(empty_path_msg())
+        else:
+            path_w.write(raw(Path, messages["/printing_path"][-1]))
 
     if not args.late_inputs:
         # Published before the node exists: only transient-local durability gets them to it.
@@ -251,6 +296,27 @@ def main():
 
     def waiting(s):
         return any("waiting" in st.message for st in s.status)
+
+    empty_path = None
+    if args.empty_path_first:
+        def ignored(s):
+            return any("was ignored" in st.message for st in s.status)
+        deadline = time.monotonic() + args.timeout
+        while empty_path is None and time.monotonic() < deadline:
+            inboxes["diagnostics"].poll()
+            hit = inboxes["diagnostics"].find(ignored)
+            if hit is not None:
+                empty_path = {"level": hit[1].status[0].level, "message": hit[1].status[0].message}
+            time.sleep(0.05)
+        if empty_path is None:
+            seen = sorted({st.message for _, s in inboxes["diagnostics"].items for st in s.status})
+            raise SystemExit(f"FAIL: no status about the empty path within {args.timeout} s: {seen}")
+        print(f"empty path: {empty_path['message']!r}", flush=True)
+        path_w.write(raw(Path, messages["/printing_path"][-1]))
+        # From now on only statuses made once the recording's path is there count.
+        inboxes["diagnostics"].items.clear()
+        waiting_before = waiting
+        waiting = lambda s: waiting_before(s) and not ignored(s)  # noqa: E731
 
     # The 1 s status, before any scan was sent: it must say what the node waits for (a node
     # this peer rejoins has results already, so any status will do).
@@ -306,7 +372,58 @@ def main():
         return entry, latency
 
     results = []
-    if args.late_inputs:
+    failures = []
+    burst = None
+    if args.burst:
+        first = messages["/scan"][0][1]
+        for k in range(args.burst):
+            cdr = bytearray(first)
+            struct.pack_into("<i", cdr, 4, stamp_of(first)[0] + k)
+            scan_w.write(raw(PointCloud2, bytes(cdr)))
+            time.sleep(0.02)
+        keys = ("scans_received", "scans_processed", "scans_failed", "queue_drops")
+
+        def counts(s):
+            c = {kv.key: kv.value for st in s.status for kv in st.values}
+            return {k: int(c[k]) for k in keys} if all(k in c for k in keys) else None
+
+        deadline = time.monotonic() + args.timeout
+        while burst is None and time.monotonic() < deadline:
+            inboxes["diagnostics"].poll()
+            for _, s in inboxes["diagnostics"].items:
+                c = counts(s)
+                if c and c["scans_processed"] + c["scans_failed"] + c["queue_drops"] >= args.burst:
+                    burst = c
+                    break
+            time.sleep(0.05)
+        if burst is None:
+            seen = [counts(s) for _, s in inboxes["diagnostics"].items[-3:]]
+            raise SystemExit(f"FAIL: the node never accounted for {args.burst} scans within {args.timeout} s: {seen}")
+        print(f"burst of {args.burst}: {burst}", flush=True)
+    elif args.expect_failure:
+        for log_time, cdr in messages["/scan"]:
+            stamp = stamp_of(cdr)
+            publish_tf_until(log_time)
+            scan_w.write(raw(PointCloud2, cdr))
+            accept = stamped_as(stamp)
+            held, failed, seen = [], None, 0
+            deadline = time.monotonic() + args.timeout
+            while failed is None and time.monotonic() < deadline:
+                inboxes["diagnostics"].poll()
+                for _, s in inboxes["diagnostics"].items[seen:]:
+                    if accept(s):
+                        failed = {"level": s.status[0].level, "message": s.status[0].message}
+                        break
+                    if s.status[0].message not in [m for _, m in held]:
+                        held.append((s.status[0].level, s.status[0].message))
+                seen = len(inboxes["diagnostics"].items)
+                time.sleep(0.02)
+            if failed is None:
+                raise SystemExit(f"FAIL: no status reporting scan {stamp} within {args.timeout} s: {held}")
+            print(f"scan {stamp} failed: {failed['message']!r}", flush=True)
+            failures.append({"stamp": list(stamp), "held": [{"level": l, "message": m} for l, m in held],
+                             **failed})
+    elif args.late_inputs:
         # Scans first: the node has neither the path nor a transform yet and must hold them.
         sent = []
         for log_time, cdr in messages["/scan"]:
@@ -327,25 +444,35 @@ def main():
             entry.update(stamp=list(stamp), latency_s=latency, write_s=0.0, points_bytes=size)
             results.append(entry)
     else:
-        cut = None
-        if args.cut_first:
-            first = messages["/scan"][0][1]
-            bad, size, keep = cut_cloud(first, stamp_of(first)[0] - 1)
+        def send_bad(bad, what):
+            """Sends a bad scan; returns the level and message of the status reporting it."""
             bad_stamp = stamp_of(bad)
             scan_w.write(raw(PointCloud2, bad))
             accept = stamped_as(bad_stamp)
             deadline = time.monotonic() + args.timeout
-            while cut is None and time.monotonic() < deadline:
+            while time.monotonic() < deadline:
                 inboxes["diagnostics"].poll()
                 hit = inboxes["diagnostics"].find(accept)
                 if hit is not None:
-                    cut = {"level": hit[1].status[0].level, "message": hit[1].status[0].message,
-                           "data_bytes": keep, "declared_bytes": size}
+                    print(f"{what} scan {bad_stamp}: {hit[1].status[0].message!r}", flush=True)
+                    return {"level": hit[1].status[0].level, "message": hit[1].status[0].message}
                 time.sleep(0.01)
-            if cut is None:
-                raise SystemExit(f"FAIL: no diagnostics about the cut scan {bad_stamp} within {args.timeout} s")
-            print(f"cut scan {bad_stamp}: {cut['message']!r}", flush=True)
+            raise SystemExit(f"FAIL: no diagnostics about the {what} scan {bad_stamp} within {args.timeout} s")
+
+        cut = renamed = None
+        first = messages["/scan"][0][1]
+        if args.cut_first:
+            bad, size, keep = cut_cloud(first, stamp_of(first)[0] - 1)
+            cut = dict(send_bad(bad, "cut"), data_bytes=keep, declared_bytes=size)
+        if args.rename_field_first:
+            old, new = args.rename_field_first.split(":")
+            renamed = send_bad(renamed_field(first, old, new, stamp_of(first)[0] - 2), "renamed")
         for i, (log_time, cdr) in enumerate(messages["/scan"]):
+            if args.empty_path_between and i == 1:
+                # Replaces the latched path; the node must keep the plan it has.
+                path_w.write(empty_path_msg())
+                print("EMPTY PATH between the scans", flush=True)
+                time.sleep(1.0)
             if args.restart and i == 1:
                 # The new node's readers are new endpoints: wait until one shows up on /scan.
                 old = set(scan_w.get_matched_subscriptions())
@@ -377,6 +504,14 @@ def main():
     doc = {"scans": results, "before_scan": to_plain(before[1])}
     if args.cut_first:
         doc["cut"] = cut
+    if args.rename_field_first:
+        doc["renamed"] = renamed
+    if args.empty_path_first:
+        doc["empty_path"] = empty_path
+    if args.expect_failure:
+        doc["failures"] = failures
+    if args.burst:
+        doc["burst"] = burst
     if "rosout" in inboxes:
         time.sleep(0.3)
         # take() returns at most 50 samples: drain until nothing is left.

@@ -32,9 +32,8 @@ pub struct EvaluateArgs {
     match_iou: f64,
 }
 
-fn read_document(path: &PathBuf) -> Result<FilamentsDocument> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("{} is not a filaments.json document", path.display()))
+fn read_document(path: &std::path::Path) -> Result<FilamentsDocument> {
+    FilamentsDocument::read(path).map_err(anyhow::Error::msg)
 }
 
 /// Label sets keyed by scan stamp.
