@@ -24,8 +24,9 @@ pub struct FacePoints {
     pub u: Vec<f32>,
     pub v: Vec<f32>,
     pub d: Vec<f32>,
-    /// (u, v) of points inside the face rectangle and within `max_distance` of its plane whose
-    /// nearest design feature is another face: the wall's top or an end. They carry no
+    /// (u, v) of points within `max_distance` of the face's plane, inside the face rectangle or
+    /// up to `max_distance` above it, whose nearest design feature is another face: the wall's
+    /// top or an end. They carry no
     /// deviation of the scanned face, but they say where the material ends: a rounded or
     /// slumped top recedes from the face plane until the design's top face is nearer, and
     /// without them the material would seem to stop below its real top.
@@ -142,12 +143,20 @@ fn classify(
                 }
                 let p = Vector3::new(q[0] as f64, q[1] as f64, q[2] as f64);
                 let [u, v, w] = map.apply(&p);
-                if !(0.0..=face.width).contains(&u) || !(0.0..=face.height).contains(&v) {
+                // Up to max_distance above the design's top: material printed higher than
+                // designed, near the design as the crop defines it.
+                if !(0.0..=face.width).contains(&u) || !(0.0..=face.height + max_distance).contains(&v) {
                     stats.off_face += 1;
                     continue;
                 }
                 if w.abs() > max_distance {
                     stats.too_far += 1;
+                    continue;
+                }
+                if v > face.height {
+                    // Above the design the face is never the nearest feature: an edge point.
+                    stats.off_face += 1;
+                    out.edge.push([u as f32, v as f32]);
                     continue;
                 }
                 let d = if w.abs() < clearance.safe_depth(u, v) {
@@ -273,9 +282,14 @@ mod tests {
         points.extend((0..50).map(|i| at(0.1 + 0.004 * i as f64, WALL[2] - 0.005, -0.015)));
         // Too far from the plane to be the face's material: neither kept nor an edge.
         points.push(at(0.2, WALL[2] - 0.005, -0.08));
+        // Printed 30 mm higher than designed: an edge point; 60 mm higher: beyond the crop.
+        points.extend([at(0.3, WALL[2] + 0.03, 0.002), at(0.3, WALL[2] + 0.06, 0.002)]);
         let (out, stats) = face_points(&points, &pose, &design, &face, &C2mConfig { max_distance: 0.05 }).expect("c2m");
-        assert_eq!((stats.kept, stats.off_face, stats.too_far), (2000, 50, 1));
-        assert_eq!(out.edge.len(), 50);
+        assert_eq!((stats.kept, stats.off_face, stats.too_far), (2000, 52, 1));
+        assert_eq!(out.edge.len(), 51);
+        let [u, v] = out.edge[50].map(f64::from);
+        assert!((u - 0.3).abs() < 1e-5 && (v - (WALL[2] + 0.03)).abs() < 1e-5, "{u} {v}");
+        let out = FacePoints { edge: out.edge[..50].to_vec(), ..out };
         for (i, [u, v]) in out.edge.iter().enumerate() {
             let (u, v) = (f64::from(*u), f64::from(*v));
             assert!((u - (0.1 + 0.004 * i as f64)).abs() < 1e-5 && (v - (WALL[2] - 0.005)).abs() < 1e-5, "{u} {v}");

@@ -27,7 +27,8 @@ pub struct DeviationMap {
     pub pixel_size: f64,
     pub sampling: Sampling,
     /// Top of the printed material (v of the top edge of the highest row measured at least
-    /// `min_row_coverage` times as densely as a typical material row), None without data.
+    /// `min_row_coverage` times as densely as a typical material row, edge points included),
+    /// None without data. Above the face's height where the print rose above the design.
     pub material_top: Option<f64>,
     /// Per column, the v of the top edge of the highest pixel that the material reaches: a
     /// face point, a filled pixel, or a point nearest the design's top or ends
@@ -105,12 +106,18 @@ pub fn rasterize(points: &FacePoints, face: &Face, config: &RasterConfig) -> Res
     let (width, height) = image_size(face, px)?;
     let bin::Binned { mut values, measured, row_points } = bin::bin_points(points, px, width, height);
 
-    // Where the material is: measured pixels and the pixels of edge points (a top that
-    // recedes from the face plane), for the top of the material only.
-    let mut material = measured.clone();
-    mark_edges(&points.edge, px, width, height, &mut material);
-    let top_row = material_top_row(&material, width, config.min_row_coverage);
-    let material_top = top_row.map(|y| (height - y) as f64 * px);
+    // Where the material is: measured pixels and the pixels of edge points (a top that recedes
+    // from the face plane), for the top of the material only. Edge points may lie above the
+    // face (material printed higher than the design), so this mask has `extra` rows on top.
+    let reach = points.edge.iter().map(|e| f64::from(e[1])).fold(face.height, f64::max);
+    let extra = (((reach - face.height) / px).ceil().max(0.0) as usize).min(height);
+    let tall = height + extra;
+    let mut material = vec![0u8; extra * width];
+    material.extend_from_slice(&measured);
+    mark_edges(&points.edge, px, width, tall, &mut material);
+    let top_in_mask = material_top_row(&material, width, config.min_row_coverage);
+    let material_top = top_in_mask.map(|y| (tall - y) as f64 * px);
+    let top_row = top_in_mask.map(|y| y.saturating_sub(extra));
     let mut sampling = sampling(&row_points, &measured, width, top_row, px);
 
     if let Some(y0) = top_row {
@@ -122,9 +129,9 @@ pub fn rasterize(points: &FacePoints, face: &Face, config: &RasterConfig) -> Res
 
     let column_top = (0..width)
         .map(|x| {
-            (0..height)
-                .find(|&y| material[y * width + x] != 0 || values[y * width + x].is_finite())
-                .map(|y| (height - y) as f64 * px)
+            (0..tall)
+                .find(|&y| material[y * width + x] != 0 || (y >= extra && values[(y - extra) * width + x].is_finite()))
+                .map(|y| (tall - y) as f64 * px)
         })
         .collect();
     let image = to_image(width, height, values, f32::NAN);
@@ -132,7 +139,7 @@ pub fn rasterize(points: &FacePoints, face: &Face, config: &RasterConfig) -> Res
     Ok(DeviationMap { image, measured, pixel_size: px, sampling, material_top, column_top })
 }
 
-/// Sets the pixel of every edge point inside the image in `mask` (row 0 at the top).
+/// Sets the pixel of every edge point inside a `width` x `height` mask (row 0 at the top).
 fn mark_edges(edge: &[[f32; 2]], px: f64, width: usize, height: usize, mask: &mut [u8]) {
     for &[u, v] in edge {
         let (x, yb) = (u as f64 / px, v as f64 / px);

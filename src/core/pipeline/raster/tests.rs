@@ -144,6 +144,19 @@ fn edge_points_raise_the_material_top_but_not_the_map() {
     let edge_rows = (28..40u32).flat_map(|y| (0..100u32).map(move |x| (x, y)));
     assert!(edge_rows.clone().all(|(x, y)| map.image.get_pixel(x, y)[0].is_nan()));
     assert!(edge_rows.clone().all(|(x, y)| map.measured.get_pixel(x, y)[0] == 0));
+    // Edge points above the face (printed higher than designed) take the top above it too,
+    // while the map keeps the face's size.
+    let mut higher = pts.clone();
+    for i in 0..200 {
+        for j in 144..216 {
+            higher.edge.push([(i as f32 + 0.5) * 0.0005, (j as f32 + 0.5) * 0.0005]);
+        }
+    }
+    let map = rasterize(&higher, &face(0.1, 0.1), &config(px, 0.0)).expect("raster");
+    assert_eq!(map.image.dimensions(), (100, 100));
+    let top = map.material_top.expect("material");
+    assert!((top - 0.108).abs() < 1e-12, "top {top}");
+    assert!(map.column_top.iter().all(|t| t.is_some_and(|t| (t - 0.108).abs() < 1e-12)));
     // Without them, the top is where the face points end.
     pts.edge.clear();
     let map = rasterize(&pts, &face(0.1, 0.1), &config(px, 0.0)).expect("raster");
