@@ -129,9 +129,9 @@ fn at_least(upper: &Boundary, lower: &Boundary) -> (Vec<[f64; 2]>, Vec<[f64; 2]>
 }
 
 /// The top of the material per bin of u: the v of the top edge of the highest pixel the
-/// material reaches ([`DeviationMap::column_top`]), median over the bin's columns; `material_top` where a bin has no data. With its sigma per
-/// point: the standard error of that median from the spread of the bin's column tops, and the
-/// pixel the top falls in.
+/// material reaches ([`DeviationMap::column_top`]), median over the bin's columns;
+/// `material_top` where a bin has no data. With its sigma per point: the spread of the bin's
+/// column tops, the point spacing and the pixel the top falls in.
 pub fn material_top_polyline(map: &DeviationMap, material_top: f64, width: f64) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
     let column_top = &map.column_top;
     let per_bin = ((TOP_STEP / map.pixel_size).round() as usize).max(1);

@@ -119,9 +119,9 @@ pub fn refine(
                 Some(Prepared { template, grid: grids[k], llr })
             })
             .collect();
-        // Evidence weight: first from the residuals' correlation across bands, then from the
-        // evidence itself (the sandwich: how much the matched filter's slope scatters at the
-        // tracked centres, against how sharp it claims to be), and the smoothness chosen for it.
+        // Evidence weight: one over the bands per independent piece of texture along u (a
+        // sandwich estimate from the evidence's own scatter was tried on tuning seeds and
+        // widened nothing where sigma was too small); then the smoothness chosen for it.
         let weight = 1.0 / model.bands_per_texture;
         model.step_sigma = choose_step(&prepared, weight, model.not_visible, band_width);
         model.weight = weight;
