@@ -11,11 +11,9 @@
 
 mod ros_common;
 
-use filament_qc::core::config::Config;
-use filament_qc::sim::{self, WallSpec};
 use ros_common::*;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc::Receiver;
 use std::time::{Duration, Instant};
@@ -109,15 +107,6 @@ fn node(design: &Path) -> Proc {
 
 fn read_doc(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).expect("peer JSON")).expect("peer JSON parses")
-}
-
-/// Two scans of one wall (one layer apart, 240 s apart), the scanner pose on /tf_static.
-fn two_scan_case(dir: &Path) -> (PathBuf, PathBuf) {
-    let mut spec = WallSpec::demo();
-    spec.scans = vec![spec.layers - 1, spec.layers];
-    let case = sim::simulate(&spec, 2).expect("simulate");
-    let bytes = sim::recording::case_recording(&case, &Config::default().topics).expect("recording");
-    write_case(dir, "two", &case, &bytes)
 }
 
 #[test]

@@ -10,24 +10,14 @@
 
 mod ros_common;
 
-use filament_qc::core::config::{Config, TopicsConfig};
+use filament_qc::core::config::TopicsConfig;
 use filament_qc::msgs::tf2_msgs::TFMessage;
 use filament_qc::recording::{self, RecordingWriter};
-use filament_qc::sim::{self, WallSpec};
 use ros_common::*;
 use std::path::{Path, PathBuf};
 
 fn demo() -> (PathBuf, PathBuf) {
     (manifest().join("recordings/demo.mcap"), manifest().join("recordings/demo_design.stl"))
-}
-
-/// Two scans of one wall (one layer apart), the scanner pose on /tf_static.
-fn two_scan_case(dir: &Path) -> (PathBuf, PathBuf) {
-    let mut spec = WallSpec::demo();
-    spec.scans = vec![spec.layers - 1, spec.layers];
-    let case = sim::simulate(&spec, 2).expect("simulate");
-    let bytes = sim::recording::case_recording(&case, &Config::default().topics).expect("recording");
-    write_case(dir, "two", &case, &bytes)
 }
 
 #[test]

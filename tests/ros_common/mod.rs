@@ -464,6 +464,17 @@ pub fn write_case(dir: &Path, stem: &str, case: &filament_qc::sim::SimCase, byte
     (rec, design)
 }
 
+/// Two scans of the demo wall, one layer apart (240 s apart), the scanner pose on /tf_static,
+/// as `dir/two.mcap` and its design: the fault and input tests' case.
+pub fn two_scan_case(dir: &Path) -> (PathBuf, PathBuf) {
+    let mut spec = filament_qc::sim::WallSpec::demo();
+    spec.scans = vec![spec.layers - 1, spec.layers];
+    let case = filament_qc::sim::simulate(&spec, 2).expect("simulate");
+    let topics = filament_qc::core::config::Config::default().topics;
+    let bytes = filament_qc::sim::recording::case_recording(&case, &topics).expect("recording");
+    write_case(dir, "two", &case, &bytes)
+}
+
 /// The recorded messages of `rec` as they are on the wire (CDR with its encapsulation header),
 /// by topic (the shipped params' topic names), in log order.
 pub fn recorded_cdr(rec: &Path) -> std::collections::BTreeMap<String, Vec<Vec<u8>>> {
