@@ -178,9 +178,10 @@ impl StateGrid {
     }
 }
 
-/// The band's measured rows (not the bridged ones) inside the template's window around centre `v`, beside the
-/// template shifted there (the data are never interpolated: resampling a textured profile at
-/// sub-pixel shifts smooths it, and the match would lock onto whole pixels). Both whitened by
+/// The band's measured rows (not the bridged ones) inside the template's window around
+/// centre `v`, beside the template shifted there (the data are never interpolated: resampling
+/// a textured profile at sub-pixel shifts smooths it, and the match would lock onto whole
+/// pixels). Both whitened by
 /// the AR(2) filter `e_j = x_j - phi1 x_{j-1} - phi2 x_{j-2}`; each sample weighted by a taper
 /// that lets rows enter and leave the window gradually, so the evidence is continuous in `v`.
 struct Window {
@@ -189,8 +190,6 @@ struct Window {
     w: Vec<f64>,
     /// Template sample nearest to each row.
     j: Vec<usize>,
-    /// The row of each sample.
-    r: Vec<usize>,
     /// Taper weight of every row with a value, bridged ones included: how much of the window
     /// the band covers (bridged rows add coverage but no evidence).
     coverage: f64,
@@ -198,7 +197,7 @@ struct Window {
 
 impl Window {
     fn new() -> Self {
-        Self { p: Vec::new(), g: Vec::new(), w: Vec::new(), j: Vec::new(), r: Vec::new(), coverage: 0.0 }
+        Self { p: Vec::new(), g: Vec::new(), w: Vec::new(), j: Vec::new(), coverage: 0.0 }
     }
 
     /// `bridged[r]`: row r was interpolated, not measured (see [`Bands::bridged`]).
@@ -207,7 +206,6 @@ impl Window {
         self.g.clear();
         self.w.clear();
         self.j.clear();
-        self.r.clear();
         self.coverage = 0.0;
         let px = t.pixel_size;
         let (lo, hi) = t.extent();
@@ -236,7 +234,6 @@ impl Window {
                 self.g.push(gw);
                 self.w.push(w);
                 self.j.push((tau / px + t.below as f64).round().max(0.0) as usize);
-                self.r.push(r);
             }
         }
     }
