@@ -1,7 +1,8 @@
 //! Design model problems stop the replay at start-up with the cause, what was found and what to
 //! change, before any scan is measured against a wrong model: a missing file, an open or a
 //! non-manifold mesh, a wall 1000 times too large or too small, and a model none of whose faces
-//! the scanner sees. The node refuses the same models at start-up with the same texts.
+//! the scanner sees. The node refuses the same models at start-up with the same texts (the last
+//! one when its scanner pose is fixed by frames.static_scanner_pose).
 
 mod ros_common;
 
@@ -171,5 +172,21 @@ fn the_node_refuses_a_bad_design_at_start_up_with_the_same_text() {
         assert!(!out.status.success(), "the node started with {}", design.display());
         assert!(stderr.contains(&want), "{stderr:?} does not say {want:?}");
     }
+    // A fixed scanner pose 3 m above the wall (frames.static_scanner_pose): no face to see,
+    // refused at start-up with the replay's text.
+    let (v, _) = demo_design();
+    let centre = |k: usize| {
+        (v.iter().map(|p| p[k]).fold(f64::MIN, f64::max) + v.iter().map(|p| p[k]).fold(f64::MAX, f64::min)) / 2.0
+    };
+    let above = [centre(0), centre(1), v.iter().map(|p| p[2]).fold(f64::MIN, f64::max) + 3.0];
+    let pose = format!("frames.static_scanner_pose:=[{}, {}, {}, 0.0, 0.0, 0.0, 1.0]", above[0], above[1], above[2]);
+    let mut node = Command::new(env!("CARGO_BIN_EXE_filament-qc"));
+    node.arg("node").arg("--design").arg(root().join("recordings/demo_design.stl"));
+    node.args(["--ros-args", "-p", &pose]).env("NO_COLOR", "1");
+    let out = ros_common::run_with_deadline(node, std::time::Duration::from_secs(30)).expect("node exits");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "the node started with a scanner that sees no face:\n{stderr}");
+    let want = format!("no near-vertical face of the design model faces the scanner at {above:?} (design frame)");
+    assert!(stderr.contains(&want), "{stderr:?} does not say {want:?}");
     println!("PEER OK: the node refused every bad design");
 }

@@ -31,6 +31,13 @@ pub fn setup(options: &LaunchOptions) -> Result<(NodeSetup, Arc<dyn Processor + 
     };
     // The replay's loader: the same checks and the same texts (which parameter to change).
     let design = crate::files::load_design(&path)?;
+    // With a fixed scanner pose the face it sees is known now: a model or pose that shows it no
+    // face is one start-up error, as in the replay, not an error on every scan. Without one the
+    // pose comes from tf with each scan, and each scan says so.
+    if let Some(pose) = config.frames.static_pose() {
+        let at = pose.translation.vector;
+        design.scanned_face([at.x, at.y, at.z])?;
+    }
     let processor: Arc<dyn Processor + Send + Sync> = Arc::new(PipelineProcessor { design, config: config.clone() });
     Ok((setup, processor))
 }
