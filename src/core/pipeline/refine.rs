@@ -119,9 +119,10 @@ pub fn refine(
                 Some(Prepared { template, grid: grids[k], llr })
             })
             .collect();
-        // Evidence weight: one over the bands per independent piece of texture along u (a
-        // sandwich estimate from the evidence's own scatter was tried on tuning seeds and
-        // widened nothing where sigma was too small); then the smoothness chosen for it.
+        // Evidence weight: one over the bands per independent piece of texture along u; then
+        // the smoothness chosen for it. (A sandwich estimate from the evidence's own scatter was
+        // tried on tuning seeds: it changed the smoothness the data chose and lowered
+        // noisy_sparse's calibration from 81 to 77 %.)
         let weight = 1.0 / model.bands_per_texture;
         model.step_sigma = choose_step(&prepared, weight, model.not_visible, band_width);
         model.weight = weight;
@@ -350,8 +351,7 @@ const NOISE_FLOOR: f64 = 1e-5;
 /// Variance of one groove's whitened residuals at the bands' best matches.
 fn groove_variance(bands: &Bands, t: &Template, at: &[f64], phi: [f64; 2]) -> Option<f64> {
     let values = at.iter().enumerate().flat_map(|(b, &v)| groove::residuals(bands, b, t, v, phi));
-    let values = noise::robust_variance(values);
-    values.map(|v| v.max(NOISE_FLOOR * NOISE_FLOOR))
+    noise::robust_variance(values).map(|v| v.max(NOISE_FLOOR * NOISE_FLOOR))
 }
 
 /// Bands per texture piece (`texture`, from [`texture_bands`]; when the layers' middles gave
