@@ -447,15 +447,30 @@ mod tests {
 
     /// A wall of `n` layers whose boundaries are at `tops`, V grooves of `depth`, flat elsewhere.
     fn grooved(width: u32, tops: &[f64], depth: f32, px: f64, fade: Option<(usize, f64, f64)>) -> DeviationImage {
+        grooved_textured(width, tops, depth, 0.004, px, fade, 0.0)
+    }
+
+    /// As [`grooved`], with V grooves of half-width `half` and a smooth texture of amplitude
+    /// `texture` (a sum of two incommensurate waves across u and v).
+    fn grooved_textured(
+        width: u32,
+        tops: &[f64],
+        depth: f32,
+        half: f64,
+        px: f64,
+        fade: Option<(usize, f64, f64)>,
+        texture: f64,
+    ) -> DeviationImage {
         let height_v = *tops.last().expect("tops");
         let h = (height_v / px).ceil() as u32;
         DeviationImage::from_fn(width, h, |x, y| {
             let v = (h as f64 - y as f64 - 0.5) * px;
             let u = (x as f64 + 0.5) * px;
-            let mut d = 0.004f32;
+            let wave = (u / 0.011 + v / 0.007).sin() + (u / 0.017 - v / 0.013 + 1.0).sin();
+            let mut d = 0.004f32 + (0.5 * texture * wave) as f32;
             for (k, &t) in tops[..tops.len() - 1].iter().enumerate() {
                 let faded = fade.is_some_and(|(fk, u0, u1)| fk == k && u >= u0 && u <= u1);
-                let dist = ((v - t).abs() / 0.004).min(1.0) as f32;
+                let dist = ((v - t).abs() / half).min(1.0) as f32;
                 if !faded {
                     d -= depth * (1.0 - dist);
                 }
@@ -493,6 +508,27 @@ mod tests {
         assert!(line.confidence < 0.75 && line.confidence > 0.55, "{}", line.confidence);
         assert_eq!(spans.len(), 1, "{spans:?}");
         assert!(spans[0][0] > 0.09 && spans[0][0] < 0.115 && spans[0][1] > 0.185 && spans[0][1] < 0.21, "{spans:?}");
+    }
+
+    #[test]
+    fn a_groove_faded_everywhere_is_placed_as_planned_not_on_its_neighbour() {
+        // Wide grooves (10 mm half-width) under texture; interlayer 2 is gone over the whole
+        // width, so its window holds only its neighbours' flanks.
+        let actual = [0.046, 0.092, 0.138, 0.184, 0.230];
+        let heights = [0.046; 5];
+        let image = grooved_textured(360, &actual, 0.0025, 0.010, 0.001, Some((1, 0.0, 0.36)), 0.0007);
+        let map = DeviationMap::fully_measured(image, 0.001);
+        let found = profile_interlayers(&map, &map.image, &heights, 0.230, 0.36, &ProfileConfig::default());
+        assert_eq!(found.lines.len(), 4, "{:?}", found.warnings);
+        let faded = &found.lines[1];
+        assert!(faded.confidence <= 0.2, "{}", faded.confidence);
+        for p in &faded.polyline {
+            assert!((p[1] - 0.092).abs() < 0.015, "faded interlayer at {p:?}, planned 0.092");
+        }
+        for (line, truth) in found.lines.iter().zip(&actual).filter(|(l, _)| l.boundary != 2) {
+            let off = line.polyline.iter().map(|p| (p[1] - truth).abs()).fold(0.0, f64::max);
+            assert!(off < 0.002, "interlayer {} off by {off}", line.boundary);
+        }
     }
 
     #[test]

@@ -91,12 +91,15 @@ pub fn refine(
         for k in 0..grooves.len() {
             let (below, above) = windows[k];
             let use_band = if seen[k].iter().filter(|s| **s).count() * 4 >= n { &seen[k] } else { &all };
-            if let Some(t) = centred_template(bands, &mut tracks[k], use_band, below, above) {
+            let limit = grooves[k].search;
+            if let Some(t) = centred_template(bands, &mut tracks[k], use_band, below, above, limit) {
                 templates[k] = Some(t);
             }
         }
         if pass == 0 {
-            grids = tracks.iter().zip(grooves).map(|(t, g)| grid_around(t, g.search, px)).collect();
+            // Around the coarse track, not the centred one: the search distance bounds where
+            // this groove may be, wherever a template's flanks pointed.
+            grids = grooves.iter().map(|g| grid_around(&g.track, g.search, px)).collect();
             // The first noise estimate is taken at each band's own best match.
             tracks = (0..grooves.len())
                 .map(|k| match &templates[k] {
@@ -295,17 +298,22 @@ fn nnls3(points: &[(f64, f64, f64)], basis: &dyn Fn(f64) -> [f64; 3]) -> Option<
 }
 
 /// A template around `track`, whose centre is moved onto the groove's flank midpoint (the track
-/// moves with it); two rounds, since the template sharpens as the alignment improves.
+/// moves with it); two rounds, since the template sharpens as the alignment improves. The
+/// track moves at most `limit` in all: where a groove is faded, the only flanks in its window
+/// may be a neighbour's, and following them would stack two interlayers on one groove.
 fn centred_template(
     bands: &Bands,
     track: &mut [f64],
     use_band: &[bool],
     below: usize,
     above: usize,
+    limit: f64,
 ) -> Option<Template> {
+    let mut moved = 0.0f64;
     for _ in 0..2 {
         let t = groove::template(bands, track, use_band, below, above)?;
-        let c = t.centre()?;
+        let c = (moved + t.centre()?).clamp(-limit, limit) - moved;
+        moved += c;
         track.iter_mut().for_each(|v| *v += c);
     }
     groove::template(bands, track, use_band, below, above)
