@@ -5,6 +5,9 @@
 
 use crate::core::pipeline::bands::Bands;
 
+mod phases;
+use phases::Phases;
+
 /// A groove's mean profile at offsets `tau_j = (j - below) * pixel` from its centre.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Template {
@@ -265,7 +268,7 @@ fn taper(tau: f64, px: f64, lo: f64, hi: f64) -> f64 {
 }
 
 /// Weighted sums of a matched filter.
-#[derive(Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct Sums {
     /// Window weight of the rows with a value, measured or bridged (the others: measured only).
     coverage: f64,
@@ -322,9 +325,7 @@ pub fn log_likelihood_ratios(bands: &Bands, t: &Template, grid: &StateGrid, phi:
         .into_par_iter()
         .flat_map_iter(|b| {
             let whitened = whiten(bands.band(b), phi);
-            let phases = &phases;
-            let bridged = bands.bridged_of(b);
-            (0..grid.states).map(move |s| llr(&phases.sums(&whitened, bridged, s)))
+            phases.band_sums(&whitened, bands.bridged_of(b), grid.states).into_iter().map(move |m| llr(&m))
         })
         .collect()
 }
@@ -339,77 +340,6 @@ fn whiten(profile: &[f32], phi: [f64; 2]) -> Vec<f64> {
             profile[r] as f64 - phi[0] * profile[r - 1] as f64 - phi[1] * profile[r - 2] as f64
         })
         .collect()
-}
-
-/// The whitened, tapered template at every row offset, for each sub-pixel phase of the state
-/// grid: states a whole pixel apart see the same template samples one row further on, so the
-/// template is interpolated once per phase instead of once per state and band. Gives the sums
-/// [`Window`] gives, up to rounding.
-struct Phases {
-    per_pixel: usize,
-    /// Per phase: the first row offset k (row = k + whole pixels of the state) and the
-    /// (whitened template, taper weight) at each offset from it; weight 0 where nothing counts.
-    table: Vec<(i64, Vec<(f64, f64)>)>,
-}
-
-impl Phases {
-    fn new(t: &Template, grid: &StateGrid, phi: [f64; 2]) -> Option<Self> {
-        let px = t.pixel_size;
-        let ratio = px / grid.step;
-        let per_pixel = ratio.round() as usize;
-        if per_pixel == 0 || (ratio - per_pixel as f64).abs() > 1e-6 * ratio {
-            return None;
-        }
-        let (lo, hi) = t.extent();
-        let table = (0..per_pixel)
-            .map(|q| {
-                // Row r of a state with m whole pixels and phase q sits at tau = k px + c.
-                let c = 0.5 * px - grid.v0 - q as f64 * grid.step;
-                let k0 = ((lo + 2.0 * px - c) / px).floor() as i64;
-                let k1 = ((hi - c) / px).ceil() as i64;
-                let values = (k0..=k1)
-                    .map(|k| {
-                        let tau = k as f64 * px + c;
-                        let gw = t.at(tau) - phi[0] * t.at(tau - px) - phi[1] * t.at(tau - 2.0 * px);
-                        let w = taper(tau, px, lo, hi);
-                        if gw.is_finite() && w > 0.0 {
-                            (gw, w)
-                        } else {
-                            (0.0, 0.0)
-                        }
-                    })
-                    .collect();
-                (k0, values)
-            })
-            .collect();
-        Some(Self { per_pixel, table })
-    }
-
-    /// The matched filter's sums for state `s` over a whitened profile.
-    fn sums(&self, whitened: &[f64], bridged: &[bool], s: usize) -> Sums {
-        let (q, m) = (s % self.per_pixel, (s / self.per_pixel) as i64);
-        let (k0, values) = &self.table[q];
-        let mut out = Sums::default();
-        for (i, &(g, w)) in values.iter().enumerate() {
-            let r = k0 + i as i64 + m;
-            if w == 0.0 || r < 0 {
-                continue;
-            }
-            let Some(&p) = whitened.get(r as usize) else { break };
-            if p.is_finite() {
-                out.coverage += w;
-                if bridged.get(r as usize).copied().unwrap_or(false) {
-                    continue;
-                }
-                out.n += w;
-                out.p += w * p;
-                out.g += w * g;
-                out.pg += w * p * g;
-                out.gg += w * g * g;
-            }
-        }
-        out
-    }
 }
 
 /// Whitened residuals of band `b` against the template centred at `v`, each band at its own
