@@ -51,6 +51,21 @@ pub struct LocatedScan {
     pub decode_time: Duration,
 }
 
+impl LocatedScan {
+    /// What decoding dropped, for the log (the replay's and the node's alike, so an operator
+    /// reads the same line from both); None when nothing was dropped.
+    pub fn dropped_note(&self) -> Option<String> {
+        (self.non_finite + self.no_return > 0).then(|| {
+            format!(
+                "dropped {} non-finite and {} (0, 0, 0) no-return point(s), kept {}",
+                self.non_finite,
+                self.no_return,
+                self.points.len()
+            )
+        })
+    }
+}
+
 /// The pose of `scanner_frame` in the design frame at `at` (the latest transforms when `None`),
 /// else the params' static pose. `topics` names where transforms are read, for the error.
 pub fn scanner_pose(

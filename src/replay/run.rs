@@ -239,18 +239,13 @@ pub fn run_full(
             let raw =
                 RawScan { data: &scan.cloud.data, layout: &layout, frame_id: &scan.cloud.header.frame_id, stamp_ns };
             let outcome = scan::locate(raw, &tf, &config.frames, Some(stamp_ns), &tf_topics).and_then(|located| {
-            if located.no_return + located.non_finite > 0 {
-                tracing::info!(
-                    "scan {index} (stamp {stamp_ns}): dropped {} non-finite and {} (0, 0, 0) no-return point(s), kept {}",
-                    located.non_finite,
-                    located.no_return,
-                    located.points.len()
-                );
-            }
-            let input = ScanInput { points: &located.points, scanner_to_design: located.scanner_to_design };
-            let result = process_scan(input, &design, &plan, config)?;
-            Ok((located.decode_time, (located.non_finite, located.no_return), result))
-        });
+                if let Some(note) = located.dropped_note() {
+                    tracing::info!("scan {index} (stamp {stamp_ns}): {note}");
+                }
+                let input = ScanInput { points: &located.points, scanner_to_design: located.scanner_to_design };
+                let result = process_scan(input, &design, &plan, config)?;
+                Ok((located.decode_time, (located.non_finite, located.no_return), result))
+            });
             let (decode_time, dropped, result) = match outcome {
                 Ok(done) => done,
                 Err(error) => {

@@ -138,8 +138,18 @@ impl FaceCloud {
 /// What the worker hands to the sink.
 #[derive(Clone, Debug)]
 pub enum Event {
-    Done { published: Box<Published>, diagnostics: DiagnosticArray, warnings: Vec<String> },
-    Failed { stamp_ns: i64, error: ScanError, diagnostics: DiagnosticArray },
+    /// `dropped`: what decoding dropped ([`scan::LocatedScan::dropped_note`]), to log once.
+    Done {
+        published: Box<Published>,
+        diagnostics: DiagnosticArray,
+        warnings: Vec<String>,
+        dropped: Option<String>,
+    },
+    Failed {
+        stamp_ns: i64,
+        error: ScanError,
+        diagnostics: DiagnosticArray,
+    },
 }
 
 /// Settings the worker needs.
@@ -241,6 +251,7 @@ struct Processed {
     decode: Duration,
     /// Points dropped while decoding: non-finite, and (0, 0, 0) "no return".
     dropped: (usize, usize),
+    dropped_note: Option<String>,
 }
 
 fn handle(
@@ -256,7 +267,7 @@ fn handle(
     let mut counters = lock(&shared.counters);
     counters.queue_drops = queue.dropped();
     match outcome {
-        Ok(Processed { mut outcome, decode, dropped }) => {
+        Ok(Processed { mut outcome, decode, dropped, dropped_note }) => {
             counters.scans_processed += 1;
             let counters = counters.clone();
             let quality = outputs::quality_report(&outcome, &s.config.quality, &header);
@@ -281,7 +292,7 @@ fn handle(
             let status = Status::Done { outcome: &outcome, timings: &timings, total, dropped };
             let diagnostics = diagnostics(&header, &job.cloud.header.frame_id, s, &counters, status);
             let published = Box::new(Published { filaments, quality, markers, deviation_map, face_points });
-            Event::Done { published, diagnostics, warnings: outcome.warnings }
+            Event::Done { published, diagnostics, warnings: outcome.warnings, dropped: dropped_note }
         }
         Err(error) => {
             drop(counters);
@@ -306,7 +317,8 @@ fn process(job: &Job, shared: &Shared, processor: &dyn Processor, s: &WorkerSett
     };
     let plan = lock(&shared.plan).clone().ok_or_else(|| ScanError::NoPlan { topic: s.path_topic.clone() })?;
     let outcome = processor.process(&located.points, &located.scanner_to_design, &plan)?;
-    Ok(Processed { outcome, decode: located.decode_time, dropped: (located.non_finite, located.no_return) })
+    let (dropped, dropped_note) = ((located.non_finite, located.no_return), located.dropped_note());
+    Ok(Processed { outcome, decode: located.decode_time, dropped, dropped_note })
 }
 
 /// What a diagnostics status reports on.

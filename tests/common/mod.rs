@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests: the Python interop interpreter and scripts.
 #![allow(dead_code)]
 
+pub mod clouds;
+
 use std::path::{Path as FsPath, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};

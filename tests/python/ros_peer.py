@@ -18,6 +18,13 @@ so a node with use_sim_time:=true stamps its logs with it.
 
 A print cell's other conditions, each behind a flag:
 - /tf in the recording (a scanner that moves between scans) goes out just before its scan;
+- a printing path logged after the first scan (republished mid-print) goes out just before the
+  scan logged after it, once the node has counted the one before (`paths_received`), and the
+  scan only once the node has counted it: the latched path is the last one logged before the
+  first scan;
+- --may-fail: a scan whose status is an ERROR is recorded under "failed" (its stamp, level and
+  message) instead of waiting for results, and the next scan is sent;
+- --rosout: also receives /rosout (as --clock does) into the JSON;
 - --late-inputs: READY before anything is published; every scan is sent first, and the path
   and transforms only 1.5 s later, so the node must hold the scans until they arrive;
 - --incompatible: extra endpoints whose QoS can never match the node's (a best-effort scan
@@ -91,9 +98,11 @@ def read_recording(path):
         out = {"/tf_static": [], "/printing_path": [], "/scan": [], "/tf": []}
         decoded_path = None
         for schema, channel, message, decoded in reader.iter_decoded_messages(topics=["/tf_static", "/printing_path"]):
-            out[channel.topic].append(bytes(message.data))
             if channel.topic == "/printing_path":
+                out[channel.topic].append((message.log_time, bytes(message.data)))
                 decoded_path = decoded
+            else:
+                out[channel.topic].append(bytes(message.data))
         f.seek(0)
         reader = make_reader(f)
         for schema, channel, message in reader.iter_messages(topics=["/scan", "/tf"]):
@@ -211,6 +220,8 @@ def main():
     ap.add_argument("--rename-field-first")
     ap.add_argument("--expect-failure", action="store_true")
     ap.add_argument("--burst", type=int)
+    ap.add_argument("--may-fail", action="store_true")
+    ap.add_argument("--rosout", action="store_true")
     args = ap.parse_args()
     started = time.monotonic()
 
@@ -219,6 +230,10 @@ def main():
         raise SystemExit(f"FAIL: {args.recording} lacks /scan or /printing_path")
     if args.only_scan is not None:
         messages["/scan"] = [messages["/scan"][args.only_scan]]
+    first_scan_time = messages["/scan"][0][0]
+    paths = messages["/printing_path"]
+    latched_path = ([cdr for t, cdr in paths if t <= first_scan_time] or [paths[0][1]])[-1]
+    pending_paths = [(t, cdr) for t, cdr in paths if t > first_scan_time]
 
     dp = DomainParticipant(0)
     reliable = Policy.Reliability.Reliable(duration(seconds=1))
@@ -250,6 +265,7 @@ def main():
     if args.clock:
         clock_w = DataWriter(dp, Topic(dp, "rt/clock", Clock), qos=Qos(Policy.Reliability.BestEffort,
                                                                          Policy.History.KeepLast(1)))
+    if args.clock or args.rosout:
         inboxes["rosout"] = Inbox(DataReader(dp, Topic(dp, "rt/rosout", Log),
                                              qos=Qos(reliable, Policy.Durability.TransientLocal,
                                                      Policy.History.KeepLast(1000))))
@@ -261,6 +277,27 @@ def main():
         while pending_tf and pending_tf[0][0] <= log_time:
             dyn_tf_w.write(raw(TFMessage, pending_tf.pop(0)[1]))
 
+    def latest_count(key):
+        """The newest value of counter `key` on /diagnostics (0 before any)."""
+        inboxes["diagnostics"].poll()
+        for _, s in reversed(inboxes["diagnostics"].items):
+            for kv in (kv for st in s.status for kv in st.values if kv.key == key):
+                return int(kv.value)
+        return 0
+
+    def publish_paths_until(log_time):
+        """The recording's later printing paths logged up to log_time, each once the node has
+        counted the one before, and waits until the node has counted it."""
+        while pending_paths and pending_paths[0][0] <= log_time:
+            before = latest_count("paths_received")
+            path_w.write(raw(Path, pending_paths.pop(0)[1]))
+            deadline = time.monotonic() + args.timeout
+            while latest_count("paths_received") <= before:
+                if time.monotonic() > deadline:
+                    raise SystemExit(f"FAIL: the node never counted the path published mid-print ({before} before)")
+                time.sleep(0.05)
+            print(f"printing path published mid-print: the node has {before + 1}", flush=True)
+
     def empty_path_msg():
         return Path(header=Header(stamp=Time(sec=1, nanosec=0), frame_id=path.header.frame_id), poses=[])
 
@@ -271,7 +308,7 @@ def main():
         if args.empty_path_first:
             path_w.write(empty_path_msg())
         else:
-            path_w.write(raw(Path, messages["/printing_path"][-1]))
+            path_w.write(raw(Path, latched_path))
 
     if not args.late_inputs:
         # Published before the node exists: only transient-local durability gets them to it.
@@ -312,7 +349,7 @@ def main():
             seen = sorted({st.message for _, s in inboxes["diagnostics"].items for st in s.status})
             raise SystemExit(f"FAIL: no status about the empty path within {args.timeout} s: {seen}")
         print(f"empty path: {empty_path['message']!r}", flush=True)
-        path_w.write(raw(Path, messages["/printing_path"][-1]))
+        path_w.write(raw(Path, latched_path))
         # From now on only statuses made once the recording's path is there count.
         inboxes["diagnostics"].items.clear()
         waiting_before = waiting
@@ -347,6 +384,7 @@ def main():
     wanted = ["filaments", "quality", "markers", "diagnostics"] + (["face_points"] if args.face_points else [])
 
     def collect(stamp, sent):
+        """The scan's results and latency; with --may-fail, (None, its ERROR status) if it failed."""
         got = {}
         accept = stamped_as(stamp)
         deadline = time.monotonic() + args.timeout
@@ -358,6 +396,9 @@ def main():
                     hit = inboxes[name].find(accept)
                     if hit is not None:
                         got[name] = hit
+            status = got["diagnostics"][1].status[0] if "diagnostics" in got else None
+            if args.may_fail and status is not None and status.level == 2:
+                return None, {"stamp": list(stamp), "level": status.level, "message": status.message}
             time.sleep(0.005)
         missing = sorted(set(wanted) - set(got))
         if missing:
@@ -372,6 +413,7 @@ def main():
         return entry, latency
 
     results = []
+    failed = []  # --may-fail
     failures = []
     burst = None
     if args.burst:
@@ -487,10 +529,15 @@ def main():
             stamp = stamp_of(cdr)
             tick_clock()
             publish_tf_until(log_time)
+            publish_paths_until(log_time)
             sent = time.monotonic()
             scan_w.write(raw(PointCloud2, cdr))
             written = time.monotonic()
             entry, latency = collect(stamp, sent)
+            if entry is None:
+                print(f"scan {stamp} failed: {latency['message']!r}", flush=True)
+                failed.append(latency)
+                continue
             print(f"scan {stamp}: {len(entry['filaments']['filaments'])} filaments, publish-to-result "
                   f"{latency * 1e3:.0f} ms (write call {(written - sent) * 1e3:.0f} ms)", flush=True)
             entry.update(stamp=list(stamp), latency_s=latency, write_s=written - sent, points_bytes=len(cdr))
@@ -510,6 +557,8 @@ def main():
         doc["empty_path"] = empty_path
     if args.expect_failure:
         doc["failures"] = failures
+    if args.may_fail:
+        doc["failed"] = failed
     if args.burst:
         doc["burst"] = burst
     if "rosout" in inboxes:

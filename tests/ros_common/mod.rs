@@ -361,6 +361,16 @@ pub fn run_with_peer(mut peer_cmd: Command, out: &Path, design: &Path, o: &RunOp
 /// What the node should publish for each scan of `rec`: the replay's results turned into
 /// messages by the node's own message builders, as JSON like the peer's.
 pub fn expected_messages(rec: &Path, design: &Path, dir: &Path, config: &Config) -> Vec<Value> {
+    expected_messages_and_failures(rec, design, dir, config).0
+}
+
+/// [`expected_messages`], and the scans the replay could not process: (stamp, reason), in order.
+pub fn expected_messages_and_failures(
+    rec: &Path,
+    design: &Path,
+    dir: &Path,
+    config: &Config,
+) -> (Vec<Value>, Vec<(i64, String)>) {
     let options = ReplayOptions {
         recording: rec.to_path_buf(),
         design: Some(design.to_path_buf()),
@@ -368,7 +378,7 @@ pub fn expected_messages(rec: &Path, design: &Path, dir: &Path, config: &Config)
         config: config.clone(),
     };
     let mut expected = Vec::new();
-    replay::run_with(&options, &mut |scan, result| {
+    let report = replay::run_with(&options, &mut |scan, result| {
         let stamp_ns = scan.stamp_ns;
         let stamp =
             Time { sec: stamp_ns.div_euclid(1_000_000_000) as i32, nanosec: stamp_ns.rem_euclid(1_000_000_000) as u32 };
@@ -385,7 +395,7 @@ pub fn expected_messages(rec: &Path, design: &Path, dir: &Path, config: &Config)
         }));
     })
     .expect("replay");
-    expected
+    (expected, report.failed.iter().map(|f| (f.stamp_ns, f.reason.clone())).collect())
 }
 
 pub fn compare_scans(doc: &Value, expected: &[Value]) {

@@ -77,7 +77,7 @@ impl Publishers {
             }
         };
         match event {
-            Event::Done { published, diagnostics, warnings } => {
+            Event::Done { published, diagnostics, warnings, dropped } => {
                 let p = *published;
                 let n = p.filaments.filaments.len();
                 let stamp = p.filaments.header.stamp.to_ns();
@@ -91,6 +91,9 @@ impl Publishers {
                 if let Some(cloud) = p.face_points {
                     let cloud = cloud.build();
                     report("face points", self.face_points.publish(Padded::new(cloud)).map_err(|e| e.to_string()));
+                }
+                if let Some(note) = dropped {
+                    log.info(&format!("scan {stamp}: {note}"));
                 }
                 for w in &warnings {
                     log.warn(&format!("scan {stamp}: {w}"));
