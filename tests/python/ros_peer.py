@@ -18,10 +18,9 @@ so a node with use_sim_time:=true stamps its logs with it.
 
 A print cell's other conditions, each behind a flag:
 - /tf in the recording (a scanner that moves between scans) goes out just before its scan;
-- a printing path logged after the first scan (republished mid-print) goes out just before the
-  scan logged after it, once the node has counted the one before (`paths_received`), and the
-  scan only once the node has counted it: the latched path is the last one logged before the
-  first scan;
+- printing paths: the last one logged before the first scan is the latched one; a later one (a
+  path republished mid-print) goes out just before the next scan, which is sent only once the
+  node counts it (`paths_received` on /diagnostics);
 - --may-fail: a scan whose status is an ERROR is recorded under "failed" (its stamp, level and
   message) instead of waiting for results, and the next scan is sent;
 - --rosout: also receives /rosout (as --clock does) into the JSON;
@@ -286,8 +285,8 @@ def main():
         return 0
 
     def publish_paths_until(log_time):
-        """The recording's later printing paths logged up to log_time, each once the node has
-        counted the one before, and waits until the node has counted it."""
+        """The recording's later printing paths logged up to log_time, one at a time: each is
+        waited for until the node counts it."""
         while pending_paths and pending_paths[0][0] <= log_time:
             before = latest_count("paths_received")
             path_w.write(raw(Path, pending_paths.pop(0)[1]))
@@ -384,7 +383,7 @@ def main():
     wanted = ["filaments", "quality", "markers", "diagnostics"] + (["face_points"] if args.face_points else [])
 
     def collect(stamp, sent):
-        """The scan's results and latency; with --may-fail, (None, its ERROR status) if it failed."""
+        """The scan's results and latency; with --may-fail, ({"failed": its status}, None) if it failed."""
         got = {}
         accept = stamped_as(stamp)
         deadline = time.monotonic() + args.timeout
@@ -398,7 +397,7 @@ def main():
                         got[name] = hit
             status = got["diagnostics"][1].status[0] if "diagnostics" in got else None
             if args.may_fail and status is not None and status.level == 2:
-                return None, {"stamp": list(stamp), "level": status.level, "message": status.message}
+                return {"failed": {"stamp": list(stamp), "level": status.level, "message": status.message}}, None
             time.sleep(0.005)
         missing = sorted(set(wanted) - set(got))
         if missing:
@@ -534,9 +533,9 @@ def main():
             scan_w.write(raw(PointCloud2, cdr))
             written = time.monotonic()
             entry, latency = collect(stamp, sent)
-            if entry is None:
-                print(f"scan {stamp} failed: {latency['message']!r}", flush=True)
-                failed.append(latency)
+            if "failed" in entry:
+                print(f"scan {stamp} failed: {entry['failed']['message']!r}", flush=True)
+                failed.append(entry["failed"])
                 continue
             print(f"scan {stamp}: {len(entry['filaments']['filaments'])} filaments, publish-to-result "
                   f"{latency * 1e3:.0f} ms (write call {(written - sent) * 1e3:.0f} ms)", flush=True)
