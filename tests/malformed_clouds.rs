@@ -1,7 +1,8 @@
 //! Malformed PointCloud2 scans, one per case of issue #12, each followed by a good scan in the
 //! same recording: the bad one fails with an error naming the field and the value (or, for
 //! what can be decoded, is processed with what was dropped counted), and the good scan after it
-//! is processed. The cases are `common::clouds`'s (the node's DDS test, tests/ros_clouds.rs, shares them).
+//! is processed. The cases are `common::clouds`'s, shared with the node's DDS test
+//! (tests/ros_clouds.rs).
 
 mod common;
 
