@@ -221,6 +221,11 @@ fn path_problems_on_the_wire_are_logged_once_and_the_newest_valid_path_wins() {
         let status = &run.doc["scans"][k]["diagnostics"]["status"][0];
         let count = status["values"].as_array().and_then(|v| v.iter().find(|kv| kv["key"] == "paths_received"));
         assert_eq!(count.map(|kv| &kv["value"]), Some(&(k + 1).to_string().into()), "scan {k}: {status}");
+        // The plan in use stays on /diagnostics, the frame warning with it.
+        let summary = plan_input::path_update(&paths[k].0, &config, &topics.path).summary.expect("a plan");
+        let shown = status["values"].as_array().and_then(|v| v.iter().find(|kv| kv["key"] == "printing_path"));
+        assert_eq!(shown.map(|kv| &kv["value"]), Some(&summary.clone().into()), "scan {k}: {status}");
+        assert_eq!(summary.contains("not the design frame"), k == 2, "{summary}");
     }
     println!("PEER OK");
 }

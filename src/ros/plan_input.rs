@@ -23,6 +23,9 @@ pub struct PathUpdate {
     /// Why the path gave no plan ("ignored (N poses): ..."), for the status to say while the
     /// node has no plan: "waiting for printing path (nothing on ...)" would not be true.
     pub ignored: Option<String>,
+    /// The plan this path gave, as `/diagnostics` shows it for as long as it is in use
+    /// (`printing_path`), with the frame warning: a log line scrolls away, the status stays.
+    pub summary: Option<String>,
 }
 
 /// The plan of `path` (received on `topic`) and what to log.
@@ -30,26 +33,30 @@ pub fn path_update(path: &Path, config: &Config, topic: &str) -> PathUpdate {
     let mut lines = Vec::new();
     let design = &config.frames.design;
     let frame = path.header.frame_id.trim_start_matches('/');
-    if !frame.is_empty() && frame != design {
-        let got = &path.header.frame_id;
-        lines.push(Line::Warn(format!(
-            "printing path is in frame {got:?}, not the design frame {design:?}; using it as is"
-        )));
+    let other_frame = (!frame.is_empty() && frame != design)
+        .then(|| format!("in frame {:?}, not the design frame {design:?}", path.header.frame_id));
+    if let Some(where_) = &other_frame {
+        lines.push(Line::Warn(format!("printing path is {where_}; using it as is")));
     }
     match convert::print_plan(path, config.plan.layer_z_tolerance) {
         Ok(plan) => {
-            lines.push(Line::Info(format!(
-                "printing path: {} poses, {} layers, nominal layer height {:.1} mm",
+            let plan_text = format!(
+                "{} poses, {} layers, nominal layer height {:.1} mm",
                 path.poses.len(),
                 plan.layer_count(),
                 plan.nominal_layer_height() * 1e3
-            )));
-            PathUpdate { plan: Some(plan), lines, ignored: None }
+            );
+            lines.push(Line::Info(format!("printing path: {plan_text}")));
+            let summary = match &other_frame {
+                Some(where_) => format!("{plan_text}; {where_} (used as is)"),
+                None => plan_text,
+            };
+            PathUpdate { plan: Some(plan), lines, ignored: None, summary: Some(summary) }
         }
         Err(e) => {
             let why = format!("ignored ({} poses): {e}", path.poses.len());
             lines.push(Line::Warn(format!("printing path on {topic} {why}; the previous path stays")));
-            PathUpdate { plan: None, lines, ignored: Some(why) }
+            PathUpdate { plan: None, lines, ignored: Some(why), summary: None }
         }
     }
 }
@@ -94,6 +101,7 @@ mod tests {
             u.ignored.as_deref(),
             Some("ignored (0 poses): print plan has no layers: no pose of the printing path is above the bed (finite z > 0)")
         );
+        assert_eq!(u.summary, None, "an ignored path leaves the summary of the plan in use");
         // Only bed-level moves (z <= 0) give no layer either.
         assert_eq!(update(&path("wall", &[0.0, -0.01])).plan, None);
     }
@@ -120,8 +128,14 @@ mod tests {
             u.lines[0],
             Line::Warn("printing path is in frame \"/tool0\", not the design frame \"wall\"; using it as is".into())
         );
+        assert_eq!(
+            u.summary.as_deref(),
+            Some("2 poses, 2 layers, nominal layer height 50.0 mm; in frame \"/tool0\", not the design frame \"wall\" (used as is)")
+        );
         // The design frame with a leading slash is the design frame.
-        assert_eq!(update(&path("/wall", &[0.05])).lines.len(), 1);
+        let same = update(&path("/wall", &[0.05]));
+        assert_eq!(same.lines.len(), 1);
+        assert_eq!(same.summary.as_deref(), Some("1 poses, 1 layers, nominal layer height 50.0 mm"));
     }
 
     #[test]

@@ -83,6 +83,8 @@ pub struct Shared {
     /// Why the last printing path gave no plan (see `plan_input::PathUpdate::ignored`); None
     /// once a path gave one.
     pub path_ignored: Mutex<Option<String>>,
+    /// What `/diagnostics` says of the plan in use (see `plan_input::PathUpdate::summary`).
+    pub path_summary: Mutex<Option<String>>,
     pub counters: Mutex<Counters>,
     /// The last scan received: when, and its `header.frame_id` (the scanner frame).
     pub last_scan: Mutex<Option<(Instant, String)>>,
@@ -96,6 +98,7 @@ impl Default for Shared {
             tf: Mutex::new(TfBuffer::with_cache(TF_CACHE)),
             plan: Mutex::new(None),
             path_ignored: Mutex::new(None),
+            path_summary: Mutex::new(None),
             counters: Mutex::new(Counters::default()),
             last_scan: Mutex::new(None),
             last_status: Mutex::new(None),

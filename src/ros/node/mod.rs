@@ -164,6 +164,7 @@ impl Inputs {
         *lock(&self.shared.path_ignored) = update.ignored;
         if let Some(plan) = update.plan {
             *lock(&self.shared.plan) = Some(plan);
+            *lock(&self.shared.path_summary) = update.summary;
         }
     }
 
@@ -237,6 +238,12 @@ impl StatusSource {
         let mut values = worker::counter_values(&counters);
         let live: Vec<String> = values.iter().map(|kv| kv.key.clone()).collect();
         values.push(KeyValue::new("seconds_since_scan", format!("{:.1}", since_scan.as_secs_f64())));
+        if let Some(summary) = lock(&self.shared.path_summary).clone() {
+            values.push(KeyValue::new("printing_path", summary));
+        }
+        if let Some(why) = &path_ignored {
+            values.push(KeyValue::new("printing_path_last_ignored", why.clone()));
+        }
         if let Some(last) = &last {
             values.extend(last.values.iter().filter(|kv| !live.contains(&kv.key)).cloned());
         }
