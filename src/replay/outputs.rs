@@ -21,7 +21,7 @@ use image::RgbImage;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Colour range of the plain deviation PNG: +-15 mm saturates (kept fixed so that labelling
 /// sessions see the same colours from scan to scan; the figure's range comes from the data).
@@ -191,11 +191,13 @@ impl ScanOutputs {
         dropped: (usize, usize),
     ) -> Result<(), ReplayError> {
         let stamp_ns = detected.stamp_ns;
+        let mut clock = StepClock::start();
         let json_path = self.out.join(JSON);
         self.document.scan(detected).map_err(write_err(&json_path))?;
         let png = self.png_path("deviation", stamp_ns, index);
         write_deviation_png(&png, result)?;
         self.written.push(png);
+        clock.step("filaments.json and deviation PNG");
 
         let labels = self.labels_for(stamp_ns).cloned();
         if self.labels.is_some() && labels.is_none() {
@@ -205,16 +207,19 @@ impl ScanOutputs {
         let title = format!("scan {index}, stamp {stamp_ns} ns: deviation from the design");
         let figure_path = self.png_path("figure", stamp_ns, index);
         let fig = deviation_figure(&title, result, labels.as_ref()).map_err(render_err(&figure_path))?;
-        fig.save(&figure_path).map_err(|e| std::io::Error::other(e.to_string())).map_err(write_err(&figure_path))?;
+        // Encoded once: the same bytes are the file and the report's picture.
+        let figure_png = render::png_bytes(&fig).map_err(render_err(&figure_path))?;
+        std::fs::write(&figure_path, &figure_png).map_err(write_err(&figure_path))?;
         self.written.push(figure_path.clone());
+        clock.step("figure");
 
         self.counts.scans_processed += 1;
         let record = ScanRecord { scan, result, view: &fig, timings, dropped };
         self.results.scan(&record, self.counts)?;
+        drop(fig);
+        clock.step("results.mcap");
 
         let report_path = self.out.join("report.html");
-        let figure_png = render::png_bytes(&fig).map_err(render_err(&report_path))?;
-        drop(fig);
         let heights =
             plots::layer_heights(&layer_traces(result), result.face.width).map_err(render_err(&report_path))?;
         let heights_png = render::png_bytes(&heights).map_err(render_err(&report_path))?;
@@ -236,7 +241,10 @@ impl ScanOutputs {
                 .zip(chart_png.as_deref())
                 .map(|(evaluation, chart_png)| EvalSection { evaluation, chart_png }),
         };
-        self.report.scan(&section).map_err(write_err(&report_path))
+        self.report.scan(&section).map_err(write_err(&report_path))?;
+        clock.step("report section");
+        tracing::debug!("scan {index} (stamp {stamp_ns}) written: {}", clock.steps.join(", "));
+        Ok(())
     }
 
     fn evaluate(&mut self, stamp_ns: i64, labels: &ScanFilaments, detected: &ScanFilaments) -> Option<Evaluation> {
@@ -270,6 +278,23 @@ impl ScanOutputs {
         self.document.finish().map_err(write_err(&json_path))?;
         self.written.push(json_path);
         Ok(self.written)
+    }
+}
+
+/// Milliseconds per output step, for the debug log (where the time beside the pipeline goes).
+struct StepClock {
+    at: Instant,
+    steps: Vec<String>,
+}
+
+impl StepClock {
+    fn start() -> Self {
+        Self { at: Instant::now(), steps: Vec::new() }
+    }
+
+    fn step(&mut self, name: &str) {
+        self.steps.push(format!("{name} {:.0} ms", self.at.elapsed().as_secs_f64() * 1e3));
+        self.at = Instant::now();
     }
 }
 
