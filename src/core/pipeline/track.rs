@@ -41,15 +41,37 @@ fn kernel(step_sigma: f64, grid_step: f64) -> Vec<f64> {
 }
 
 /// `out[s] = sum_i k[i] x[s + i - r]` over the terms inside `x` (r: the kernel's radius), each
-/// sum in increasing `i`.
+/// sum in increasing `i`. Where the whole kernel lies inside `x`, four outputs are summed
+/// together (each still in increasing `i`, so the bits are the same): the forward passes that
+/// choose the smoothness spend most of their time here.
 fn convolve(x: &[f64], k: &[f64], out: &mut [f64]) {
+    const LANES: usize = 4;
     let r = k.len() / 2;
     let n = x.len();
-    for (s, o) in out.iter_mut().enumerate() {
+    let edge = |s: usize| {
         // Kernel taps whose x index s + i - r lies in 0..n.
         let lo = r.saturating_sub(s);
         let hi = k.len().min(n + r - s);
-        *o = k[lo..hi].iter().zip(&x[s + lo - r..s + hi - r]).fold(0.0, |acc, (w, v)| acc + w * v);
+        k[lo..hi].iter().zip(&x[s + lo - r..s + hi - r]).fold(0.0, |acc, (w, v)| acc + w * v)
+    };
+    // Outputs r..n-r see the whole kernel.
+    let inner = r..n.saturating_sub(r).max(r);
+    let mut s = 0;
+    while s < out.len() {
+        if inner.contains(&s) && s + LANES <= inner.end {
+            let mut acc = [0.0; LANES];
+            for (i, &w) in k.iter().enumerate() {
+                let xs: &[f64; LANES] = x[s + i - r..s + i - r + LANES].try_into().expect("inside x");
+                for l in 0..LANES {
+                    acc[l] += w * xs[l];
+                }
+            }
+            out[s..s + LANES].copy_from_slice(&acc);
+            s += LANES;
+        } else {
+            out[s] = edge(s);
+            s += 1;
+        }
     }
 }
 
@@ -210,6 +232,26 @@ mod tests {
                 })
             })
             .collect()
+    }
+
+    #[test]
+    fn the_convolution_equals_the_direct_sums_bit_for_bit() {
+        for (n, sigma) in [(3, 0.1), (9, 2.0), (50, 0.5), (61, 3.0), (203, 5.1)] {
+            let x: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 / 101.0 + 1e-3 * i as f64).collect();
+            let k = kernel(sigma, 1.0);
+            let r = k.len() / 2;
+            let mut got = vec![f64::NAN; n];
+            convolve(&x, &k, &mut got);
+            for (s, g) in got.iter().enumerate() {
+                let mut want = 0.0;
+                for (i, w) in k.iter().enumerate() {
+                    if let Some(v) = (s + i).checked_sub(r).and_then(|j| x.get(j)) {
+                        want += w * v;
+                    }
+                }
+                assert_eq!(g.to_bits(), want.to_bits(), "n {n}, sigma {sigma}, state {s}");
+            }
+        }
     }
 
     #[test]
