@@ -87,16 +87,53 @@ pub fn polyline_at(polyline: &[[f64; 2]], u: f64) -> f64 {
         return last[1];
     }
     let i = polyline.partition_point(|p| p[0] <= u).clamp(1, polyline.len() - 1);
-    let ([u0, v0], [u1, v1]) = (polyline[i - 1], polyline[i]);
+    on_segment(polyline[i - 1], polyline[i], u)
+}
+
+fn on_segment([u0, v0]: [f64; 2], [u1, v1]: [f64; 2], u: f64) -> f64 {
     if u1 - u0 <= f64::EPSILON {
         return v1;
     }
     v0 + (v1 - v0) * (u - u0) / (u1 - u0)
 }
 
+/// [`polyline_at`] for a run of nearby `u` on one polyline: it remembers the segment found
+/// last, so points in scan-line order skip the search. Gives polyline_at's value.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PolylineCursor {
+    segment: usize,
+}
+
+impl PolylineCursor {
+    pub fn at(&mut self, polyline: &[[f64; 2]], u: f64) -> f64 {
+        let n = polyline.len();
+        if n < 2 || !(u > polyline[0][0] && u < polyline[n - 1][0]) {
+            return polyline_at(polyline, u);
+        }
+        let i = self.segment;
+        if !(1..n).contains(&i) || !(polyline[i - 1][0] <= u && u < polyline[i][0]) {
+            self.segment = polyline.partition_point(|p| p[0] <= u).clamp(1, n - 1);
+        }
+        on_segment(polyline[self.segment - 1], polyline[self.segment], u)
+    }
+}
+
 #[cfg(test)]
 mod polyline_tests {
-    use super::polyline_at;
+    use super::{polyline_at, PolylineCursor};
+
+    #[test]
+    fn the_cursor_gives_polyline_at_in_any_order() {
+        let p: Vec<[f64; 2]> = (0..40).map(|i| [(i as f64).powf(1.3) * 0.01, ((i * 37) % 11) as f64]).collect();
+        let mut cursor = PolylineCursor::default();
+        let us =
+            (0..500).map(|k| -0.05 + 0.0013 * k as f64).chain((0..200).map(|k| ((k * 7919) % 997) as f64 * 0.0011));
+        for u in us.chain([f64::NAN, p[5][0], p[39][0]]) {
+            let (got, want) = (cursor.at(&p, u), polyline_at(&p, u));
+            assert!(got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()), "u {u}: {got} vs {want}");
+        }
+        assert!(PolylineCursor::default().at(&[], 0.3).is_nan());
+    }
 
     #[test]
     fn interpolates_and_clamps() {

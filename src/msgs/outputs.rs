@@ -4,7 +4,7 @@
 //! one set of builders.
 
 use crate::core::config::QualityConfig;
-use crate::core::geometry::{polyline_at, Face};
+use crate::core::geometry::{Face, PolylineCursor};
 use crate::core::pipeline::model::{Edge, FilamentFlag, LayerFlags, Verdict};
 use crate::core::pipeline::quality::QualityReport as CoreQuality;
 use crate::core::pipeline::{DeviationImage, FacePoints, Filament, InterlayerLine, ScanResult};
@@ -270,8 +270,10 @@ pub fn face_cloud(points: &FacePoints, face: &Face, filaments: &[Filament], head
     let mut data = Vec::with_capacity(points.len() * FACE_POINT_STEP as usize);
     let n = face.normal;
     // Scans come in scan-line order, so a point is mostly in its predecessor's filament: try
-    // that one first (a third of the replay's time for this cloud went to the search before).
-    let mut last: Option<&Filament> = None;
+    // that one first (a third of the replay's time for this cloud went to the search before),
+    // and each boundary remembers its last segment.
+    let mut last: Option<usize> = None;
+    let mut cursors = vec![(PolylineCursor::default(), PolylineCursor::default()); filaments.len()];
     for ((&u, &v), &d) in points.u.iter().zip(&points.v).zip(&points.d) {
         let p = face.to_design(f64::from(u), f64::from(v));
         let d64 = f64::from(d);
@@ -280,9 +282,12 @@ pub fn face_cloud(points: &FacePoints, face: &Face, filaments: &[Filament], head
         }
         data.extend_from_slice(&d.to_le_bytes());
         let (u, v) = (f64::from(u), f64::from(v));
-        let inside = |f: &&Filament| polyline_at(&f.lower, u) <= v && v < polyline_at(&f.upper, u);
-        last = last.filter(inside).or_else(|| filaments.iter().find(inside));
-        data.extend_from_slice(&last.map_or(0, |f| f.index).to_le_bytes());
+        let mut inside = |i: &usize| {
+            let (f, (lower, upper)) = (&filaments[*i], &mut cursors[*i]);
+            lower.at(&f.lower, u) <= v && v < upper.at(&f.upper, u)
+        };
+        last = last.filter(&mut inside).or_else(|| (0..filaments.len()).find(|i| inside(i)));
+        data.extend_from_slice(&last.map_or(0, |i| filaments[i].index).to_le_bytes());
     }
     let width = u32::try_from(points.len()).unwrap_or(u32::MAX);
     let fields = [("x", 0, PointField::FLOAT32), ("y", 4, PointField::FLOAT32), ("z", 8, PointField::FLOAT32)]
