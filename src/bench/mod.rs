@@ -5,4 +5,5 @@
 pub mod accuracy;
 pub mod netns;
 pub mod soak;
+pub mod speed;
 pub mod suite;
