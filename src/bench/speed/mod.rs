@@ -3,6 +3,8 @@
 //! and peak memory against the raw cloud, beside the floor: the same file's scan message read
 //! and decompressed alone, in the same process.
 
+pub mod ply;
+pub mod references;
 pub mod stats;
 
 use crate::core::config::{Config, TopicsConfig};
@@ -27,11 +29,15 @@ pub struct SpeedCase {
     pub spacing_m: f64,
     pub mcap_bytes: u64,
     pub simulated_in: Duration,
+    /// The design-frame cloud for the C2M reference, when asked for.
+    pub c2m_input: Option<references::C2mInput>,
 }
 
 impl SpeedCase {
     /// The large-wall preset with the scanner spacing that gives about `points` points.
-    pub fn simulate(points: usize, seed: u64) -> Result<Self, String> {
+    /// With `references`, the cloud is also written in the design frame as a PLY (for
+    /// CloudCompare) before the points are dropped.
+    pub fn simulate(points: usize, seed: u64, references: bool) -> Result<Self, String> {
         let mut spec = presets::large_wall();
         // The wall face gets most of the rays; floor, sides and clutter add about a quarter.
         let area = spec.length * spec.layers as f64 * spec.layer_height;
@@ -49,7 +55,20 @@ impl SpeedCase {
         write(&design, &to_binary_stl(&v, &t))?;
         let bytes = sim::recording::case_recording(&case, &TopicsConfig::default()).map_err(|e| e.to_string())?;
         write(&recording, &bytes)?;
+        let c2m_input = match (references, case.scans.first()) {
+            (true, Some(scan)) => {
+                let cloud_ply = dir.path().join("refs").join("cloud.ply");
+                std::fs::create_dir_all(dir.path().join("refs")).map_err(|e| format!("refs directory: {e}"))?;
+                // The pose the recording's transforms give, as the replay starts from.
+                let pose = &case.reported_scanner_pose;
+                write(&cloud_ply, &references::design_frame_cloud(&scan.points, pose))?;
+                let t = pose.translation.vector;
+                Some(references::C2mInput { cloud_ply, scanner: [t.x, t.y, t.z] })
+            }
+            _ => None,
+        };
         Ok(Self {
+            c2m_input,
             recording,
             design,
             points: n,
@@ -154,13 +173,15 @@ fn reset_peak_rss() -> bool {
     std::fs::write("/proc/self/clear_refs", "5").is_ok()
 }
 
-/// Replays the case `repeat` times; `on_run` sees each run as it ends.
+/// Replays the case `repeat` times; `on_run` sees each run as it ends. With `capture`, the
+/// first run's deviation map is kept (a copy of a few MB, inside that run's peak).
 pub fn measure(
     case: &SpeedCase,
     config: &Config,
     repeat: usize,
+    capture: bool,
     on_run: &mut dyn FnMut(usize, &Run),
-) -> Result<Measure, String> {
+) -> Result<(Measure, Option<references::CapturedMap>), String> {
     let options = ReplayOptions {
         recording: case.recording.clone(),
         design: Some(case.design.clone()),
@@ -168,10 +189,18 @@ pub fn measure(
         config: config.clone(),
     };
     let mut runs = Vec::new();
+    let mut captured = None;
     for index in 1..=repeat.max(1) {
+        let keep = capture && index == 1;
         let reset = reset_peak_rss();
         let t0 = Instant::now();
-        let report = replay::run(&options).map_err(|e| format!("replay: {e}"))?;
+        let report = replay::run_with(&options, &mut |_, result| {
+            if keep {
+                let map = &result.map;
+                captured = Some(references::CapturedMap { image: map.image.clone(), pixel_size: map.pixel_size });
+            }
+        })
+        .map_err(|e| format!("replay: {e}"))?;
         let end_to_end = t0.elapsed();
         let scan = report.processed.first().ok_or("replay: no scan processed")?;
         let peak_rss = peak_rss().filter(|_| reset);
@@ -180,7 +209,7 @@ pub fn measure(
         on_run(index, &run);
         runs.push(run);
     }
-    Ok(Measure { points: case.points, runs })
+    Ok((Measure { points: case.points, runs }, captured))
 }
 
 /// The floor of a replay: the recording mapped as the replay maps it, its first scan message
