@@ -412,3 +412,96 @@ pub fn format_image_stages(s: &ImageStages) -> String {
         edges_cv / (s.ours_edges.median.as_secs_f64() * 1e3).max(1e-9),
     )
 }
+
+/// The paper method in Python + OpenCV (`bench/paper_opencv.py`) on the same recording.
+#[derive(Clone, Debug)]
+pub struct PaperReference {
+    /// Median over the repeats of the script's own time, opening the file to the last line.
+    pub seconds: f64,
+    /// Median process time, interpreter start and imports included.
+    pub process: Spread,
+    pub repeats: usize,
+    pub windows: usize,
+    pub lines: usize,
+}
+
+#[derive(serde::Deserialize)]
+struct PaperOutput {
+    seconds: f64,
+    windows: usize,
+    lines: usize,
+}
+
+/// Runs the script `repeats` times on the recording with the pipeline's parameters. `Err` is
+/// the note to print when it cannot run.
+pub fn paper_opencv(
+    recording: &Path,
+    design: &Path,
+    config: &Config,
+    python: &str,
+    script: &Path,
+    repeats: usize,
+) -> Result<PaperReference, String> {
+    let num = |x: f64| x.to_string();
+    let mut process = Vec::new();
+    let mut seconds = Vec::new();
+    let mut last = None;
+    for _ in 0..repeats.max(1) {
+        let t0 = Instant::now();
+        let output = Command::new(python)
+            .arg(script)
+            .arg(recording)
+            .arg(design)
+            .args(["--scan-topic", &config.topics.scan, "--path-topic", &config.topics.path])
+            .args(["--tf-topic", &config.topics.tf_static, "--design-frame", &config.frames.design])
+            .args(["--max-distance", &num(config.c2m.max_distance), "--pixel-size", &num(config.raster.pixel_size)])
+            .args(["--max-fill-distance", &num(config.raster.max_fill_distance)])
+            .args(["--sigma-space", &num(config.denoise.sigma_space), "--sigma-range", &num(config.denoise.sigma_range)])
+            .args(["--canny-low", &num(config.edges.canny_low), "--canny-high", &num(config.edges.canny_high)])
+            .args(["--opening", &config.edges.opening_length.to_string()])
+            .args(["--msac-threshold", &num(config.lines.msac_threshold)])
+            .args(["--msac-iterations", &config.lines.msac_iterations.to_string()])
+            .output()
+            .map_err(|err| {
+                format!("paper method in Python + OpenCV skipped: `{python}`: {err} (install Python 3 with opencv-python-headless, numpy, mcap and mcap-ros2-support, pass --python)")
+            })?;
+        process.push(t0.elapsed());
+        if !output.status.success() {
+            let why = String::from_utf8_lossy(&output.stderr).lines().last().unwrap_or("").to_string();
+            return Err(format!(
+                "paper method in Python + OpenCV skipped: {python} {} failed ({}): {why}",
+                script.display(),
+                output.status
+            ));
+        }
+        let stdout = String::from_utf8_lossy(&output.stdout);
+        let line = stdout.lines().last().unwrap_or("");
+        let out: PaperOutput = serde_json::from_str(line)
+            .map_err(|err| format!("paper method in Python: unreadable output {line:?}: {err}"))?;
+        seconds.push(out.seconds);
+        last = Some(out);
+    }
+    let last = last.ok_or("no run")?;
+    Ok(PaperReference {
+        seconds: super::stats::median_f64(&seconds).ok_or("no run")?,
+        process: Spread::of(&process).ok_or("no run")?,
+        repeats: seconds.len(),
+        windows: last.windows,
+        lines: last.lines,
+    })
+}
+
+/// The comparison as a line, against our replay's median end to end.
+pub fn format_paper(p: &PaperReference, ours: &Spread, method: &str) -> String {
+    let ours_s = ours.median.as_secs_f64();
+    format!(
+        "  paper method in Python + OpenCV (bench/paper_opencv.py, {} run(s)): {:.2} s file to lines, median ({} ms per process with interpreter start and imports; {} lines in {} windows); our replay end to end (method: {method}) {:.2} s -> Python / ours {:.2}\n",
+        p.repeats,
+        p.seconds,
+        p.process.format_ms(),
+        p.lines,
+        p.windows,
+        ours_s,
+        p.seconds / ours_s.max(1e-9)
+    )
+}

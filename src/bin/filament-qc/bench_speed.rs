@@ -69,7 +69,7 @@ pub fn run(args: &SpeedArgs) -> Result<()> {
         print!("{}", speed::format_medians(&measure));
         rows.extend(SeriesRow::of(&measure));
         if with_refs {
-            run_references(args, &config, &case, map.as_ref());
+            run_references(args, &config, &case, &measure, map.as_ref());
         }
     }
     if !args.series.is_empty() {
@@ -80,7 +80,13 @@ pub fn run(args: &SpeedArgs) -> Result<()> {
 }
 
 /// The references on this case; a reference that cannot run prints its note instead.
-fn run_references(args: &SpeedArgs, config: &Config, case: &SpeedCase, map: Option<&references::CapturedMap>) {
+fn run_references(
+    args: &SpeedArgs,
+    config: &Config,
+    case: &SpeedCase,
+    measure: &speed::Measure,
+    map: Option<&references::CapturedMap>,
+) {
     println!("references on this scan, same process:");
     if let Some(input) = &case.c2m_input {
         match references::cloudcompare_c2m(input, &case.design, config, &args.cloudcompare, args.fine_levels) {
@@ -88,10 +94,24 @@ fn run_references(args: &SpeedArgs, config: &Config, case: &SpeedCase, map: Opti
             Err(note) => println!("  {note}"),
         }
     }
-    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("bench/opencv_stages.py");
+    let scripts = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("bench");
+    let script = scripts.join("opencv_stages.py");
     match map.map(|m| references::opencv_stages(m, config, &args.python, &script, case.dir())) {
         Some(Ok(stages)) => print!("{}", references::format_image_stages(&stages)),
         Some(Err(note)) => println!("  {note}"),
         None => println!("  OpenCV image stages skipped: no deviation map captured"),
     }
+    let paper = scripts.join("paper_opencv.py");
+    match (
+        references::paper_opencv(&case.recording, &case.design, config, &args.python, &paper, 3),
+        measure.end_to_end(),
+    ) {
+        (Ok(p), Some(ours)) => print!("{}", references::format_paper(&p, &ours, method_name(config))),
+        (Err(note), _) => println!("  {note}"),
+        (Ok(_), None) => {}
+    }
+}
+
+fn method_name(config: &Config) -> &'static str {
+    filament_qc::bench::accuracy::method_name(config.method)
 }
