@@ -10,7 +10,7 @@ use crate::document::{FilamentsDocument, ScanFilaments};
 use crate::files;
 use crate::msgs::convert;
 use crate::msgs::schemas::{PATH, POINT_CLOUD2};
-use crate::recording::{self, RecordingError, RecordingSummary, SkippedMessage};
+use crate::recording::{self, RecordingError, RecordingSummary, ScanMessage, SkippedMessage};
 use crate::replay::outputs::ScanOutputs;
 use crate::replay::{source, ReplayError};
 use crate::report::RunSummary;
@@ -99,21 +99,17 @@ fn check_topics(summary: &RecordingSummary, config: &Config) -> Result<(), Recor
     })
 }
 
-/// The design must show the scanner a face. Checked once before any scan is processed, at the
-/// first scan's pose, so that a wrong model or pose is one start-up error instead of every scan
+/// The design must show the scanner a face. Checked once, at the first scan that decodes and
+/// before it is processed, at its pose, so that a wrong model or pose is one start-up error instead of every scan
 /// failing (or, worse, a face the scanner cannot see being measured). Nothing is checked when
 /// the first scan has no pose yet; the scans then say so one by one.
 fn check_scanned_face(
-    first_file: &std::path::Path,
+    first: &ScanMessage,
     design: &crate::core::design::DesignModel,
     tf: &TfBuffer,
     config: &Config,
     tf_topics: &str,
 ) -> Result<(), ReplayError> {
-    let bytes = source::read(first_file)?;
-    let Some(first) = recording::scans(&bytes, &config.topics).find_map(Result::ok) else {
-        return Ok(());
-    };
     let (frame, stamp) = (&first.cloud.header.frame_id, first.cloud.header.stamp.to_ns());
     let Ok(pose) = scan::scanner_pose(tf, &config.frames, frame, Some(stamp), tf_topics) else {
         return Ok(());
@@ -201,7 +197,6 @@ pub fn run_full(
     };
     let tf = tf_buffer(&summary);
     let tf_topics = format!("{} or {}", config.topics.tf_static, config.topics.tf);
-    check_scanned_face(&source.files[0], &design, &tf, config, &tf_topics)?;
 
     let mut report = ReplayReport {
         processed: Vec::new(),
@@ -214,6 +209,9 @@ pub fn run_full(
     };
     let mut index = 0;
     let mut cuts = Vec::new();
+    // Checked at the first scan that decodes, before any is processed (reading it ahead would
+    // decompress it twice).
+    let mut face_checked = false;
     for file in &source.files {
         let bytes = source::read(file)?;
         let mut stream = recording::scans(&bytes, &config.topics);
@@ -222,7 +220,12 @@ pub fn run_full(
             bytes.release_before(stream.consumed());
             index += 1;
             let scan = match item {
-                Ok(scan) => scan,
+                Ok(scan) if face_checked => scan,
+                Ok(scan) => {
+                    check_scanned_face(&scan, &design, &tf, config, &tf_topics)?;
+                    face_checked = true;
+                    scan
+                }
                 Err(skipped) => {
                     tracing::warn!("scan message {index}: {skipped}");
                     report.skipped.push(skipped);
