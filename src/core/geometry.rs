@@ -111,7 +111,7 @@ impl PolylineCursor {
             return polyline_at(polyline, u);
         }
         let i = self.segment;
-        if !(1..n).contains(&i) || !(polyline[i - 1][0] <= u && u < polyline[i][0]) {
+        if !((1..n).contains(&i) && polyline[i - 1][0] <= u && u < polyline[i][0]) {
             self.segment = polyline.partition_point(|p| p[0] <= u).clamp(1, n - 1);
         }
         on_segment(polyline[self.segment - 1], polyline[self.segment], u)
