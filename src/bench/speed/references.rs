@@ -246,7 +246,7 @@ fn run_cloudcompare(
     Ok((elapsed, reported_time(&log), distances))
 }
 
-/// The seconds of CloudCompare's "[ComputeDistances] Time: 4.1 s." log line.
+/// The seconds of CloudCompare's `[ComputeDistances] Time: 4.1 s.` log line.
 pub fn reported_time(log: &str) -> Option<f64> {
     let line = log.lines().find(|l| l.contains("[ComputeDistances] Time:"))?;
     line.split("Time:").nth(1)?.trim().trim_end_matches('.').trim_end_matches('s').trim().parse().ok()
