@@ -100,9 +100,9 @@ fn check_topics(summary: &RecordingSummary, config: &Config) -> Result<(), Recor
 }
 
 /// The design must show the scanner a face. Checked once, at the first scan that decodes and
-/// before it is processed, at its pose, so that a wrong model or pose is one start-up error instead of every scan
-/// failing (or, worse, a face the scanner cannot see being measured). Nothing is checked when
-/// the first scan has no pose yet; the scans then say so one by one.
+/// before it is processed, at its pose, so that a wrong model or pose is one start-up error
+/// instead of every scan failing (or, worse, a face the scanner cannot see being measured).
+/// Nothing is checked when the first scan has no pose yet; the scans then say so one by one.
 fn check_scanned_face(
     first: &ScanMessage,
     design: &crate::core::design::DesignModel,
