@@ -162,10 +162,7 @@ impl Measure {
 
 /// Peak resident set size of this process (VmHWM), in bytes.
 pub fn peak_rss() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
+    crate::bench::soak::Memory::of(std::process::id()).map(|m| m.peak).filter(|&p| p > 0)
 }
 
 /// Resets VmHWM to the current RSS (Linux: "5" to clear_refs), so the next peak is the run's.

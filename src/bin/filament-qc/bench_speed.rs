@@ -31,7 +31,8 @@ pub struct SpeedArgs {
     /// triangle in four: 6 gives 49 152 triangles); 0 runs the 12-triangle box only.
     #[arg(long, default_value_t = 6)]
     fine_levels: u32,
-    /// A Python 3 with opencv-python-headless and numpy, for bench/opencv_stages.py.
+    /// A Python 3 with opencv-python-headless and numpy (bench/opencv_stages.py), and mcap and
+    /// mcap-ros2-support too (bench/paper_opencv.py).
     #[arg(long, default_value = "python3")]
     python: String,
     #[command(flatten)]

@@ -19,9 +19,7 @@ pub(super) struct Phases {
 /// One sub-pixel phase: row `k0 + i + m` of a state with `m` whole pixels meets sample `i`.
 struct Phase {
     k0: i64,
-    /// (whitened template, taper weight) per sample; weight 0 where nothing counts.
-    values: Vec<(f64, f64)>,
-    /// The weights and the template apart, for the dot products of the clean path.
+    /// Taper weight and whitened template per sample; weight 0 where nothing counts.
     w: Vec<f64>,
     g: Vec<f64>,
     /// The sums of a window whose rows are all measured and finite (p and pg left 0).
@@ -69,7 +67,7 @@ impl Phases {
                 }
                 let w = values.iter().map(|v| v.1).collect();
                 let g = values.iter().map(|v| v.0).collect();
-                Phase { k0, values, w, g, clean }
+                Phase { k0, w, g, clean }
             })
             .collect();
         Some(Self { per_pixel, table })
@@ -87,7 +85,7 @@ impl Phases {
         }
         let clean_at = |phase: &Phase, m: usize| {
             let r0 = phase.k0 + m as i64;
-            let r1 = r0 + phase.values.len() as i64;
+            let r1 = r0 + phase.w.len() as i64;
             r0 >= 0 && r1 as usize <= whitened.len() && unclean[r1 as usize] == unclean[r0 as usize]
         };
         let mut out = vec![Sums::default(); states];
@@ -137,7 +135,7 @@ fn dot_lanes(w: &[f64], g: &[f64], x: &[f64]) -> ([f64; LANES], [f64; LANES]) {
 /// The sums of the state with `m` whole pixels in `phase`, skipping rows without a value.
 fn checked_sums(phase: &Phase, m: usize, whitened: &[f64], bridged: &[bool]) -> Sums {
     let mut out = Sums::default();
-    for (i, &(g, w)) in phase.values.iter().enumerate() {
+    for (i, (&g, &w)) in phase.g.iter().zip(&phase.w).enumerate() {
         let r = phase.k0 + i as i64 + m as i64;
         if w == 0.0 || r < 0 {
             continue;
