@@ -5,6 +5,7 @@
 
 use crate::core::pipeline::bands::Bands;
 
+mod lanes;
 mod phases;
 use phases::Phases;
 
@@ -196,11 +197,13 @@ struct Window {
     /// Taper weight of every row with a value, bridged ones included: how much of the window
     /// the band covers (bridged rows add coverage but no evidence).
     coverage: f64,
+    /// Scratch: the template at each row of the window and the two before it.
+    at: Vec<f64>,
 }
 
 impl Window {
     fn new() -> Self {
-        Self { p: Vec::new(), g: Vec::new(), w: Vec::new(), j: Vec::new(), coverage: 0.0 }
+        Self { p: Vec::new(), g: Vec::new(), w: Vec::new(), j: Vec::new(), coverage: 0.0, at: Vec::new() }
     }
 
     /// `bridged[r]`: row r was interpolated, not measured (see [`Bands::bridged`]).
@@ -219,11 +222,17 @@ impl Window {
             return;
         }
         let last = (last as usize).min(profile.len().saturating_sub(1));
+        if last < first {
+            return;
+        }
+        // The template at every row from two before the first: each row's two predecessors are
+        // the rows before it (one interpolation per row, not three).
+        self.at.clear();
+        self.at.extend((first - WHITEN_LAG..=last).map(|r| t.at((r as f64 + 0.5) * px - v)));
         for r in first..=last {
             let tau = (r as f64 + 0.5) * px - v;
-            let g0 = t.at(tau);
-            let g1 = t.at(tau - px);
-            let g2 = t.at(tau - 2.0 * px);
+            let i = r + WHITEN_LAG - first;
+            let (g0, g1, g2) = (self.at[i], self.at[i - 1], self.at[i - 2]);
             let (p0, p1, p2) = (profile[r] as f64, profile[r - 1] as f64, profile[r - 2] as f64);
             let pw = p0 - phi[0] * p1 - phi[1] * p2;
             let gw = g0 - phi[0] * g1 - phi[1] * g2;
@@ -324,22 +333,26 @@ pub fn log_likelihood_ratios(bands: &Bands, t: &Template, grid: &StateGrid, phi:
     (0..bands.count)
         .into_par_iter()
         .flat_map_iter(|b| {
-            let whitened = whiten(bands.band(b), phi);
-            phases.band_sums(&whitened, bands.bridged_of(b), grid.states).into_iter().map(move |m| llr(&m))
+            let (profile, bridged) = (bands.band(b), bands.bridged_of(b));
+            let (lo, hi) = phases.reach(grid.states);
+            let hi = (hi.max(0) as usize).min(profile.len());
+            let lo = (lo.max(0) as usize).min(hi);
+            let whitened = whiten(profile, phi, lo..hi);
+            phases.band_sums(&whitened, &bridged[lo..hi], lo, grid.states).into_iter().map(move |m| llr(&m))
         })
         .collect()
 }
 
-/// A profile through the whitening filter; NaN where a row or one of its two predecessors is.
-fn whiten(profile: &[f32], phi: [f64; 2]) -> Vec<f64> {
-    (0..profile.len())
-        .map(|r| {
-            if r < WHITEN_LAG {
-                return f64::NAN;
-            }
-            profile[r] as f64 - phi[0] * profile[r - 1] as f64 - phi[1] * profile[r - 2] as f64
-        })
-        .collect()
+/// Rows `rows` of a profile through the whitening filter; NaN where a row or one of its two
+/// predecessors is.
+fn whiten(profile: &[f32], phi: [f64; 2], rows: std::ops::Range<usize>) -> Vec<f64> {
+    rows.map(|r| {
+        if r < WHITEN_LAG {
+            return f64::NAN;
+        }
+        profile[r] as f64 - phi[0] * profile[r - 1] as f64 - phi[1] * profile[r - 2] as f64
+    })
+    .collect()
 }
 
 /// Whitened residuals of band `b` against the template centred at `v`, each band at its own

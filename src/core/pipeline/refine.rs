@@ -13,6 +13,7 @@ use crate::core::pipeline::bands::Bands;
 use crate::core::pipeline::groove::{self, StateGrid, Template, WHITEN_LAG};
 use crate::core::pipeline::noise;
 use crate::core::pipeline::track::{self, TrackModel};
+use rayon::prelude::*;
 
 /// One interlayer to refine: its coarse position per band and how far to search around it.
 #[derive(Clone, Debug)]
@@ -115,6 +116,7 @@ pub fn refine(
         let phi = noise::ar2(&noise::autocovariance(raw_residuals.iter().map(Vec::as_slice), 2));
         model = noise_model(bands, &templates, &tracks, phi, fade_fraction, texture);
         let prepared: Vec<Option<Prepared>> = (0..grooves.len())
+            .into_par_iter()
             .map(|k| {
                 let template = templates[k].clone()?;
                 let sigma2 = groove_variance(bands, &template, &tracks[k], phi)?;
@@ -131,7 +133,7 @@ pub fn refine(
         model.weight = weight;
         let m = TrackModel { step_sigma: model.step_sigma, weight, not_visible: model.not_visible };
         result = prepared
-            .iter()
+            .par_iter()
             .enumerate()
             .map(|(k, p)| match p {
                 Some(p) => {
@@ -171,7 +173,6 @@ struct Prepared {
 
 /// The random-walk step under which all grooves' evidence together is most probable.
 fn choose_step(prepared: &[Option<Prepared>], weight: f64, not_visible: f64, band_width: f64) -> f64 {
-    use rayon::prelude::*;
     // The evidence does not depend on the step: prepared once per groove.
     let model = TrackModel { step_sigma: 0.0, weight, not_visible };
     let evidence: Vec<(track::Evidence, &StateGrid)> =
@@ -341,14 +342,12 @@ fn best_per_band(llr: &[f32], grid: &StateGrid) -> Vec<f64> {
 
 /// Every band's residual window of every groove (for the correlation along v).
 fn residual_rows(bands: &Bands, templates: &[Option<Template>], at: &[Vec<f64>], phi: [f64; 2]) -> Vec<Vec<f64>> {
-    let mut rows = Vec::new();
-    for (t, v) in templates.iter().zip(at) {
-        let Some(t) = t else { continue };
-        for (b, &v) in v.iter().enumerate() {
-            rows.push(groove::residuals(bands, b, t, v, phi));
-        }
-    }
-    rows
+    templates
+        .par_iter()
+        .zip(at)
+        .filter_map(|(t, v)| Some((t.as_ref()?, v)))
+        .flat_map_iter(|(t, v)| v.iter().enumerate().map(move |(b, &v)| groove::residuals(bands, b, t, v, phi)))
+        .collect()
 }
 
 /// Residual noise floor (metres): 0.01 mm, ten times below the range noise of the best
@@ -358,8 +357,9 @@ const NOISE_FLOOR: f64 = 1e-5;
 
 /// Variance of one groove's whitened residuals at the bands' best matches.
 fn groove_variance(bands: &Bands, t: &Template, at: &[f64], phi: [f64; 2]) -> Option<f64> {
-    let values = at.iter().enumerate().flat_map(|(b, &v)| groove::residuals(bands, b, t, v, phi));
-    noise::robust_variance(values).map(|v| v.max(NOISE_FLOOR * NOISE_FLOOR))
+    let values: Vec<Vec<f64>> =
+        at.par_iter().enumerate().map(|(b, &v)| groove::residuals(bands, b, t, v, phi)).collect();
+    noise::robust_variance(values.into_iter().flatten()).map(|v| v.max(NOISE_FLOOR * NOISE_FLOOR))
 }
 
 /// Bands per texture piece (`texture`, from [`texture_bands`]; when the layers' middles gave
@@ -379,18 +379,18 @@ fn noise_model(
         let Some(t) = t else { continue };
         if texture.is_none() {
             let per_band: Vec<Vec<f64>> =
-                v.iter().enumerate().map(|(b, &v)| groove::residuals(bands, b, t, v, phi)).collect();
+                v.par_iter().enumerate().map(|(b, &v)| groove::residuals(bands, b, t, v, phi)).collect();
             let len = per_band.first().map_or(0, Vec::len);
             for j in 0..len {
                 sequences.push(per_band.iter().map(|r| r.get(j).copied().unwrap_or(f64::NAN)).collect());
             }
         }
-        for (b, &v) in v.iter().enumerate() {
-            if let Some(a) = groove::amplitude(bands, b, t, v) {
-                total += 1;
-                if a < fade_fraction {
-                    faded += 1;
-                }
+        let amplitudes: Vec<Option<f64>> =
+            v.par_iter().enumerate().map(|(b, &v)| groove::amplitude(bands, b, t, v)).collect();
+        for a in amplitudes.into_iter().flatten() {
+            total += 1;
+            if a < fade_fraction {
+                faded += 1;
             }
         }
     }
@@ -413,7 +413,7 @@ fn noise_model(
 /// Bands where the groove's amplitude, averaged over one texture correlation length, reaches
 /// `fade_fraction` of the template's.
 fn visible(bands: &Bands, t: &Template, track: &[f64], bands_per_texture: f64, fade_fraction: f64) -> Vec<bool> {
-    let amp: Vec<Option<f64>> = track.iter().enumerate().map(|(b, &v)| groove::amplitude(bands, b, t, v)).collect();
+    let amp: Vec<Option<f64>> = track.par_iter().enumerate().map(|(b, &v)| groove::amplitude(bands, b, t, v)).collect();
     let half = (0.5 * bands_per_texture).round().max(1.0) as usize;
     (0..amp.len())
         .map(|b| {

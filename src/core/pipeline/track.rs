@@ -40,12 +40,14 @@ fn kernel(step_sigma: f64, grid_step: f64) -> Vec<f64> {
     k
 }
 
+/// Outputs of [`convolve`] summed together (two vector registers of f64 on AVX2).
+const LANES: usize = 8;
+
 /// `out[s] = sum_i k[i] x[s + i - r]` over the terms inside `x` (r: the kernel's radius), each
-/// sum in increasing `i`. Where the whole kernel lies inside `x`, four outputs are summed
+/// sum in increasing `i`. Where the whole kernel lies inside `x`, eight outputs are summed
 /// together (each still in increasing `i`, so the bits are the same): the forward passes that
 /// choose the smoothness spend most of their time here.
 fn convolve(x: &[f64], k: &[f64], out: &mut [f64]) {
-    const LANES: usize = 4;
     let r = k.len() / 2;
     let n = x.len();
     let edge = |s: usize| {
@@ -59,20 +61,58 @@ fn convolve(x: &[f64], k: &[f64], out: &mut [f64]) {
     let mut s = 0;
     while s < out.len() {
         if inner.contains(&s) && s + LANES <= inner.end {
-            let mut acc = [0.0; LANES];
-            for (i, &w) in k.iter().enumerate() {
-                let xs: &[f64; LANES] = x[s + i - r..s + i - r + LANES].try_into().expect("inside x");
-                for l in 0..LANES {
-                    acc[l] += w * xs[l];
-                }
-            }
-            out[s..s + LANES].copy_from_slice(&acc);
+            out[s..s + LANES].copy_from_slice(&weighted_lanes(k, &x[s - r..s - r + k.len() + LANES - 1]));
             s += LANES;
         } else {
             out[s] = edge(s);
             s += 1;
         }
     }
+}
+
+/// `sum_i k[i] x[i + l]` for the lanes l, in increasing `i`; `x` holds `k.len() + LANES - 1`
+/// values. Written out with AVX2 vectors where the CPU has them (the portable build targets
+/// SSE2, and the compiler leaves this reduction scalar); without FMA, so each lane rounds as
+/// the portable loop does.
+fn weighted_lanes(k: &[f64], x: &[f64]) -> [f64; LANES] {
+    assert_eq!(x.len(), k.len() + LANES - 1, "values for every lane");
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 is available (checked just above) and the length was checked.
+        return unsafe { weighted_lanes_avx2(k, x) };
+    }
+    weighted_lanes_portable(k, x)
+}
+
+fn weighted_lanes_portable(k: &[f64], x: &[f64]) -> [f64; LANES] {
+    let mut acc = [0.0; LANES];
+    for (i, &w) in k.iter().enumerate() {
+        for (l, a) in acc.iter_mut().enumerate() {
+            *a += w * x[i + l];
+        }
+    }
+    acc
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn weighted_lanes_avx2(k: &[f64], x: &[f64]) -> [f64; LANES] {
+    use std::arch::x86_64::*;
+    let (mut a0, mut a1) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+    for (i, &w) in k.iter().enumerate() {
+        let w = _mm256_set1_pd(w);
+        // SAFETY: i + LANES <= x.len(), checked by the caller.
+        let (x0, x1) = unsafe { (_mm256_loadu_pd(x.as_ptr().add(i)), _mm256_loadu_pd(x.as_ptr().add(i + 4))) };
+        a0 = _mm256_add_pd(a0, _mm256_mul_pd(w, x0));
+        a1 = _mm256_add_pd(a1, _mm256_mul_pd(w, x1));
+    }
+    let mut out = [0.0; LANES];
+    // SAFETY: out holds LANES = 8 f64.
+    unsafe {
+        _mm256_storeu_pd(out.as_mut_ptr(), a0);
+        _mm256_storeu_pd(out.as_mut_ptr().add(4), a1);
+    }
+    out
 }
 
 /// Emission of every state of band `b`, divided by exp(scale): returns the scale.
@@ -252,6 +292,14 @@ mod tests {
                 assert_eq!(g.to_bits(), want.to_bits(), "n {n}, sigma {sigma}, state {s}");
             }
         }
+    }
+
+    #[test]
+    fn vector_and_portable_lanes_agree_bit_for_bit() {
+        let k = kernel(2.7, 1.0);
+        let x: Vec<f64> = (0..k.len() + LANES - 1).map(|i| ((i * 31) % 17) as f64 / 17.0 + 1e-9 * i as f64).collect();
+        let (fast, portable) = (weighted_lanes(&k, &x), weighted_lanes_portable(&k, &x));
+        assert_eq!(fast.map(f64::to_bits), portable.map(f64::to_bits));
     }
 
     #[test]

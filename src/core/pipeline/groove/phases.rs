@@ -5,9 +5,12 @@
 //! whitened, tapered template is interpolated once per sub-pixel phase instead of once per
 //! state and band. Where a state's window holds only measured, finite rows (most of a dense
 //! scan), the template-only sums are the phase's constants and the two data sums are dot
-//! products over a contiguous slice, four neighbouring states at a time; elsewhere each row is
-//! checked. Both paths add the same terms in the same order, so they give the same bits.
+//! products over a contiguous slice, four neighbouring states at a time; where some rows do not
+//! count, each row's weight is masked, still four states at a time ([`super::lanes`]); at the
+//! profile's ends each row is checked. Every path adds the same terms in the same order, so
+//! they give the same bits.
 
+use super::lanes::{self, Rows, LANES};
 use super::{taper, StateGrid, Sums, Template};
 
 /// The template at every row offset of every sub-pixel phase of a state grid.
@@ -25,9 +28,6 @@ struct Phase {
     /// The sums of a window whose rows are all measured and finite (p and pg left 0).
     clean: Sums,
 }
-
-/// States computed together on the clean path (one vector register of f64 on AVX2).
-const LANES: usize = 4;
 
 impl Phases {
     /// None when the grid's step is not a whole fraction of the pixel (then every state needs
@@ -73,36 +73,60 @@ impl Phases {
         Some(Self { per_pixel, table })
     }
 
+    /// The rows `lo..hi` that the windows of `states` states reach (lo may be negative, hi past
+    /// the profile): a groove's grid spans a small part of the band, and only those rows need
+    /// whitening.
+    pub(super) fn reach(&self, states: usize) -> (i64, i64) {
+        let mut reach = (i64::MAX, i64::MIN);
+        for (q, phase) in self.table.iter().enumerate() {
+            let count = states.saturating_sub(q).div_ceil(self.per_pixel) as i64;
+            if count > 0 {
+                reach.0 = reach.0.min(phase.k0);
+                reach.1 = reach.1.max(phase.k0 + count - 1 + phase.w.len() as i64);
+            }
+        }
+        if reach.0 > reach.1 {
+            (0, 0)
+        } else {
+            reach
+        }
+    }
+
     /// The sums of every state of the grid over one band's whitened profile (NaN where a row
-    /// or its predecessors were not measured); `bridged` rows cover but give no evidence.
-    pub(super) fn band_sums(&self, whitened: &[f64], bridged: &[bool], states: usize) -> Vec<Sums> {
+    /// or its predecessors were not measured); `bridged` rows cover but give no evidence. Both
+    /// hold the profile's rows from `first_row` on, at least those of [`Self::reach`] that
+    /// the profile has.
+    pub(super) fn band_sums(&self, whitened: &[f64], bridged: &[bool], first_row: usize, states: usize) -> Vec<Sums> {
+        let rows = Rows::new(whitened, bridged);
+        let first = first_row as i64;
         // Rows that stop the clean path, counted up to each row.
         let mut unclean = Vec::with_capacity(whitened.len() + 1);
         unclean.push(0u32);
-        for (r, p) in whitened.iter().enumerate() {
-            let bad = !p.is_finite() || bridged.get(r).copied().unwrap_or(false);
-            unclean.push(unclean[r] + bad as u32);
+        for (r, e) in rows.evidence.iter().enumerate() {
+            unclean.push(unclean[r] + (*e == 0.0) as u32);
         }
-        let clean_at = |phase: &Phase, m: usize| {
-            let r0 = phase.k0 + m as i64;
-            let r1 = r0 + phase.w.len() as i64;
-            r0 >= 0 && r1 as usize <= whitened.len() && unclean[r1 as usize] == unclean[r0 as usize]
-        };
         let mut out = vec![Sums::default(); states];
         for (q, phase) in self.table.iter().enumerate() {
             let count = states.saturating_sub(q).div_ceil(self.per_pixel);
             let mut m = 0;
             while m < count {
-                if m + LANES <= count && clean_at(phase, m) && clean_at(phase, m + LANES - 1) {
-                    // The rows of all four windows lie between the first's and the last's.
-                    let start = (phase.k0 + m as i64) as usize;
-                    let (p, pg) = dot_lanes(&phase.w, &phase.g, &whitened[start..]);
-                    for l in 0..LANES {
-                        out[q + (m + l) * self.per_pixel] = Sums { p: p[l], pg: pg[l], ..phase.clean };
+                // The rows of all four windows lie between the first's start and the last's end.
+                let r0 = phase.k0 + m as i64 - first;
+                let r1 = r0 + (LANES - 1 + phase.w.len()) as i64;
+                if m + LANES <= count && r0 >= 0 && r1 as usize <= whitened.len() {
+                    let (r0, r1) = (r0 as usize, r1 as usize);
+                    let sums = if unclean[r1] == unclean[r0] {
+                        let (p, pg) = lanes::clean(&phase.w, &phase.g, &rows.x[r0..r1]);
+                        std::array::from_fn(|l| Sums { p: p[l], pg: pg[l], ..phase.clean })
+                    } else {
+                        lanes::masked(&phase.w, &phase.g, &rows, r0)
+                    };
+                    for (l, s) in sums.into_iter().enumerate() {
+                        out[q + (m + l) * self.per_pixel] = s;
                     }
                     m += LANES;
                 } else {
-                    out[q + m * self.per_pixel] = checked_sums(phase, m, whitened, bridged);
+                    out[q + m * self.per_pixel] = checked_sums(phase, m as i64 - first, whitened, bridged);
                     m += 1;
                 }
             }
@@ -113,30 +137,15 @@ impl Phases {
     /// The sums of state `s` alone, every row checked (the reference the clean path equals).
     #[cfg(test)]
     pub(super) fn sums(&self, whitened: &[f64], bridged: &[bool], s: usize) -> Sums {
-        checked_sums(&self.table[s % self.per_pixel], s / self.per_pixel, whitened, bridged)
+        checked_sums(&self.table[s % self.per_pixel], (s / self.per_pixel) as i64, whitened, bridged)
     }
-}
-
-/// Sum over samples i of `w[i] x[i + l]` and `w[i] x[i + l] g[i]` for the lanes l, each
-/// lane's terms formed and added in the order [`checked_sums`] uses.
-fn dot_lanes(w: &[f64], g: &[f64], x: &[f64]) -> ([f64; LANES], [f64; LANES]) {
-    let (mut p, mut pg) = ([0.0; LANES], [0.0; LANES]);
-    for (i, (&wi, &gi)) in w.iter().zip(g).enumerate() {
-        let xs: &[f64; LANES] = x[i..i + LANES].try_into().expect("the caller checked the rows");
-        for l in 0..LANES {
-            let wp = wi * xs[l];
-            p[l] += wp;
-            pg[l] += wp * gi;
-        }
-    }
-    (p, pg)
 }
 
 /// The sums of the state with `m` whole pixels in `phase`, skipping rows without a value.
-fn checked_sums(phase: &Phase, m: usize, whitened: &[f64], bridged: &[bool]) -> Sums {
+fn checked_sums(phase: &Phase, m: i64, whitened: &[f64], bridged: &[bool]) -> Sums {
     let mut out = Sums::default();
     for (i, (&g, &w)) in phase.g.iter().zip(&phase.w).enumerate() {
-        let r = phase.k0 + i as i64 + m as i64;
+        let r = phase.k0 + i as i64 + m;
         if w == 0.0 || r < 0 {
             continue;
         }
@@ -173,7 +182,11 @@ mod tests {
         let t = Template { below: 20, values, pixel_size: 0.001 };
         let grid = StateGrid { v0: 0.0051, step: 0.00025, states: 560 };
         let phases = Phases::new(&t, &grid, [0.5, -0.1]).expect("a whole number of states per pixel");
-        let all = phases.band_sums(&whitened, &bridged, grid.states);
+        let all = phases.band_sums(&whitened, &bridged, 0, grid.states);
+        // Any part of the profile that holds the reach gives the same sums.
+        let (lo, hi) = phases.reach(grid.states);
+        let (lo, hi) = (lo.max(0) as usize, (hi.max(0) as usize).min(rows));
+        assert_eq!(phases.band_sums(&whitened[lo..hi], &bridged[lo..hi], lo, grid.states), all);
         let (mut clean, mut checked) = (0, 0);
         for (s, got) in all.iter().enumerate() {
             let want = phases.sums(&whitened, &bridged, s);
