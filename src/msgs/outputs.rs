@@ -260,6 +260,38 @@ pub fn rgb8_image(width: u32, height: u32, rgb: Vec<u8>, header: &Header) -> Ima
 
 /// Bytes per face point: x, y, z, deviation (FLOAT32) and filament (UINT32).
 const FACE_POINT_STEP: u32 = 20;
+/// Points encoded together: runs are encoded in parallel, each from its own start, so the
+/// cloud is the same on any number of threads.
+const FACE_CLOUD_RUN: usize = 1 << 16;
+
+/// One run of face points as x, y, z (design frame), deviation and filament index.
+fn face_points_run(us: &[f32], vs: &[f32], ds: &[f32], face: &Face, filaments: &[Filament], out: &mut [u8]) {
+    let n = face.normal;
+    // Scans come in scan-line order, so a point is mostly in its predecessor's filament: try
+    // that one first (a third of the replay's time for this cloud went to the search before),
+    // and each boundary remembers its last segment.
+    let mut last: Option<usize> = None;
+    let mut cursors = vec![(PolylineCursor::default(), PolylineCursor::default()); filaments.len()];
+    let step = FACE_POINT_STEP as usize;
+    for (((&u, &v), &d), bytes) in us.iter().zip(vs).zip(ds).zip(out.chunks_exact_mut(step)) {
+        let p = face.to_design(f64::from(u), f64::from(v));
+        let d64 = f64::from(d);
+        let xyz = [p.x + n[0] * d64, p.y + n[1] * d64, p.z + n[2] * d64];
+        let (u, v) = (f64::from(u), f64::from(v));
+        let mut inside = |i: &usize| {
+            let (f, (lower, upper)) = (&filaments[*i], &mut cursors[*i]);
+            lower.at(&f.lower, u) <= v && v < upper.at(&f.upper, u)
+        };
+        last = last.filter(&mut inside).or_else(|| (0..filaments.len()).find(|i| inside(i)));
+        let index = last.map_or(0, |i| filaments[i].index);
+        let fields = [(xyz[0] as f32).to_le_bytes(), (xyz[1] as f32).to_le_bytes(), (xyz[2] as f32).to_le_bytes()];
+        for (dst, src) in
+            bytes.chunks_exact_mut(4).zip(fields.into_iter().chain([d.to_le_bytes(), index.to_le_bytes()]))
+        {
+            dst.copy_from_slice(&src);
+        }
+    }
+}
 
 /// The face points as a cloud in the design frame: x, y, z, `deviation` (metres, positive
 /// outside the design) and `filament` (1-based index of the filament the point lies in, 0 for
@@ -267,28 +299,15 @@ const FACE_POINT_STEP: u32 = 20;
 /// normal: C2M kept only points whose nearest design point is on the face, so that is where
 /// the scan measured it.
 pub fn face_cloud(points: &FacePoints, face: &Face, filaments: &[Filament], header: &Header) -> PointCloud2 {
-    let mut data = Vec::with_capacity(points.len() * FACE_POINT_STEP as usize);
-    let n = face.normal;
-    // Scans come in scan-line order, so a point is mostly in its predecessor's filament: try
-    // that one first (a third of the replay's time for this cloud went to the search before),
-    // and each boundary remembers its last segment.
-    let mut last: Option<usize> = None;
-    let mut cursors = vec![(PolylineCursor::default(), PolylineCursor::default()); filaments.len()];
-    for ((&u, &v), &d) in points.u.iter().zip(&points.v).zip(&points.d) {
-        let p = face.to_design(f64::from(u), f64::from(v));
-        let d64 = f64::from(d);
-        for c in [p.x + n[0] * d64, p.y + n[1] * d64, p.z + n[2] * d64] {
-            data.extend_from_slice(&(c as f32).to_le_bytes());
-        }
-        data.extend_from_slice(&d.to_le_bytes());
-        let (u, v) = (f64::from(u), f64::from(v));
-        let mut inside = |i: &usize| {
-            let (f, (lower, upper)) = (&filaments[*i], &mut cursors[*i]);
-            lower.at(&f.lower, u) <= v && v < upper.at(&f.upper, u)
-        };
-        last = last.filter(&mut inside).or_else(|| (0..filaments.len()).find(|i| inside(i)));
-        data.extend_from_slice(&last.map_or(0, |i| filaments[i].index).to_le_bytes());
-    }
+    use rayon::prelude::*;
+    let step = FACE_POINT_STEP as usize;
+    let mut data = vec![0u8; points.len() * step];
+    data.par_chunks_mut(FACE_CLOUD_RUN * step).enumerate().for_each(|(run, bytes)| {
+        let first = run * FACE_CLOUD_RUN;
+        let n = bytes.len() / step;
+        let (us, vs, ds) = (&points.u[first..first + n], &points.v[first..first + n], &points.d[first..first + n]);
+        face_points_run(us, vs, ds, face, filaments, bytes);
+    });
     let width = u32::try_from(points.len()).unwrap_or(u32::MAX);
     let fields = [("x", 0, PointField::FLOAT32), ("y", 4, PointField::FLOAT32), ("z", 8, PointField::FLOAT32)]
         .into_iter()

@@ -75,53 +75,73 @@ struct Window<'a> {
     inv_two_sr2: f32,
 }
 
-/// Sums weights and weighted differences of output row `y` over the window, 8 lanes wide where
-/// the CPU has AVX2 (the portable build targets SSE2 only).
+/// Sums weights and weighted differences of output row `y` over the window, 8 lanes wide with
+/// fused multiply-adds where the CPU has AVX2 and FMA (the portable build targets SSE2 only).
 fn sum_rows(win: &Window<'_>, y: usize, center: &[f32], sw: &mut [f32], sdv: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2, checked just above; the function has no other requirement.
+    if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU supports AVX2 and FMA, checked just above; the function has no other
+        // requirement.
         unsafe { sum_rows_avx2(win, y, center, sw, sdv) };
         return;
     }
-    sum_rows_portable(win, y, center, sw, sdv);
+    sum_rows_portable::<false>(win, y, center, sw, sdv);
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 fn sum_rows_avx2(win: &Window<'_>, y: usize, center: &[f32], sw: &mut [f32], sdv: &mut [f32]) {
-    sum_rows_portable(win, y, center, sw, sdv);
+    sum_rows_portable::<true>(win, y, center, sw, sdv);
 }
 
+/// `FUSED`: multiply-adds as one instruction (only where the CPU has FMA: elsewhere `mul_add`
+/// is a library call per element).
 #[inline(always)]
-fn sum_rows_portable(win: &Window<'_>, y: usize, center: &[f32], sw: &mut [f32], sdv: &mut [f32]) {
+fn sum_rows_portable<const FUSED: bool>(win: &Window<'_>, y: usize, center: &[f32], sw: &mut [f32], sdv: &mut [f32]) {
     sw.fill(0.0);
     sdv.fill(0.0);
     let w = center.len();
     for tap in win.taps {
         let neighbour = &win.padded[(y + tap.dy) * win.stride + tap.dx..][..w];
-        accumulate(center, neighbour, tap.log_spatial, win.inv_two_sr2, sw, sdv);
+        accumulate::<FUSED>(center, neighbour, tap.log_spatial, win.inv_two_sr2, sw, sdv);
+    }
+}
+
+/// `a * b + c`, fused when `FUSED`.
+#[inline(always)]
+fn mul_add<const FUSED: bool>(a: f32, b: f32, c: f32) -> f32 {
+    if FUSED {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
     }
 }
 
 /// Adds one window offset's weights and weighted differences for a whole row.
 #[inline(always)]
-fn accumulate(center: &[f32], neighbour: &[f32], log_spatial: f32, inv_two_sr2: f32, sw: &mut [f32], sdv: &mut [f32]) {
+fn accumulate<const FUSED: bool>(
+    center: &[f32],
+    neighbour: &[f32],
+    log_spatial: f32,
+    inv_two_sr2: f32,
+    sw: &mut [f32],
+    sdv: &mut [f32],
+) {
     for (((&c, &n), w), dv) in center.iter().zip(neighbour).zip(sw.iter_mut()).zip(sdv.iter_mut()) {
         let diff = n - c;
         let known = !diff.is_nan();
         let diff = if known { diff } else { 0.0 };
-        let weight = exp_neg(log_spatial - diff * diff * inv_two_sr2);
+        let weight = exp_neg::<FUSED>(mul_add::<FUSED>(-diff * diff, inv_two_sr2, log_spatial));
         let weight = if known { weight } else { 0.0 };
         *w += weight;
-        *dv += weight * diff;
+        *dv = mul_add::<FUSED>(weight, diff, *dv);
     }
 }
 
 /// exp(x) for x <= 0 (clamped below at -87, where it is ~1e-38), relative error below 1e-6 + 1e-7 |x| (mostly the f32 rounding of x * log2 e).
 /// Branch-free so the row loops vectorize; std's exp is a libm call per element.
 #[inline(always)]
-fn exp_neg(x: f32) -> f32 {
+fn exp_neg<const FUSED: bool>(x: f32) -> f32 {
     const LOG2E: f32 = std::f32::consts::LOG2_E;
     // Adding 1.5 * 2^23 rounds to the nearest integer, which then sits in the low mantissa bits.
     const ROUND: f32 = 12_582_912.0;
@@ -133,7 +153,8 @@ fn exp_neg(x: f32) -> f32 {
     let int = (shifted.to_bits() as i32).wrapping_sub(ROUND.to_bits() as i32);
     // 2^f by its Taylor series in f * ln 2, to degree 6.
     let g = f * std::f32::consts::LN_2;
-    let p = 1.0 + g * (1.0 + g * (0.5 + g * (1.0 / 6.0 + g * (1.0 / 24.0 + g * (1.0 / 120.0 + g * (1.0 / 720.0))))));
+    let m = mul_add::<FUSED>;
+    let p = m(g, m(g, m(g, m(g, m(g, m(g, 1.0 / 720.0, 1.0 / 120.0), 1.0 / 24.0), 1.0 / 6.0), 0.5), 1.0), 1.0);
     p * f32::from_bits((int.wrapping_add(127) as u32) << 23)
 }
 
@@ -188,11 +209,13 @@ mod tests {
     fn exp_neg_is_accurate() {
         for i in 0..=86_000 {
             let x = -(i as f32) * 1e-3;
-            let (got, want) = (exp_neg(x) as f64, (x as f64).exp());
-            assert!(((got - want) / want).abs() < 1e-6 + 1e-7 * x.abs() as f64, "exp({x}) = {got}, want {want}");
+            for got in [exp_neg::<false>(x), exp_neg::<true>(x)] {
+                let (got, want) = (got as f64, (x as f64).exp());
+                assert!(((got - want) / want).abs() < 1e-6 + 1e-7 * x.abs() as f64, "exp({x}) = {got}, want {want}");
+            }
         }
-        assert!(exp_neg(-1e30) >= 0.0 && exp_neg(-1e30) < 1e-37);
-        assert!(exp_neg(f32::NEG_INFINITY) < 1e-37);
+        assert!(exp_neg::<false>(-1e30) >= 0.0 && exp_neg::<false>(-1e30) < 1e-37);
+        assert!(exp_neg::<true>(f32::NEG_INFINITY) < 1e-37);
     }
 
     #[test]
@@ -226,8 +249,11 @@ mod tests {
         let center = &padded[r * (w + 2 * r) + r..][..w];
         let (mut a, mut b, mut c, mut d) = (vec![0.0; w], vec![0.0; w], vec![0.0; w], vec![0.0; w]);
         sum_rows(&win, 0, center, &mut a, &mut b);
-        sum_rows_portable(&win, 0, center, &mut c, &mut d);
-        assert_eq!((a, b), (c, d));
+        sum_rows_portable::<false>(&win, 0, center, &mut c, &mut d);
+        // Fused multiply-adds round once where the portable code rounds twice.
+        for (fast, portable) in a.iter().zip(&c).chain(b.iter().zip(&d)) {
+            assert!((fast - portable).abs() <= 1e-5 * portable.abs().max(1e-6), "{fast} vs {portable}");
+        }
     }
 
     #[test]
