@@ -299,16 +299,27 @@ fn face_points_run(us: &[f32], vs: &[f32], ds: &[f32], face: &Face, filaments: &
 /// normal: C2M kept only points whose nearest design point is on the face, so that is where
 /// the scan measured it.
 pub fn face_cloud(points: &FacePoints, face: &Face, filaments: &[Filament], header: &Header) -> PointCloud2 {
-    use rayon::prelude::*;
-    let step = FACE_POINT_STEP as usize;
-    let mut data = vec![0u8; points.len() * step];
-    data.par_chunks_mut(FACE_CLOUD_RUN * step).enumerate().for_each(|(run, bytes)| {
-        let first = run * FACE_CLOUD_RUN;
-        let n = bytes.len() / step;
-        let (us, vs, ds) = (&points.u[first..first + n], &points.v[first..first + n], &points.d[first..first + n]);
-        face_points_run(us, vs, ds, face, filaments, bytes);
-    });
-    let width = u32::try_from(points.len()).unwrap_or(u32::MAX);
+    let mut data = vec![0u8; points.len() * FACE_POINT_STEP as usize];
+    fill_face_points(points, face, filaments, &mut data);
+    PointCloud2 { data, ..face_cloud_shell(points.len(), header) }
+}
+
+/// [`face_cloud`] as its CDR message, the points written straight into it (a recording needs
+/// the bytes, not the cloud: this spares a copy the size of the cloud).
+pub fn face_cloud_message(
+    points: &FacePoints,
+    face: &Face,
+    filaments: &[Filament],
+    header: &Header,
+) -> Result<Vec<u8>, crate::msgs::error::CdrError> {
+    face_cloud_shell(points.len(), header).encode_with_data(points.len() * FACE_POINT_STEP as usize, |data| {
+        fill_face_points(points, face, filaments, data)
+    })
+}
+
+/// The face cloud's header and layout, without its data.
+fn face_cloud_shell(len: usize, header: &Header) -> PointCloud2 {
+    let width = u32::try_from(len).unwrap_or(u32::MAX);
     let fields = [("x", 0, PointField::FLOAT32), ("y", 4, PointField::FLOAT32), ("z", 8, PointField::FLOAT32)]
         .into_iter()
         .chain([("deviation", 12, PointField::FLOAT32), ("filament", 16, PointField::UINT32)])
@@ -322,9 +333,21 @@ pub fn face_cloud(points: &FacePoints, face: &Face, filaments: &[Filament], head
         is_bigendian: false,
         point_step: FACE_POINT_STEP,
         row_step: width.saturating_mul(FACE_POINT_STEP),
-        data,
+        data: Vec::new(),
         is_dense: true,
     }
+}
+
+/// The face points' bytes (`FACE_POINT_STEP` each), encoded in parallel runs.
+fn fill_face_points(points: &FacePoints, face: &Face, filaments: &[Filament], data: &mut [u8]) {
+    use rayon::prelude::*;
+    let step = FACE_POINT_STEP as usize;
+    data.par_chunks_mut(FACE_CLOUD_RUN * step).enumerate().for_each(|(run, bytes)| {
+        let first = run * FACE_CLOUD_RUN;
+        let n = bytes.len() / step;
+        let (us, vs, ds) = (&points.u[first..first + n], &points.v[first..first + n], &points.d[first..first + n]);
+        face_points_run(us, vs, ds, face, filaments, bytes);
+    });
 }
 
 #[cfg(test)]
@@ -476,5 +499,38 @@ mod tests {
         // Filament membership follows the sloped boundaries: at u = 1 filament 1 ends at 0.06.
         assert_eq!([u32_at(0), u32_at(1), u32_at(2), u32_at(3)], [1, 2, 1, 0]);
         assert!(cloud.is_dense && cloud.header == hdr);
+        // The message written in place is the cloud's serialization, byte for byte.
+        let message = face_cloud_message(&points, &face, &fils, &hdr).expect("encodes");
+        assert_eq!(message, crate::msgs::cdr::encode(&cloud).expect("encodes"));
+    }
+
+    #[test]
+    fn a_large_face_cloud_is_the_same_in_runs_and_in_place() {
+        // More than one run, points crossing both filaments' sloped boundaries.
+        let n = 3 * FACE_CLOUD_RUN + 17;
+        let points = FacePoints {
+            u: (0..n).map(|i| (i % 1000) as f32 * 1e-3).collect(),
+            v: (0..n).map(|i| ((i * 7919) % 1000) as f32 * 1e-4).collect(),
+            d: (0..n).map(|i| ((i % 13) as f32 - 6.0) * 1e-4).collect(),
+            edge: Vec::new(),
+        };
+        let fils = [filament(1, 0.0, 0.05), filament(2, 0.05, 0.1)];
+        let hdr = Header::new(crate::msgs::builtin_interfaces::Time { sec: 1, nanosec: 5 }, "wall");
+        let cloud = face_cloud(&points, &test_face(), &fils, &hdr);
+        let message = face_cloud_message(&points, &test_face(), &fils, &hdr).expect("encodes");
+        assert_eq!(message, crate::msgs::cdr::encode(&cloud).expect("encodes"));
+        assert_eq!(crate::msgs::cdr::decode::<PointCloud2>(&message).expect("decodes"), cloud);
+        // Every point's filament is the one whose band holds it (the filaments do not overlap,
+        // so runs starting afresh change nothing).
+        for i in 0..n {
+            let (u, v) = (points.u[i] as f64, points.v[i] as f64);
+            use crate::core::geometry::polyline_at;
+            let want = fils
+                .iter()
+                .find(|f| polyline_at(&f.lower, u) <= v && v < polyline_at(&f.upper, u))
+                .map_or(0, |f| f.index);
+            let got = u32::from_le_bytes(cloud.data[i * 20 + 16..][..4].try_into().expect("4"));
+            assert_eq!(got, want, "point {i}");
+        }
     }
 }

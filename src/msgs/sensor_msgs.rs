@@ -50,6 +50,39 @@ pub struct PointCloud2 {
     pub is_dense: bool,
 }
 
+impl PointCloud2 {
+    /// The CDR message (encapsulation header included) of this cloud with `len` bytes of point
+    /// data written by `fill` in place: a large cloud is laid out once, in the message itself,
+    /// instead of in `data` and again when serialized. `self.data` is not used.
+    pub fn encode_with_data(
+        &self,
+        len: usize,
+        fill: impl FnOnce(&mut [u8]),
+    ) -> Result<Vec<u8>, crate::msgs::error::CdrError> {
+        use crate::msgs::error::CdrError;
+        let shell = PointCloud2 { data: Vec::new(), ..self.clone() };
+        let empty = crate::msgs::cdr::encode(&shell)?;
+        // With no data the message ends in the data's u32 length (0; row_step before it keeps
+        // it aligned) and the is_dense byte: the points go between the two.
+        let Some((head, [0, 0, 0, 0, dense])) = empty.split_last_chunk::<5>() else {
+            return Err(CdrError::Encode(format!(
+                "unexpected PointCloud2 tail {:?}",
+                &empty[empty.len().saturating_sub(5)..]
+            )));
+        };
+        let count = u32::try_from(len)
+            .map_err(|_| CdrError::Encode(format!("{len} bytes of point data, more than a CDR sequence holds")))?;
+        let mut out = Vec::with_capacity(empty.len() + len);
+        out.extend_from_slice(head);
+        out.extend_from_slice(&count.to_le_bytes());
+        let start = out.len();
+        out.resize(start + len, 0);
+        fill(&mut out[start..]);
+        out.push(*dense);
+        Ok(out)
+    }
+}
+
 /// `sensor_msgs/msg/Image`.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Image {

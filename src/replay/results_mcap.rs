@@ -13,7 +13,7 @@ use crate::core::scan::ScanError;
 use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msgs::nav_msgs::Path as PathMsg;
 use crate::msgs::outputs::{self, ScanOutcome};
-use crate::msgs::schemas::{DIAGNOSTIC_ARRAY, FILAMENT_ARRAY, MARKER_ARRAY, QUALITY_REPORT};
+use crate::msgs::schemas::{DIAGNOSTIC_ARRAY, FILAMENT_ARRAY, MARKER_ARRAY, POINT_CLOUD2, QUALITY_REPORT};
 use crate::msgs::std_msgs::Header;
 use crate::msgs::tf2_msgs::TFMessage;
 use crate::recording::{RecordingError, RecordingWriter, ScanMessage};
@@ -126,8 +126,10 @@ impl ResultsWriter {
         if let Some(map) = &outcome.deviation {
             self.inner.write_image(DEVIATION_MAP, t, &outputs::deviation_image(map, &header))?;
         }
-        let cloud = outputs::face_cloud(&r.result.points, &r.result.face, &r.result.filaments, &header);
-        self.inner.write_cloud(FACE_POINTS, t, &cloud)?;
+        let (points, face, filaments) = (&r.result.points, &r.result.face, &r.result.filaments);
+        let cloud = outputs::face_cloud_message(points, face, filaments, &header)
+            .map_err(|e| RecordingError::Write(format!("{FACE_POINTS}: {e}")))?;
+        self.inner.write_raw(FACE_POINTS, POINT_CLOUD2, t, t, &cloud)?;
         self.inner.write(MARKERS, MARKER_ARRAY, t, &outputs::markers(&outcome, &header))?;
         self.inner.write(FILAMENTS, FILAMENT_ARRAY, t, &outputs::filament_array(&outcome, &header))?;
         let quality = outputs::quality_report(&outcome, &self.config.quality, &header);
