@@ -179,6 +179,12 @@ impl ScanOutputs {
         }
     }
 
+    /// The input scan into results.mcap, as soon as it is read (its point data can then be
+    /// dropped once decoded).
+    pub fn input_scan(&mut self, scan: &ScanMessage) -> Result<(), ReplayError> {
+        self.results.input(scan)
+    }
+
     /// Writes the scan's filaments, PNGs, messages in results.mcap and report section.
     #[allow(clippy::too_many_arguments)]
     pub fn processed(

@@ -108,7 +108,17 @@ impl ResultsWriter {
         Ok(())
     }
 
-    /// Every message of one processed scan.
+    /// The input scan, as read: written before it is processed, so that its point data need not
+    /// be kept while the pipeline runs.
+    pub fn input(&mut self, scan: &ScanMessage) -> Result<(), ReplayError> {
+        let path = self.path.clone();
+        let result = self
+            .write_context(scan.log_time)
+            .and_then(|()| self.inner.write_cloud(&self.scan_topic, scan.log_time, &scan.cloud));
+        result.map_err(|e| recording_error(&path, e))
+    }
+
+    /// Every message of one processed scan but the input scan ([`Self::input`]).
     pub fn scan(&mut self, record: &ScanRecord<'_>, counts: Counts) -> Result<(), ReplayError> {
         let path = self.path.clone();
         self.write_scan(record, counts).map_err(|e| recording_error(&path, e))
@@ -118,7 +128,6 @@ impl ResultsWriter {
         let t = r.scan.log_time;
         self.write_context(t)?;
         let header = Header::new(r.scan.cloud.header.stamp, self.design_frame.clone());
-        self.inner.write_cloud(&self.scan_topic, t, &r.scan.cloud)?;
         let outcome = ScanOutcome::from(r.result);
         let (w, h) = r.view.dimensions();
         let view = outputs::rgb8_image(w, h, r.view.as_raw().clone(), &header);
@@ -138,12 +147,12 @@ impl ResultsWriter {
         self.inner.write(DIAGNOSTICS, DIAGNOSTIC_ARRAY, t, &diagnostics)
     }
 
-    /// A scan that could not be processed: the input scan and an ERROR status naming why.
+    /// A scan that could not be processed: an ERROR status naming why (the input scan went in
+    /// before, [`Self::input`]).
     pub fn failed(&mut self, scan: &ScanMessage, error: &ScanError, counts: Counts) -> Result<(), ReplayError> {
         let path = self.path.clone();
         let result = (|| {
             self.write_context(scan.log_time)?;
-            self.inner.write_cloud(&self.scan_topic, scan.log_time, &scan.cloud)?;
             let header = Header::new(scan.cloud.header.stamp, "");
             let status = DiagnosticStatus {
                 level: DiagnosticStatus::ERROR,

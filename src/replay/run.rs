@@ -219,7 +219,7 @@ pub fn run_full(
             // The scan is decoded: the file before it is not needed again.
             bytes.release_before(stream.consumed());
             index += 1;
-            let scan = match item {
+            let mut scan = match item {
                 Ok(scan) if face_checked => scan,
                 Ok(scan) => {
                     check_scanned_face(&scan, &design, &tf, config, &tf_topics)?;
@@ -239,9 +239,15 @@ pub fn run_full(
             let started = Instant::now();
             let stamp_ns = scan.cloud.header.stamp.to_ns();
             let layout = scan.cloud.layout();
+            outputs.input_scan(&scan)?;
             let raw =
                 RawScan { data: &scan.cloud.data, layout: &layout, frame_id: &scan.cloud.header.frame_id, stamp_ns };
-            let outcome = scan::locate(raw, &tf, &config.frames, Some(stamp_ns), &tf_topics).and_then(|located| {
+            let located = scan::locate(raw, &tf, &config.frames, Some(stamp_ns), &tf_topics);
+            // Decoded, and in results.mcap already: the message's point data is not needed again,
+            // and holding it through the pipeline and the outputs was a raw cloud's worth of
+            // peak memory.
+            scan.cloud.data = Vec::new();
+            let outcome = located.and_then(|located| {
                 if let Some(note) = located.dropped_note() {
                     tracing::info!("scan {index} (stamp {stamp_ns}): {note}");
                 }
