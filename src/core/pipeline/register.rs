@@ -74,9 +74,11 @@ fn bed_candidates(
     footprint: &Footprint,
     config: &RegistrationConfig,
 ) -> Vec<([f64; 3], f64)> {
+    use rayon::prelude::*;
     let m = pose.to_homogeneous();
+    // In parallel, in the points' order (the fit does not depend on it, the tests' bits do).
     points
-        .iter()
+        .par_iter()
         .filter_map(|p| {
             let q = m.transform_point(&Point3::new(p[0] as f64, p[1] as f64, p[2] as f64));
             let d = footprint.distance(q.x, q.y);
