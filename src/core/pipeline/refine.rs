@@ -129,15 +129,20 @@ pub fn refine(
         // tried on tuning seeds: it changed the smoothness the data chose and lowered
         // noisy_sparse's calibration from 81 to 77 %.)
         let weight = 1.0 / model.bands_per_texture;
-        model.step_sigma = choose_step(&prepared, weight, model.not_visible, band_width);
+        // The evidence does not depend on the step: prepared once per groove, for choosing the
+        // step and for tracking.
+        let unstepped = TrackModel { step_sigma: 0.0, weight, not_visible: model.not_visible };
+        let evidence: Vec<Option<track::Evidence>> =
+            prepared.par_iter().map(|p| p.as_ref().map(|p| track::Evidence::new(&p.llr, &p.grid, &unstepped))).collect();
+        model.step_sigma = choose_step(&prepared, &evidence, band_width);
         model.weight = weight;
-        let m = TrackModel { step_sigma: model.step_sigma, weight, not_visible: model.not_visible };
         result = prepared
             .par_iter()
+            .zip(&evidence)
             .enumerate()
-            .map(|(k, p)| match p {
-                Some(p) => {
-                    let t = track::track(&p.llr, &p.grid, &m);
+            .map(|(k, (p, e))| match (p, e) {
+                (Some(p), Some(e)) => {
+                    let t = track::track_evidence(e, &p.grid, model.step_sigma);
                     let seen = visible(bands, &p.template, &t.median, model.bands_per_texture, fade_fraction);
                     let shape = p.template.shape_sigma();
                     RefinedGroove {
@@ -148,7 +153,7 @@ pub fn refine(
                         half_width: p.template.half_width().unwrap_or(0.0),
                     }
                 }
-                None => RefinedGroove {
+                _ => RefinedGroove {
                     v: tracks[k].clone(),
                     sigma: vec![0.5 * grooves[k].search; n],
                     seen: vec![false; n],
@@ -172,11 +177,9 @@ struct Prepared {
 }
 
 /// The random-walk step under which all grooves' evidence together is most probable.
-fn choose_step(prepared: &[Option<Prepared>], weight: f64, not_visible: f64, band_width: f64) -> f64 {
-    // The evidence does not depend on the step: prepared once per groove.
-    let model = TrackModel { step_sigma: 0.0, weight, not_visible };
-    let evidence: Vec<(track::Evidence, &StateGrid)> =
-        prepared.par_iter().flatten().map(|p| (track::Evidence::new(&p.llr, &p.grid, &model), &p.grid)).collect();
+fn choose_step(prepared: &[Option<Prepared>], evidence: &[Option<track::Evidence>], band_width: f64) -> f64 {
+    let evidence: Vec<(&track::Evidence, &StateGrid)> =
+        prepared.iter().zip(evidence).filter_map(|(p, e)| Some((e.as_ref()?, &p.as_ref()?.grid))).collect();
     let mut best = (f64::NEG_INFINITY, SLOPE_CANDIDATES[0] * band_width);
     for slope in SLOPE_CANDIDATES {
         let step = slope * band_width;
