@@ -89,14 +89,14 @@ pub fn refine(
     for pass in 0..2 {
         // Templates centred on their flanks around the current tracks; after the first pass
         // only from bands where the groove was seen (when there are enough of them).
-        for k in 0..grooves.len() {
+        tracks.par_iter_mut().zip(templates.par_iter_mut()).enumerate().for_each(|(k, (track, template))| {
             let (below, above) = windows[k];
             let use_band = if seen[k].iter().filter(|s| **s).count() * 4 >= n { &seen[k] } else { &all };
             let limit = grooves[k].search;
-            if let Some(t) = centred_template(bands, &mut tracks[k], use_band, below, above, limit) {
-                templates[k] = Some(t);
+            if let Some(t) = centred_template(bands, track, use_band, below, above, limit) {
+                *template = Some(t);
             }
-        }
+        });
         if pass == 0 {
             // Around the coarse track, not the centred one: the search distance bounds where
             // this groove may be, wherever a template's flanks pointed.
@@ -132,8 +132,10 @@ pub fn refine(
         // The evidence does not depend on the step: prepared once per groove, for choosing the
         // step and for tracking.
         let unstepped = TrackModel { step_sigma: 0.0, weight, not_visible: model.not_visible };
-        let evidence: Vec<Option<track::Evidence>> =
-            prepared.par_iter().map(|p| p.as_ref().map(|p| track::Evidence::new(&p.llr, &p.grid, &unstepped))).collect();
+        let evidence: Vec<Option<track::Evidence>> = prepared
+            .par_iter()
+            .map(|p| p.as_ref().map(|p| track::Evidence::new(&p.llr, &p.grid, &unstepped)))
+            .collect();
         model.step_sigma = choose_step(&prepared, &evidence, band_width);
         model.weight = weight;
         result = prepared
@@ -222,6 +224,7 @@ const MAX_VARIOGRAM_LAG: usize = 40;
 /// of pairs; robust to bands whose best centre jumped to a texture dip.
 fn robust_variogram(sequences: &[Vec<f64>], max_lag: usize) -> Vec<(f64, usize)> {
     (1..=max_lag)
+        .into_par_iter()
         .map(|d| {
             let mut sq: Vec<f64> = sequences
                 .iter()
