@@ -188,6 +188,7 @@ fn colour_bar(root: &Area<'_>, range: f64, at: (i32, i32), height: u32, text: bo
         },
         material_top: None,
         column_top: Vec::new(),
+        column_highest: Vec::new(),
     };
     let colours = render_deviation(&pixel, range);
     for y in 0..steps {
@@ -243,6 +244,7 @@ mod tests {
             sampling,
             material_top: Some(h as f64 * 0.001),
             column_top: vec![Some(h as f64 * 0.001); w as usize],
+            column_highest: vec![Some(h as f64 * 0.001); w as usize],
         }
     }
 

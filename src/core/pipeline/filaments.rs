@@ -4,6 +4,7 @@
 use crate::core::geometry::polyline_at;
 use crate::core::pipeline::lines::InterlayerLine;
 use crate::core::pipeline::model::{Edge, FilamentFlag, FilamentMeasures};
+use crate::core::pipeline::noise;
 use crate::core::pipeline::raster::DeviationMap;
 
 #[derive(Clone, Debug, PartialEq)]
@@ -45,7 +46,13 @@ impl Boundary {
     }
 }
 
-pub fn between_lines(lines: &[InterlayerLine], map: &DeviationMap, material_top: f64, width: f64) -> Vec<Filament> {
+pub fn between_lines(
+    lines: &[InterlayerLine],
+    map: &DeviationMap,
+    material_top: f64,
+    width: f64,
+    view: &TopView,
+) -> Vec<Filament> {
     // The bed is the face's bottom edge by construction: uncertain by the pixel it falls in.
     let pixel_sigma = map.pixel_size / 12f64.sqrt();
     let bed = Boundary {
@@ -61,7 +68,7 @@ pub fn between_lines(lines: &[InterlayerLine], map: &DeviationMap, material_top:
         confidence: l.confidence,
         bridged: l.bridged.clone(),
     }));
-    let (top, top_sigma) = material_top_polyline(map, material_top, width);
+    let (top, top_sigma) = material_top_polyline(map, material_top, width, view);
     boundaries.push(Boundary { polyline: top, sigma: top_sigma, confidence: 1.0, bridged: Vec::new() });
     // Boundaries never dip below the one beneath them, so filaments neither overlap nor invert;
     // each is raised once, and filament k's upper edge is exactly filament k+1's lower edge.
@@ -128,39 +135,100 @@ fn at_least(upper: &Boundary, lower: &Boundary) -> (Vec<[f64; 2]>, Vec<[f64; 2]>
     (polyline, sigma)
 }
 
-/// The top of the material per bin of u: the v of the top edge of the highest pixel the
-/// material reaches ([`DeviationMap::column_top`]), median over the bin's columns;
-/// `material_top` where a bin has no data. With its sigma per point: the spread of the bin's
-/// column tops, the point spacing and the pixel the top falls in.
-pub fn material_top_polyline(map: &DeviationMap, material_top: f64, width: f64) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
-    let column_top = &map.column_top;
+/// Where the scan saw the top of the material from, so that the material top knows on which
+/// side of its highest samples the true edge lies. Face coordinates, v the height on the face.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TopView {
+    /// The scanner's (u, v, w), w its distance in front of the face plane.
+    pub scanner: [f64; 3],
+    /// How far behind the face plane samples are kept (`c2m.max_distance`): the depth of the
+    /// material's top surface that a descending beam can show.
+    pub crop_depth: f64,
+}
+
+impl TopView {
+    /// A scanner `distance` in front of the face at height `height`, in front of u = 0.
+    pub fn from_front(distance: f64, height: f64, crop_depth: f64) -> Self {
+        TopView { scanner: [0.0, height, distance], crop_depth }
+    }
+
+    /// Tangent of the angle by which the beam from the scanner to the face point (u, v)
+    /// descends below the horizontal (negative where it rises; zero from straight above).
+    fn descent(&self, u: f64, v: f64) -> f64 {
+        let [su, sv, sw] = self.scanner;
+        let horizontal = (su - u).hypot(sw);
+        if horizontal > 0.0 {
+            (sv - v) / horizontal
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Expected maximum of n independent standard normal samples, n = 1..=16 (Tippett 1925, by
+/// numerical integration); more samples take the 16th, which understates the lift by less than
+/// 0.3 sigma up to 30 samples (a bin's top seldom holds more).
+const EXPECTED_MAX_OF_NORMALS: [f64; 16] = [
+    0.0, 0.5642, 0.8463, 1.0294, 1.1630, 1.2672, 1.3522, 1.4236, 1.4850, 1.5388, 1.5864, 1.6292, 1.6680, 1.7034,
+    1.7359, 1.7660,
+];
+
+/// The top of the material per bin of u, from the highest sample near the bin (its own v, not
+/// its pixel's edge: [`DeviationMap::column_highest`]), within a window of at least one point
+/// spacing on either side of the bin's centre, so that it holds a sample of every scan row
+/// (narrower, the window may miss the highest row and fall a whole spacing short). That
+/// sample is an order statistic of the scan, corrected for where it lies relative to the edge:
+///
+/// - Below the edge by the sampling gap. A beam that rises to the top (scanner below it) sees
+///   only the face: the highest sample is the last scan row below the edge, which lies
+///   anywhere within one row spacing s below it (the rows' phase against the edge is
+///   arbitrary), so the gap is uniform on [0, s): mean s/2, 1-sigma s/sqrt(12). A beam that
+///   descends by the angle e sees the material's top surface too, whose samples lie at the
+///   edge's height: the row just above the edge at the face plane meets the top surface
+///   (gap/tan e) behind it, inside the crop when the gap is below crop_depth tan e. So a
+///   fraction p = min(1, crop_depth tan e / s) of the gaps is zero, the rest uniform as
+///   before: mean (1-p) s/2, variance (1-p) s^2/3 - mean^2. The mean point spacing stands in
+///   for the row spacing (square pixels of the scan's grid; dropouts make it a little larger).
+/// - Above the edge by the noise. The samples' v scatter by sigma_v ([`top_scatter`]: range
+///   noise along a beam descending by e moves v by sigma_r sin e); of n samples competing for
+///   the maximum (those within 2 sigma_v of it) the highest lies E[max of n normals] sigma_v
+///   above their common height on average, and scatters by less than sigma_v about that.
+///
+/// The sigma is the gap's and the noise's together: neighbouring bins' tops come from the same
+/// scan rows, so their errors are shared, not averaged away. Where no sample is near a bin,
+/// the map's top row stands in for it, uncertain by about the bin it should have come from.
+pub fn material_top_polyline(
+    map: &DeviationMap,
+    material_top: f64,
+    width: f64,
+    view: &TopView,
+) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
+    let columns = map.column_highest.len();
     let per_bin = ((TOP_STEP / map.pixel_size).round() as usize).max(1);
-    let pixel_sigma = map.pixel_size / 12f64.sqrt();
-    let spacing = map.sampling.mean_spacing;
-    let sampling_sigma = if spacing.is_finite() { spacing / 12f64.sqrt() } else { 0.0 };
+    let spacing = if map.sampling.mean_spacing.is_finite() { map.sampling.mean_spacing } else { 0.0 };
+    let half_window = (0.5 * TOP_STEP).max(spacing);
+    let scatter = top_scatter(map, spacing);
     let mut polyline = Vec::new();
     let mut sigma = Vec::new();
-    for (b, chunk) in column_top.chunks(per_bin).enumerate() {
-        let mut tops: Vec<f64> = chunk.iter().flatten().copied().collect();
-        let (v, s) = if tops.is_empty() {
-            // No column of the bin reaches the material: the map's top row stands in for it,
-            // uncertain by about the bin it should have come from.
-            (material_top, TOP_STEP)
-        } else {
-            let mid = tops.len() / 2;
-            tops.select_nth_unstable_by(mid, f64::total_cmp);
-            let v = tops[mid].min(material_top + map.pixel_size);
-            let mut dev: Vec<f64> = tops.iter().map(|t| (t - v).abs()).collect();
-            let dmid = dev.len() / 2;
-            dev.select_nth_unstable_by(dmid, f64::total_cmp);
-            // Neighbouring columns' tops come from the same few scan lines, so their errors are
-            // shared, not averaged away: the spread of one column's top (1.4826 MAD), beside
-            // the sampling's own (a column's highest point lies anywhere within one point
-            // spacing below the true top) and the pixel's.
-            let spread = 1.4826 * dev[dmid];
-            (v, spread.hypot(sampling_sigma).hypot(pixel_sigma))
+    for b in 0..columns.div_ceil(per_bin) {
+        let in_bin = per_bin.min(columns - b * per_bin);
+        let u = ((b * per_bin) as f64 + 0.5 * in_bin as f64) * map.pixel_size;
+        // Columns whose centres lie within the window.
+        let first = ((u - half_window) / map.pixel_size - 0.5).ceil().max(0.0) as usize;
+        let last = (((u + half_window) / map.pixel_size - 0.5).floor().max(0.0) as usize).min(columns - 1);
+        let highest: Vec<f64> = map.column_highest[first..=last].iter().flatten().copied().collect();
+        let (v, s) = match highest.iter().copied().reduce(f64::max) {
+            None => (material_top, TOP_STEP),
+            Some(h) => {
+                let tan_e = view.descent(u, h);
+                let seen_on_top = if spacing > 0.0 { (view.crop_depth * tan_e / spacing).clamp(0.0, 1.0) } else { 1.0 };
+                let gap = (1.0 - seen_on_top) * 0.5 * spacing;
+                let gap_variance = ((1.0 - seen_on_top) * spacing * spacing / 3.0 - gap * gap).max(0.0);
+                let competing = highest.iter().filter(|&&v| v >= h - 2.0 * scatter).count();
+                let lift = scatter * EXPECTED_MAX_OF_NORMALS[competing.clamp(1, EXPECTED_MAX_OF_NORMALS.len()) - 1];
+                (h + gap - lift, (gap_variance + scatter * scatter).sqrt())
+            }
         };
-        let u = ((b * per_bin) as f64 + 0.5 * chunk.len() as f64) * map.pixel_size;
         if u < width {
             polyline.push([u, v]);
             sigma.push([u, s]);
@@ -174,6 +242,29 @@ pub fn material_top_polyline(map: &DeviationMap, material_top: f64, width: f64) 
         sigma.push([width, s1]);
     }
     (polyline, sigma)
+}
+
+/// How far the highest samples of neighbouring columns scatter in v about each other: the
+/// robust scale of the differences between the highest samples of sampled columns at most one
+/// point spacing apart, over sqrt(2), counting only differences below half a spacing (two
+/// samples of the same scan row; the rows lie a spacing apart). It is the noise of the very
+/// samples whose maximum is the top, whatever moves them: range noise along a beam that
+/// descends or rises, pointing noise, a rough top. (The C2M scatter on the face is no stand-in:
+/// on our simulator it shows half the v scatter of the samples on the top where the beams
+/// descend.) Zero where there are too few pairs to tell.
+fn top_scatter(map: &DeviationMap, spacing: f64) -> f64 {
+    let sampled = map.column_highest.iter().enumerate().filter_map(|(x, h)| h.map(|h| (x as f64 * map.pixel_size, h)));
+    let mut previous: Option<(f64, f64)> = None;
+    let mut differences = Vec::new();
+    for (u, h) in sampled {
+        if let Some((up, hp)) = previous {
+            if u - up <= spacing && (h - hp).abs() < 0.5 * spacing {
+                differences.push(h - hp);
+            }
+        }
+        previous = Some((u, h));
+    }
+    noise::robust_variance(differences.into_iter()).map_or(0.0, |v| (0.5 * v).sqrt())
 }
 
 fn measure(map: &DeviationMap, lower: &[[f64; 2]], upper: &[[f64; 2]]) -> FilamentMeasures {

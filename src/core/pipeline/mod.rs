@@ -195,7 +195,11 @@ pub fn process_scan(
     let tops = path.shifted(path_z_offset);
     let context = FaceContext { plan: &tops, material_top, width: face.width };
 
-    let mut filaments = filaments::between_lines(&lines, &map, material_top, face.width);
+    let view = filaments::TopView {
+        scanner: face.to_face(&nalgebra::Point3::from(scanner)),
+        crop_depth: config.c2m.max_distance,
+    };
+    let mut filaments = filaments::between_lines(&lines, &map, material_top, face.width, &view);
     lap("filaments", &mut timings);
 
     let mut quality = quality::assess(&filaments, &context, map.sampling.measured_fraction, &config.quality);

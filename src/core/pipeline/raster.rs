@@ -34,6 +34,10 @@ pub struct DeviationMap {
     /// face point, a filled pixel, or a point nearest the design's top or ends
     /// ([`FacePoints::edge`]); None where the column has none.
     pub column_top: Vec<Option<f64>>,
+    /// Per column, the v of the highest sample in it (a face point or an edge point): the
+    /// sample's own coordinate, not its pixel's edge, for the order statistics of the material
+    /// top. None where no sample fell in the column (a filled pixel is no sample).
+    pub column_highest: Vec<Option<f64>>,
 }
 
 impl DeviationMap {
@@ -53,6 +57,7 @@ impl DeviationMap {
             },
             material_top: Some(h as f64 * pixel_size),
             column_top: vec![Some(h as f64 * pixel_size); w as usize],
+            column_highest: vec![Some(h as f64 * pixel_size); w as usize],
             image,
             pixel_size,
         }
@@ -134,9 +139,27 @@ pub fn rasterize(points: &FacePoints, face: &Face, config: &RasterConfig) -> Res
                 .map(|y| (tall - y) as f64 * px)
         })
         .collect();
+    let column_highest = column_highest(points, px, width);
     let image = to_image(width, height, values, f32::NAN);
     let measured = to_image(width, height, measured, 0u8);
-    Ok(DeviationMap { image, measured, pixel_size: px, sampling, material_top, column_top })
+    Ok(DeviationMap { image, measured, pixel_size: px, sampling, material_top, column_top, column_highest })
+}
+
+/// Per column of `width` pixels of size `px`, the v of the highest face or edge point in it.
+fn column_highest(points: &FacePoints, px: f64, width: usize) -> Vec<Option<f64>> {
+    let mut highest: Vec<Option<f64>> = vec![None; width];
+    let face = points.u.iter().zip(&points.v).zip(&points.d).filter(|(_, d)| d.is_finite()).map(|(p, _)| p);
+    for (&u, &v) in face.chain(points.edge.iter().map(|e| (&e[0], &e[1]))) {
+        let (x, v) = (u as f64 / px, v as f64);
+        // The comparisons also reject NaN coordinates.
+        if x >= 0.0 && x < width as f64 && v.is_finite() {
+            let h = &mut highest[x as usize];
+            if h.is_none_or(|h| v > h) {
+                *h = Some(v);
+            }
+        }
+    }
+    highest
 }
 
 /// Sets the pixel of every edge point inside a `width` x `height` mask (row 0 at the top).
