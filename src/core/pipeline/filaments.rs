@@ -191,8 +191,9 @@ const EXPECTED_MAX_OF_NORMALS: [f64; 16] = [
 ///   for the row spacing (square pixels of the scan's grid; dropouts make it a little larger).
 /// - Above the edge by the noise. The samples' v scatter by sigma_v ([`top_scatter`]: range
 ///   noise along a beam descending by e moves v by sigma_r sin e); of n samples competing for
-///   the maximum (those within 2 sigma_v of it) the highest lies E[max of n normals] sigma_v
-///   above their common height on average, and scatters by less than sigma_v about that.
+///   the maximum (those of its scan row, within half a spacing of it: the next row lies a
+///   spacing lower) the highest lies E[max of n normals] sigma_v above their common height on
+///   average, and scatters by less than sigma_v about that.
 ///
 /// The sigma is the gap's and the noise's together: neighbouring bins' tops come from the same
 /// scan rows, so their errors are shared, not averaged away. Where no sample is near a bin,
@@ -224,7 +225,7 @@ pub fn material_top_polyline(
                 let seen_on_top = if spacing > 0.0 { (view.crop_depth * tan_e / spacing).clamp(0.0, 1.0) } else { 1.0 };
                 let gap = (1.0 - seen_on_top) * 0.5 * spacing;
                 let gap_variance = ((1.0 - seen_on_top) * spacing * spacing / 3.0 - gap * gap).max(0.0);
-                let competing = highest.iter().filter(|&&v| v >= h - 2.0 * scatter).count();
+                let competing = highest.iter().filter(|&&v| v > h - 0.5 * spacing).count();
                 let lift = scatter * EXPECTED_MAX_OF_NORMALS[competing.clamp(1, EXPECTED_MAX_OF_NORMALS.len()) - 1];
                 (h + gap - lift, (gap_variance + scatter * scatter).sqrt())
             }
@@ -344,24 +345,88 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_material_top_is_uncertain_by_the_point_spacing() {
-        // Every column reaches 60 mm exactly: no spread. A scan sampled every 4 mm still leaves
-        // the true top anywhere within one spacing above the highest point.
-        let image = crate::core::pipeline::DeviationImage::from_pixel(100, 60, image::Luma([0.0]));
+    /// A map of `columns` 1 mm columns whose highest samples are `highest`, scanned every
+    /// `spacing`, the pixel tops as the raster would set them (the top edge of the sample's pixel).
+    fn top_map(highest: Vec<Option<f64>>, spacing: f64) -> DeviationMap {
+        let image = crate::core::pipeline::DeviationImage::from_pixel(highest.len() as u32, 80, image::Luma([0.0]));
         let mut map = DeviationMap::fully_measured(image, 0.001);
-        map.sampling.mean_spacing = 0.004;
-        let (top, sigma) = material_top_polyline(&map, 0.06, 0.1);
-        assert!(top.iter().all(|p| (p[1] - 0.06).abs() < 1e-12), "{top:?}");
-        let want = (0.004f64.powi(2) / 12.0 + 0.001f64.powi(2) / 12.0).sqrt();
-        assert!(sigma.iter().all(|s| (s[1] - want).abs() < 1e-12), "{sigma:?} vs {want}");
-        // Columns whose tops scatter (-2, -1, 0, 1, 2 mm in every bin of five) keep that
-        // scatter: a MAD of 1 mm, not divided by the square root of the columns.
-        for x in 0..100 {
-            map.column_top[x] = Some(0.06 + 0.001 * ((x % 5) as f64 - 2.0));
-        }
-        let (_, sigma) = material_top_polyline(&map, 0.06, 0.1);
-        let want = 0.0014826f64.hypot(want);
-        assert!(sigma.iter().all(|s| (s[1] - want).abs() < 1e-9), "{sigma:?} vs {want}");
+        map.sampling.mean_spacing = spacing;
+        map.column_top = highest.iter().map(|h| h.map(|h| (h / 0.001).ceil() * 0.001)).collect();
+        map.column_highest = highest;
+        map
+    }
+
+    /// Mean error against `truth` and the fraction of points within two sigma of it.
+    fn errors(top: &[[f64; 2]], sigma: &[[f64; 2]], truth: impl Fn(f64) -> f64) -> (f64, f64) {
+        let inner: Vec<(f64, f64)> =
+            top.iter().zip(sigma).filter(|(p, _)| p[0] > 0.0 && p[0] < 0.4).map(|(p, s)| (p[1] - truth(p[0]), s[1])).collect();
+        let mean = inner.iter().map(|e| e.0).sum::<f64>() / inner.len() as f64;
+        let within = inner.iter().filter(|e| e.0.abs() <= 2.0 * e.1).count() as f64 / inner.len() as f64;
+        (mean, within)
+    }
+
+    #[test]
+    fn a_rising_beam_leaves_the_top_half_a_spacing_above_the_highest_row() {
+        // Scan rows every 4 mm; the true top rises by one spacing across the wall, so the
+        // highest row's gap below it takes every value in [0, 4 mm). One scan column every
+        // 4 mm. Seen from below, the top is half a spacing above the highest row on average.
+        let s = 0.004;
+        let truth = |u: f64| 0.06 + s * u / 0.4;
+        let highest = (0..400)
+            .map(|x| {
+                let u = (x as f64 + 0.5) * 0.001;
+                (x % 4 == 0).then(|| (truth(u) / s).floor() * s)
+            })
+            .collect();
+        let map = top_map(highest, s);
+        let below = TopView::from_front(3.0, 0.0, 0.05);
+        let (top, sigma) = material_top_polyline(&map, 0.06, 0.4, &below);
+        let (bias, within) = errors(&top, &sigma, truth);
+        // The highest pixels' top edges (the former estimator) fall 1.5 mm short on average.
+        assert!(bias.abs() < 2e-4, "bias {bias}");
+        assert!(within > 0.9, "within 2 sigma {within}");
+        let want = s / 12f64.sqrt();
+        assert!(sigma.iter().all(|p| (p[1] - want).abs() < 1e-9), "{sigma:?} vs {want}");
+        let (old, _) = errors(&map.column_top.iter().enumerate().filter_map(|(x, t)| t.map(|t| [(x as f64 + 0.5) * 0.001, t])).collect::<Vec<_>>(), &vec![[0.0, 1.0]; 100], truth);
+        assert!(old < -1e-3, "pixel tops {old}");
+    }
+
+    #[test]
+    fn a_descending_beam_sees_the_top_and_its_noise() {
+        // Seen from above (beams descending by 18 degrees, 50 mm of the top surface kept) every
+        // column's highest sample lies on the top itself, 60 mm, with 0.5 mm of noise in v:
+        // no gap, but the maximum of a window's samples is lifted by the noise.
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let noise = 0.0005;
+        let highest: Vec<Option<f64>> = (0..400)
+            .map(|_| Some(0.06 + noise * rand::Rng::sample::<f64, _>(&mut rng, rand_distr::StandardNormal)))
+            .collect();
+        let map = top_map(highest.clone(), 0.004);
+        let above = TopView::from_front(3.0, 1.0, 0.05);
+        let (top, sigma) = material_top_polyline(&map, 0.06, 0.4, &above);
+        let (bias, within) = errors(&top, &sigma, |_| 0.06);
+        assert!(bias.abs() < 0.3 * noise, "bias {bias}");
+        assert!(within > 0.85, "within 2 sigma {within}");
+        // The scatter is measured from the samples: about the noise.
+        assert!(sigma.iter().all(|p| (p[1] / noise - 1.0).abs() < 0.2), "{sigma:?}");
+        // Uncorrected, the maximum of a window (nine samples) stands more than a noise above it.
+        let raw = (4..396).map(|x| highest[x - 4..=x + 4].iter().flatten().copied().fold(f64::MIN, f64::max));
+        assert!(raw.map(|h| h - 0.06).sum::<f64>() / 392.0 > noise);
+        // Seen from below, the same samples would be taken for the last row under the top.
+        let (top, _) = material_top_polyline(&map, 0.06, 0.4, &TopView::from_front(3.0, 0.0, 0.05));
+        let (bias, _) = errors(&top, &sigma, |_| 0.06);
+        assert!(bias > 0.5e-3, "bias {bias}");
+    }
+
+    #[test]
+    fn a_bin_without_samples_takes_the_map_top() {
+        let mut highest = vec![Some(0.05); 400];
+        highest[100..120].iter_mut().for_each(|h| *h = None);
+        let map = top_map(highest, 0.001);
+        let (top, sigma) = material_top_polyline(&map, 0.07, 0.4, &TopView::from_front(3.0, 0.0, 0.05));
+        assert!((polyline_at(&top, 0.11) - 0.07).abs() < 1e-12, "{top:?}");
+        assert_eq!(polyline_at(&sigma, 0.11), TOP_STEP);
+        assert!((polyline_at(&top, 0.3) - 0.0505).abs() < 1e-12);
     }
 }
