@@ -188,8 +188,9 @@ const EXPECTED_MAX_OF_NORMALS: [f64; 16] = [
 ///   (gap/tan e) behind it, inside the crop when the gap is below crop_depth tan e. So a
 ///   fraction p = min(1, crop_depth tan e / s) of the gaps is zero, the rest uniform as
 ///   before: mean (1-p) s/2, variance (1-p) s^2/3 - mean^2. The mean point spacing stands in
-///   for the row spacing (square pixels of the scan's grid; dropouts make it a little larger).
-/// - Above the edge by the noise. The samples' v scatter by sigma_v ([`top_scatter`]: range
+///   for the row spacing (a scanner steps equal angles in azimuth and elevation; dropouts make
+///   it a little larger).
+/// - Above the edge by the noise. The samples' v scatter by sigma_v (`top_scatter`: range
 ///   noise along a beam descending by e moves v by sigma_r sin e); of n samples competing for
 ///   the maximum (those of its scan row, within half a spacing of it: the next row lies a
 ///   spacing lower) the highest lies E[max of n normals] sigma_v above their common height on
@@ -217,7 +218,8 @@ pub fn material_top_polyline(
         // Columns whose centres lie within the window.
         let first = ((u - half_window) / map.pixel_size - 0.5).ceil().max(0.0) as usize;
         let last = (((u + half_window) / map.pixel_size - 0.5).floor().max(0.0) as usize).min(columns - 1);
-        let highest: Vec<f64> = map.column_highest[first..=last].iter().flatten().copied().collect();
+        let window = map.column_highest.get(first..=last).unwrap_or(&[]);
+        let highest: Vec<f64> = window.iter().flatten().copied().collect();
         let (v, s) = match highest.iter().copied().reduce(f64::max) {
             None => (material_top, TOP_STEP),
             Some(h) => {
@@ -250,9 +252,12 @@ pub fn material_top_polyline(
 /// point spacing apart, over sqrt(2), counting only differences below half a spacing (two
 /// samples of the same scan row; the rows lie a spacing apart). It is the noise of the very
 /// samples whose maximum is the top, whatever moves them: range noise along a beam that
-/// descends or rises, pointing noise, a rough top. (The C2M scatter on the face is no stand-in:
-/// on our simulator it shows half the v scatter of the samples on the top where the beams
-/// descend.) Zero where there are too few pairs to tell.
+/// descends or rises, pointing noise, a rough top. (A range noise from the C2M scatter on the
+/// face would need the beam's angle on top, and on our simulator it came out at about half the
+/// simulated range noise on walls seen from above.) Each column's highest sample is already the
+/// maximum of the column's samples of that row, so where a column holds several (a top surface
+/// seen steeply from above) this understates the single sample's scatter. Zero where there are
+/// too few pairs to tell.
 fn top_scatter(map: &DeviationMap, spacing: f64) -> f64 {
     let sampled = map.column_highest.iter().enumerate().filter_map(|(x, h)| h.map(|h| (x as f64 * map.pixel_size, h)));
     let mut previous: Option<(f64, f64)> = None;
@@ -358,8 +363,12 @@ mod tests {
 
     /// Mean error against `truth` and the fraction of points within two sigma of it.
     fn errors(top: &[[f64; 2]], sigma: &[[f64; 2]], truth: impl Fn(f64) -> f64) -> (f64, f64) {
-        let inner: Vec<(f64, f64)> =
-            top.iter().zip(sigma).filter(|(p, _)| p[0] > 0.0 && p[0] < 0.4).map(|(p, s)| (p[1] - truth(p[0]), s[1])).collect();
+        let inner: Vec<(f64, f64)> = top
+            .iter()
+            .zip(sigma)
+            .filter(|(p, _)| p[0] > 0.0 && p[0] < 0.4)
+            .map(|(p, s)| (p[1] - truth(p[0]), s[1]))
+            .collect();
         let mean = inner.iter().map(|e| e.0).sum::<f64>() / inner.len() as f64;
         let within = inner.iter().filter(|e| e.0.abs() <= 2.0 * e.1).count() as f64 / inner.len() as f64;
         (mean, within)
@@ -387,7 +396,15 @@ mod tests {
         assert!(within > 0.9, "within 2 sigma {within}");
         let want = s / 12f64.sqrt();
         assert!(sigma.iter().all(|p| (p[1] - want).abs() < 1e-9), "{sigma:?} vs {want}");
-        let (old, _) = errors(&map.column_top.iter().enumerate().filter_map(|(x, t)| t.map(|t| [(x as f64 + 0.5) * 0.001, t])).collect::<Vec<_>>(), &vec![[0.0, 1.0]; 100], truth);
+        let (old, _) = errors(
+            &map.column_top
+                .iter()
+                .enumerate()
+                .filter_map(|(x, t)| t.map(|t| [(x as f64 + 0.5) * 0.001, t]))
+                .collect::<Vec<_>>(),
+            &vec![[0.0, 1.0]; 100],
+            truth,
+        );
         assert!(old < -1e-3, "pixel tops {old}");
     }
 

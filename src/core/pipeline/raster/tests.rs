@@ -141,7 +141,11 @@ fn edge_points_raise_the_material_top_but_not_the_map() {
     assert_eq!(map.column_top.len(), 100);
     assert!(map.column_top.iter().all(|t| t.is_some_and(|t| (t - 0.072).abs() < 1e-12)), "{:?}", map.column_top);
     // The highest sample of each column is the edge point itself, not its pixel's top edge.
-    assert!(map.column_highest.iter().all(|h| h.is_some_and(|h| (h - 0.07175).abs() < 1e-6)), "{:?}", map.column_highest);
+    assert!(
+        map.column_highest.iter().all(|h| h.is_some_and(|h| (h - 0.07175).abs() < 1e-6)),
+        "{:?}",
+        map.column_highest
+    );
     // The map itself holds only deviations of the face: nothing known where only edge points fell.
     let edge_rows = (28..40u32).flat_map(|y| (0..100u32).map(move |x| (x, y)));
     assert!(edge_rows.clone().all(|(x, y)| map.image.get_pixel(x, y)[0].is_nan()));
