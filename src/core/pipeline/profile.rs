@@ -532,6 +532,32 @@ mod tests {
     }
 
     #[test]
+    fn the_same_interlayers_on_any_number_of_threads() {
+        // The node runs on whatever cores the cell's PC has: every parallel step must combine
+        // its parts in a fixed order, so the boundaries and their sigmas are the same bits.
+        let actual = [0.046, 0.092, 0.138, 0.184, 0.230];
+        let image = grooved_textured(360, &actual, 0.0025, 0.006, 0.001, Some((2, 0.1, 0.25)), 0.0007);
+        let map = DeviationMap::fully_measured(image, 0.001);
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+            pool.install(|| profile_interlayers(&map, &map.image, &[0.046; 5], 0.230, 0.36, &ProfileConfig::default()))
+        };
+        let bits = |found: &Interlayers| -> Vec<u64> {
+            found
+                .lines
+                .iter()
+                .flat_map(|l| l.polyline.iter().map(|p| p[1]).chain(l.sigma.iter().copied()))
+                .map(f64::to_bits)
+                .collect()
+        };
+        let one = bits(&run(1));
+        assert!(!one.is_empty());
+        for threads in [2, 3, 5] {
+            assert_eq!(bits(&run(threads)), one, "{threads} threads");
+        }
+    }
+
+    #[test]
     fn tracks_a_sloped_boundary() {
         let px = 0.001;
         let img = DeviationImage::from_fn(300, 120, |x, y| {

@@ -185,7 +185,10 @@ fn choose_step(prepared: &[Option<Prepared>], evidence: &[Option<track::Evidence
     let mut best = (f64::NEG_INFINITY, SLOPE_CANDIDATES[0] * band_width);
     for slope in SLOPE_CANDIDATES {
         let step = slope * band_width;
-        let ll: f64 = evidence.par_iter().map(|(e, grid)| track::log_likelihood(e, grid, step)).sum();
+        // Computed in parallel, summed in groove order: a parallel sum's order follows the
+        // thread count, and the node must choose the same step on any machine.
+        let per_groove: Vec<f64> = evidence.par_iter().map(|(e, grid)| track::log_likelihood(e, grid, step)).collect();
+        let ll: f64 = per_groove.iter().sum();
         if ll > best.0 {
             best = (ll, step);
         }
