@@ -148,6 +148,7 @@ pub struct TopView {
 
 impl TopView {
     /// A scanner `distance` in front of the face at height `height`, in front of u = 0.
+    #[cfg(test)]
     pub fn from_front(distance: f64, height: f64, crop_depth: f64) -> Self {
         TopView { scanner: [0.0, height, distance], crop_depth }
     }

@@ -152,7 +152,9 @@ impl Evidence {
 }
 
 /// Forward-backward over the bands; `llr[b * grid.states + s]` from
-/// [`crate::core::pipeline::groove::log_likelihood_ratios`].
+/// [`crate::core::pipeline::groove::log_likelihood_ratios`]. (The refinement prepares the
+/// evidence once for choosing the step and for tracking, so only tests call this.)
+#[cfg(test)]
 pub fn track(llr: &[f32], grid: &StateGrid, model: &TrackModel) -> Track {
     track_evidence(&Evidence::new(llr, grid, model), grid, model.step_sigma)
 }
