@@ -34,6 +34,7 @@ impl WallSpec {
                 groove_roundness: 0.5,
                 groove_flat: 0.0,
                 groove_cusp: 1.0,
+                groove_skew: 1.0,
                 top_drop: 0.012,
                 top_round: 0.02,
                 texture_amplitude: 0.001,

@@ -41,6 +41,8 @@ pub enum Phenomenon {
     /// A bed plate (10-60 mm slab, 20-150 mm wider than the footprint) under the wall. Only
     /// here, so that the other rows are not all about the plate.
     BedPlate,
+    /// Lopsided grooves: one flank 1.2-3 times as wide as the other. Only here.
+    SkewedGroove,
     /// A flat wall without grooves (texture and noise only), with a multi-layer plan.
     NoRelief,
     /// Point spacing 0.8-4 layer heights: far below the sampling limit.
@@ -48,7 +50,7 @@ pub enum Phenomenon {
 }
 
 impl Phenomenon {
-    pub const ALL: [Phenomenon; 13] = [
+    pub const ALL: [Phenomenon; 14] = [
         Phenomenon::Baseline,
         Phenomenon::FlatGroove,
         Phenomenon::Texture,
@@ -60,6 +62,7 @@ impl Phenomenon {
         Phenomenon::InProgress,
         Phenomenon::LargeWall,
         Phenomenon::BedPlate,
+        Phenomenon::SkewedGroove,
         Phenomenon::NoRelief,
         Phenomenon::Undersampled,
     ];
@@ -77,6 +80,7 @@ impl Phenomenon {
             Phenomenon::InProgress => "in_progress",
             Phenomenon::LargeWall => "large_wall",
             Phenomenon::BedPlate => "bed_plate",
+            Phenomenon::SkewedGroove => "skewed_groove",
             Phenomenon::NoRelief => "no_relief",
             Phenomenon::Undersampled => "undersampled",
         }
@@ -138,6 +142,9 @@ pub mod ranges {
     pub const WIDE_GROOVE_FLAT: [f64; 2] = [0.4, 0.85];
     pub const WIDE_GROOVE_HALF_WIDTH: [f64; 2] = [0.008, 0.015];
     pub const GROOVE_CUSP: [f64; 2] = [1.0, 2.5];
+    /// How many times one flank is as wide as the other (log-uniform, either side the wider):
+    /// a bead's rounded top against the next bead's pressed underside. Only in `skewed_groove`.
+    pub const GROOVE_SKEW: [f64; 2] = [1.2, 3.0];
     pub const TOP_DROP: [f64; 2] = [0.005, 0.02];
     pub const TOP_ROUND: [f64; 2] = [0.01, 0.03];
     pub const LEAN: [f64; 2] = [-0.003, 0.003];
@@ -215,6 +222,12 @@ impl WallSpec {
         let mut s = base(&mut rng, phenomenon);
         s.name = format!("{}#{seed}", phenomenon.name());
         stress(&mut s, &mut rng, phenomenon);
+        // Only in its own row, like the bed plate, and drawn last, so that adding it left every
+        // other knob of every wall as it was.
+        if phenomenon == Phenomenon::SkewedGroove {
+            let skew = log_uniform(&mut rng, r::GROOVE_SKEW);
+            s.surface.groove_skew = if rng.random_bool(0.5) { skew } else { 1.0 / skew };
+        }
         s
     }
 }
@@ -251,6 +264,7 @@ fn base(rng: &mut ChaCha8Rng, phenomenon: Phenomenon) -> WallSpec {
         groove_roundness: uniform(rng, r::GROOVE_ROUNDNESS),
         groove_flat: uniform(rng, r::GROOVE_FLAT),
         groove_cusp: uniform(rng, r::GROOVE_CUSP),
+        groove_skew: 1.0,
         top_drop: uniform(rng, r::TOP_DROP),
         top_round: uniform(rng, r::TOP_ROUND),
         texture_amplitude: texture,
@@ -318,7 +332,7 @@ fn groove_depth(rng: &mut ChaCha8Rng, texture: f64, bulge: f64) -> f64 {
 /// Pushes the phenomenon's aspect to its own range.
 fn stress(s: &mut WallSpec, rng: &mut ChaCha8Rng, phenomenon: Phenomenon) {
     match phenomenon {
-        Phenomenon::Baseline | Phenomenon::LargeWall => {}
+        Phenomenon::Baseline | Phenomenon::LargeWall | Phenomenon::SkewedGroove => {}
         Phenomenon::FlatGroove => {
             s.surface.groove_flat = uniform(rng, r::WIDE_GROOVE_FLAT);
             s.surface.groove_half_width = uniform(rng, r::WIDE_GROOVE_HALF_WIDTH);

@@ -108,6 +108,11 @@ pub struct SurfaceSpec {
     /// flanks turn concave and the bottom into a cusp.
     #[serde(default = "unit")]
     pub groove_cusp: f64,
+    /// Lopsided grooves: the half-width below the interlayer over the one above (the lower
+    /// bead's rounded top against the upper bead's pressed underside); 1 = mirror images. Both
+    /// flanks keep their shape, stretched apart, and the interlayer stays at the deepest point.
+    #[serde(default = "unit")]
+    pub groove_skew: f64,
     /// How far the face recedes at the material top, and over what height (rounded top edge).
     pub top_drop: f64,
     pub top_round: f64,
@@ -267,6 +272,7 @@ impl WallSpec {
         fraction(s.groove_roundness, "surface.groove_roundness")?;
         check((0.0..0.95).contains(&s.groove_flat), "surface.groove_flat", s.groove_flat, "must be in [0, 0.95)")?;
         check((1.0..=4.0).contains(&s.groove_cusp), "surface.groove_cusp", s.groove_cusp, "must be in [1, 4]")?;
+        check((0.2..=5.0).contains(&s.groove_skew), "surface.groove_skew", s.groove_skew, "must be in [0.2, 5]")?;
         check(s.top_round > 1e-4, "surface.top_round", s.top_round, "must be > 0.1 mm")?;
         check(s.texture_correlation > 5e-4, "surface.texture_correlation", s.texture_correlation, "must be > 0.5 mm")?;
         check(

@@ -49,6 +49,17 @@ fn groove_shape(r: f64, s: &SurfaceSpec) -> f64 {
     }
 }
 
+/// The groove's half-widths (below, above) its interlayer: `groove_skew` splits the half-width
+/// geometrically, so the mean of their logarithms stays the spec's. Exactly the half-width for
+/// mirror-image grooves, so walls without skew stay bit for bit the same.
+fn skewed_half_widths(s: &SurfaceSpec) -> (f64, f64) {
+    if s.groove_skew == 1.0 {
+        return (s.groove_half_width, s.groove_half_width);
+    }
+    let k = s.groove_skew.sqrt();
+    (s.groove_half_width * k, s.groove_half_width / k)
+}
+
 /// How much of boundary contrast remains at x (1 = full groove, `residual` inside a fade).
 fn contrast(fades: &[FadedGroove], x: f64) -> f64 {
     fades.iter().fold(1.0, |c: f64, f| {
@@ -107,7 +118,8 @@ impl WallModel {
         let b = &self.boundaries;
         let thinnest = b.min_thickness().max(1e-4);
         let spread = self.layer_offsets.iter().fold(0.0_f64, |m, o| m.max(o.abs()));
-        let half_width = s.groove_half_width.min(0.45 * thinnest);
+        let (below, above) = skewed_half_widths(s);
+        let half_width = below.min(above).min(0.45 * thinnest);
         let top_round = s.top_round.min(0.5 * thinnest);
         let (tex_x, tex_z) = self.texture.max_slopes();
         // A flat bottom squeezes the flank into (1 - flat) of the half-width; the power p
@@ -148,11 +160,13 @@ impl WallModel {
         let mut h = s.bulge * (c_side * base + 1.0 - c_side);
 
         let thick_below = if k > 1 { lower - b.at(k - 2, x) } else { thick };
-        let w_lo = s.groove_half_width.min(0.45 * thick.min(thick_below));
+        // The groove at this layer's bottom lies above its interlayer, the one at its top below.
+        let (skew_below, skew_above) = skewed_half_widths(s);
+        let w_lo = skew_above.min(0.45 * thick.min(thick_below));
         h -= s.groove_depth * c_lo * groove_shape((z - lower) / w_lo, s);
         if k < printed {
             let thick_above = b.at(k + 1, x) - upper;
-            let w_hi = s.groove_half_width.min(0.45 * thick.min(thick_above));
+            let w_hi = skew_below.min(0.45 * thick.min(thick_above));
             h -= s.groove_depth * c_hi * groove_shape((upper - z) / w_hi, s);
         } else {
             let round = s.top_round.min(0.5 * thick);
@@ -290,6 +304,39 @@ mod tests {
         let r: f64 = 0.3;
         let want = (1.0 - d.groove_roundness) * (1.0 - r) + d.groove_roundness * 0.5 * (1.0 + (PI * r).cos());
         assert_eq!(groove_shape(r, &d), want);
+    }
+
+    #[test]
+    fn a_skewed_groove_is_wider_on_one_side_and_deepest_at_its_interlayer() {
+        let mut spec = presets::nominal();
+        spec.faded_grooves.clear();
+        spec.surface.texture_amplitude = 0.0;
+        spec.surface.layer_offset_noise = 0.0;
+        spec.surface.bulge = 0.0;
+        spec.surface.groove_roundness = 0.0;
+        spec.surface.groove_skew = 2.0;
+        spec.surface.lean = 0.0;
+        spec.surface.end_bulk = 0.0;
+        let m = model(&spec);
+        let n = spec.layers;
+        let x = 0.5 * spec.length;
+        let k = n / 2;
+        let z = m.boundaries.at(k, x);
+        let bottom = m.protrusion(x, z, n);
+        // A V of half-width w sqrt(2) below and w / sqrt(2) above: at a depth fraction f the
+        // face has risen f of the depth at f w sqrt(2) below and at f w / sqrt(2) above.
+        let w = spec.surface.groove_half_width;
+        let d = spec.surface.groove_depth;
+        for f in [0.25, 0.5, 0.75] {
+            let below = m.protrusion(x, z - f * w * 2f64.sqrt(), n) - bottom;
+            let above = m.protrusion(x, z + f * w / 2f64.sqrt(), n) - bottom;
+            assert!((below - f * d).abs() < 1e-9 && (above - f * d).abs() < 1e-9, "f {f}: {below} {above}");
+        }
+        for dz in [-1e-3, -1e-4, 1e-4, 1e-3] {
+            assert!(m.protrusion(x, z + dz, n) > bottom, "dz {dz}");
+        }
+        // The ray marcher's bounds cover the steeper flank.
+        assert!(m.slope_z >= d / (w / 2f64.sqrt()), "{} < {}", m.slope_z, d / (w / 2f64.sqrt()));
     }
 
     #[test]

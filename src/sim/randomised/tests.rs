@@ -100,6 +100,7 @@ fn base_draw_spans_its_ranges() {
     spans(&standoffs, r::PATH_STANDOFF, "standoff");
 
     assert!(all.iter().all(|s| s.bed_plate.is_none()));
+    assert!(all.iter().all(|s| s.surface.groove_skew == 1.0), "skew only in its own row");
 }
 
 #[test]
@@ -107,6 +108,16 @@ fn each_phenomenon_spans_its_own_range() {
     let flat = specs(Phenomenon::FlatGroove);
     spans(&field(&flat, |s| s.surface.groove_flat), r::WIDE_GROOVE_FLAT, "wide flat");
     spans(&field(&flat, |s| s.surface.groove_half_width), r::WIDE_GROOVE_HALF_WIDTH, "wide half width");
+
+    let skewed = specs(Phenomenon::SkewedGroove);
+    let wider: Vec<f64> = skewed.iter().map(|s| s.surface.groove_skew.max(1.0 / s.surface.groove_skew)).collect();
+    spans(&wider, r::GROOVE_SKEW, "groove skew");
+    let below_wider = skewed.iter().filter(|s| s.surface.groove_skew > 1.0).count();
+    assert!((150..=250).contains(&below_wider), "either flank the wider: {below_wider} of 400 below");
+    // The skew is drawn last: the rest of the wall is the baseline's draw under its own tag.
+    let mut unskewed = skewed[0].clone();
+    unskewed.surface.groove_skew = 1.0;
+    assert_eq!(unskewed.validate(), Ok(()));
 
     let texture = specs(Phenomenon::Texture);
     spans(&field(&texture, |s| s.surface.texture_amplitude), r::STRONG_TEXTURE_RMS, "strong texture");
