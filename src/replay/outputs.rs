@@ -198,41 +198,51 @@ impl ScanOutputs {
     ) -> Result<(), ReplayError> {
         let stamp_ns = detected.stamp_ns;
         let mut clock = StepClock::start();
-        let json_path = self.out.join(JSON);
-        self.document.scan(detected).map_err(write_err(&json_path))?;
-        let png = self.png_path("deviation", stamp_ns, index);
-        write_deviation_png(&png, result)?;
-        self.written.push(png);
-        clock.step("filaments.json and deviation PNG");
-
         let labels = self.labels_for(stamp_ns).cloned();
         if self.labels.is_some() && labels.is_none() {
             self.eval_problems.push(format!("scan {index} (stamp {stamp_ns}): no labels with this stamp"));
         }
         let evaluation = labels.as_ref().and_then(|l| self.evaluate(stamp_ns, l, detected));
         let title = format!("scan {index}, stamp {stamp_ns} ns: deviation from the design");
+        let png = self.png_path("deviation", stamp_ns, index);
         let figure_path = self.png_path("figure", stamp_ns, index);
         let fig = deviation_figure(&title, result, labels.as_ref()).map_err(render_err(&figure_path))?;
-        // Encoded once: the same bytes are the file and the report's picture.
-        let figure_png = render::png_bytes(&fig).map_err(render_err(&figure_path))?;
-        std::fs::write(&figure_path, &figure_png).map_err(write_err(&figure_path))?;
-        self.written.push(figure_path.clone());
         clock.step("figure");
 
         self.counts.scans_processed += 1;
-        let record = ScanRecord { scan, result, view: &fig, timings, dropped };
-        self.results.scan(&record, self.counts)?;
-        drop(fig);
-        clock.step("results.mcap");
-
+        let counts = self.counts;
+        let json_path = self.out.join(JSON);
         let report_path = self.out.join("report.html");
-        let heights =
-            plots::layer_heights(&layer_traces(result), result.face.width).map_err(render_err(&report_path))?;
-        let heights_png = render::png_bytes(&heights).map_err(render_err(&report_path))?;
-        let chart_png = match &evaluation {
-            Some(e) => Some(render::png_bytes(&scores_chart(e)?).map_err(render_err(&report_path))?),
-            None => None,
-        };
+        let record = ScanRecord { scan, result, view: &fig, timings, dropped };
+        let (document, results) = (&mut self.document, &mut self.results);
+        // results.mcap's messages are built and compressed while the files' pictures are encoded:
+        // each side is mostly serial (PNG deflate, one chunk at a time), and the cell waits for
+        // both.
+        let (files, mcap) = rayon::join(
+            || -> Result<_, ReplayError> {
+                document.scan(detected).map_err(write_err(&json_path))?;
+                write_deviation_png(&png, result)?;
+                // Encoded once: the same bytes are the file and the report's picture.
+                let figure_png = render::png_bytes(&fig).map_err(render_err(&figure_path))?;
+                std::fs::write(&figure_path, &figure_png).map_err(write_err(&figure_path))?;
+                let heights =
+                    plots::layer_heights(&layer_traces(result), result.face.width).map_err(render_err(&report_path))?;
+                let heights_png = render::png_bytes(&heights).map_err(render_err(&report_path))?;
+                let chart_png = match &evaluation {
+                    Some(e) => Some(render::png_bytes(&scores_chart(e)?).map_err(render_err(&report_path))?),
+                    None => None,
+                };
+                Ok((figure_png, heights_png, chart_png))
+            },
+            || results.scan(&record, counts),
+        );
+        let (figure_png, heights_png, chart_png) = files?;
+        mcap?;
+        self.written.push(png);
+        self.written.push(figure_path);
+        drop(fig);
+        clock.step("filaments.json, PNGs and results.mcap");
+
         let section = ScanSection {
             index,
             stamp_ns,
