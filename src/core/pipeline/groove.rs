@@ -60,49 +60,20 @@ impl Template {
         self.centre_at(0.5)
     }
 
-    /// How far the groove's own shape leaves its centre undefined, as a 1-sigma; 0 for mirror
-    /// images. Two terms:
-    /// - the flank midpoints at a quarter and at three quarters of the depth differ when the
-    ///   flanks are not mirror images (a flat bottom leaning, rims of different slopes), and any
-    ///   point between them is as much "the" interlayer: a uniform spread over that range;
-    /// - flanks of different steepness may be a tilted mirror image (neighbouring layers
-    ///   standing out by different amounts), whose interlayer is the midpoint, or one flank a
-    ///   stretched copy of the other (a bead's rounded top under the next bead's pressed
-    ///   underside), whose interlayer is the deepest point, where the flanks' tangents meet
-    ///   (`lopsided_shift`). The data cannot tell the two apart, so the interlayer lies
-    ///   anywhere from the midpoint to there: uniform over that range, measured from the
-    ///   midpoint (an RMS of the shift over the square root of 3).
+    /// How far the groove's own shape leaves its centre undefined: the flank midpoints at a
+    /// quarter and at three quarters of the depth differ when the two flanks are not mirror
+    /// images (a flat bottom leaning, rims of different slopes), and any point between them is
+    /// as much "the" interlayer. 1-sigma of a uniform spread over that range; 0 for symmetric
+    /// grooves.
     pub fn shape_sigma(&self) -> f64 {
-        let spread = match (self.centre_at(0.25), self.centre_at(0.75)) {
-            (Some(a), Some(b)) => (a - b).abs(),
+        match (self.centre_at(0.25), self.centre_at(0.75)) {
+            (Some(a), Some(b)) => (a - b).abs() / 12f64.sqrt(),
             _ => 0.0,
-        };
-        let lopsided = self.lopsided_shift().unwrap_or(0.0);
-        (spread * spread / 12.0 + lopsided * lopsided / 3.0).sqrt()
-    }
-
-    /// How far the centre would move if one flank were a stretched copy of the other: to where
-    /// the flanks' tangents at half depth meet, each crossing weighted by its flank's steepness
-    /// (the inverse of its run from a quarter to three quarters of the depth, over which both
-    /// rise by half the depth). On a V whose flanks reach w_below and w_above it is
-    /// (w_below - w_above) / 4, just how far the flank midpoint lies from the V's bottom.
-    fn lopsided_shift(&self) -> Option<f64> {
-        let (q, h, t) = (self.crossings(0.25)?, self.crossings(0.5)?, self.crossings(0.75)?);
-        let (l, r) = ((q[0] - t[0]).abs(), (t[1] - q[1]).abs());
-        if l + r <= 0.0 || (l + r).is_nan() {
-            return Some(0.0);
         }
-        Some(0.5 * (h[1] - h[0]) * (l - r) / (l + r) * self.pixel_size)
     }
 
     /// The midpoint of the two flanks where they cross `fraction` of the depth above the bottom.
     fn centre_at(&self, fraction: f64) -> Option<f64> {
-        let [left, right] = self.crossings(fraction)?;
-        Some((0.5 * (left + right) - self.below as f64) * self.pixel_size)
-    }
-
-    /// Where the left and right flanks cross `fraction` of the depth above the bottom (samples).
-    fn crossings(&self, fraction: f64) -> Option<[f64; 2]> {
         let (m, low) = self.lowest_near_centre()?;
         let v = &self.values;
         let left_rim = v[..=m].iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -117,7 +88,7 @@ impl Template {
             let t = (y - v[j]) / (v[j + 1] - v[j]);
             j as f64 + t
         })?;
-        Some([left, right])
+        Some((0.5 * (left + right) - self.below as f64) * self.pixel_size)
     }
 
     /// Half the distance between the half-depth crossings: the groove's own half-width.
@@ -461,34 +432,14 @@ mod tests {
         // Flat bottom 6 mm wide; the lower flank rises 1 mm per mm, the upper one steeply at
         // first and then slowly (depth y at 3 mm + y^3 / 16 mm): its midpoints at a quarter and
         // three quarters of the 4 mm depth are 0.47 and 0.66 mm below the centre (0.2-0.4 mm
-        // apart once sampled at 1 mm). Its runs from a quarter to three quarters of the depth
-        // are 2 and 1.63 mm, half-depth crossings 8.5 mm apart: a lopsided shift of 0.44 mm
-        // (about twice that once sampled: the steep flank's run shrinks to 1.3 mm). So sigma
-        // is at least sqrt(0.2^2 / 12 + 0.44^2 / 3) = 0.26 mm and at most 0.6 mm.
+        // apart once sampled at 1 mm).
         let lopsided = |tau: f64| {
             let mm = tau * 1e3;
             let y = if mm < 0.0 { (-mm - 3.0).max(0.0) } else { (16.0 * (mm - 3.0).max(0.0)).cbrt() };
             y.min(4.0) * 1e-3
         };
         let s = template_of(lopsided, 20, 20).shape_sigma();
-        assert!(s > 0.26e-3 && s < 0.6e-3, "{s}");
-    }
-
-    #[test]
-    fn a_stretched_groove_is_as_uncertain_as_its_lopsidedness() {
-        // A V reaching 12 mm below its bottom and 6 mm above, 4 mm deep. Its flank midpoints
-        // lie 0.75, 1.5 and 2.25 mm below the bottom at a quarter, half and three quarters of
-        // the depth; its flanks' tangents meet at the bottom, 1.5 mm from the half-depth
-        // midpoint. sigma^2 = 1.5^2 / 12 + 1.5^2 / 3.
-        let v = |tau: f64| if tau < 0.0 { -tau / 3.0 } else { tau * 2.0 / 3.0 }.min(0.004);
-        let t = template_of(v, 20, 20);
-        assert!((t.centre().expect("centre") + 0.0015).abs() < 1e-9);
-        let want = (1.5f64.powi(2) / 12.0 + 1.5f64.powi(2) / 3.0).sqrt() * 1e-3;
-        let got = t.shape_sigma();
-        assert!((got - want).abs() < 1e-9, "{got} {want}");
-        // Its mirror image has none.
-        let mirrored = template_of(|tau: f64| (tau.abs() / 3.0).min(0.004), 20, 20);
-        assert!(mirrored.shape_sigma() < 1e-12);
+        assert!(s > 0.15e-3 / 12f64.sqrt() && s < 0.45e-3 / 12f64.sqrt(), "{s}");
     }
 
     #[test]
