@@ -179,10 +179,9 @@ impl ScanOutputs {
         }
     }
 
-    /// The input scan into results.mcap, as soon as it is read (its point data can then be
-    /// dropped once decoded).
-    pub fn input_scan(&mut self, scan: &ScanMessage) -> Result<(), ReplayError> {
-        self.results.input(scan)
+    /// The input scan into results.mcap, its point data given apart from the message.
+    pub fn input_scan(&mut self, scan: &ScanMessage, data: &[u8]) -> Result<(), ReplayError> {
+        self.results.input(scan, data)
     }
 
     /// Writes the scan's filaments, PNGs, messages in results.mcap and report section.

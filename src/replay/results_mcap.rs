@@ -108,13 +108,14 @@ impl ResultsWriter {
         Ok(())
     }
 
-    /// The input scan, as read: written before it is processed, so that its point data need not
-    /// be kept while the pipeline runs.
-    pub fn input(&mut self, scan: &ScanMessage) -> Result<(), ReplayError> {
+    /// The input scan, as read, with its point data given apart (the message's own `data` is not
+    /// used): written while the scan is decoded and processed, so that its point data is dropped
+    /// once both are done with it.
+    pub fn input(&mut self, scan: &ScanMessage, data: &[u8]) -> Result<(), ReplayError> {
         let path = self.path.clone();
         let result = self
             .write_context(scan.log_time)
-            .and_then(|()| self.inner.write_cloud(&self.scan_topic, scan.log_time, &scan.cloud));
+            .and_then(|()| self.inner.write_cloud_data(&self.scan_topic, scan.log_time, &scan.cloud, data));
         result.map_err(|e| recording_error(&path, e))
     }
 

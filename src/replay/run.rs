@@ -239,22 +239,39 @@ pub fn run_full(
             let started = Instant::now();
             let stamp_ns = scan.cloud.header.stamp.to_ns();
             let layout = scan.cloud.layout();
-            outputs.input_scan(&scan)?;
-            let raw =
-                RawScan { data: &scan.cloud.data, layout: &layout, frame_id: &scan.cloud.header.frame_id, stamp_ns };
-            let located = scan::locate(raw, &tf, &config.frames, Some(stamp_ns), &tf_topics);
-            // Decoded, and in results.mcap already: the message's point data is not needed again,
-            // and holding it through the pipeline and the outputs was a raw cloud's worth of
-            // peak memory.
-            scan.cloud.data = Vec::new();
-            let outcome = located.and_then(|located| {
-                if let Some(note) = located.dropped_note() {
-                    tracing::info!("scan {index} (stamp {stamp_ns}): {note}");
-                }
-                let input = ScanInput { points: &located.points, scanner_to_design: located.scanner_to_design };
-                let result = process_scan(input, &design, &plan, config)?;
-                Ok((located.decode_time, (located.non_finite, located.no_return), result))
-            });
+            // The point data is shared by results.mcap's copy of the scan and the decoder, which
+            // run side by side (compressing the copy is mostly serial), and is freed as soon as
+            // both are done with it: holding it through the pipeline and the outputs would be a
+            // raw cloud's worth of peak memory.
+            let for_decoder = std::sync::Arc::new(std::mem::take(&mut scan.cloud.data));
+            let for_results = std::sync::Arc::clone(&for_decoder);
+            let scan_ref = &scan;
+            let (recorded, outcome) = rayon::join(
+                || {
+                    let recorded = outputs.input_scan(scan_ref, &for_results);
+                    drop(for_results);
+                    recorded
+                },
+                || {
+                    let raw = RawScan {
+                        data: &for_decoder,
+                        layout: &layout,
+                        frame_id: &scan_ref.cloud.header.frame_id,
+                        stamp_ns,
+                    };
+                    let located = scan::locate(raw, &tf, &config.frames, Some(stamp_ns), &tf_topics);
+                    drop(for_decoder);
+                    located.and_then(|located| {
+                        if let Some(note) = located.dropped_note() {
+                            tracing::info!("scan {index} (stamp {stamp_ns}): {note}");
+                        }
+                        let input = ScanInput { points: &located.points, scanner_to_design: located.scanner_to_design };
+                        let result = process_scan(input, &design, &plan, config)?;
+                        Ok((located.decode_time, (located.non_finite, located.no_return), result))
+                    })
+                },
+            );
+            recorded?;
             let (decode_time, dropped, result) = match outcome {
                 Ok(done) => done,
                 Err(error) => {
