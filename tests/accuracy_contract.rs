@@ -104,3 +104,41 @@ fn boundary_sigmas_are_calibrated_on_a_small_seeded_set() {
     assert!((0.85..=0.98).contains(&within), "within 2 sigma: {:.1} %", within * 100.0);
     assert!(sigma <= 3.0, "median sigma {sigma:.2} mm");
 }
+
+#[test]
+fn a_registered_cloud_gives_the_same_interlayers_once_told_its_viewpoint() {
+    // The scan's points already in the design frame, as a registered or merged cloud is
+    // published: its frame's origin is not where the scanner stood.
+    let config = Config::default();
+    let case = sim::simulate(&WallSpec::randomised(Phenomenon::Baseline, 2), 2).expect("simulate");
+    let prepared = prepare(&case, &config).expect("prepare");
+    let pose = case.reported_scanner_pose;
+    let reference = lines_with_plan(&case, &prepared.plan, &config);
+    let points: Vec<[f32; 3]> = case.scans[0]
+        .points
+        .iter()
+        .filter(|p| p[0].is_finite())
+        .map(|p| {
+            let q = pose.transform_point(&nalgebra::Point3::new(p[0] as f64, p[1] as f64, p[2] as f64));
+            [q.x as f32, q.y as f32, q.z as f32]
+        })
+        .collect();
+    let identity = filament_qc::core::geometry::Pose::identity();
+    let registered = || ScanInput { points: &points, scanner_to_design: identity };
+    // Taken as the scanner, the design frame's origin sees no face, and the error says what to set.
+    let err = process_scan(registered(), &prepared.design, &prepared.plan, &config).expect_err("no face");
+    assert!(err.to_string().contains("frames.viewpoint"), "{err}");
+    let mut told = config.clone();
+    let at = pose.translation.vector;
+    told.frames.viewpoint = vec![at.x, at.y, at.z];
+    let lines = process_scan(registered(), &prepared.design, &prepared.plan, &told).expect("process").lines;
+    assert_eq!(lines.len(), reference.len());
+    let width = reference[0].polyline.last().expect("points")[0];
+    for (a, b) in reference.iter().zip(&lines) {
+        let worst = (0..100)
+            .map(|i| (i as f64 + 0.5) / 100.0 * width)
+            .map(|u| (v_at(a, u) - v_at(b, u)).abs())
+            .fold(0.0, f64::max);
+        assert!(worst <= 1e-4, "interlayer {} moved by up to {:.3} mm", a.boundary, worst * 1e3);
+    }
+}

@@ -143,7 +143,7 @@ fn a_model_whose_faces_the_scanner_does_not_see_stops_the_replay_at_start_up() {
     let (ok, stderr) = replay(&recording, &root().join("recordings/demo_design.stl"), &dir.path().join("out"));
     assert!(!ok);
     let expected = format!(
-        "no near-vertical face of the design model faces the scanner at {above:?} (design frame): check the design model (--design or design.path) and the scanner pose (the transform from the scan's frame to frames.design, or frames.static_scanner_pose)"
+        "no near-vertical face of the design model faces the scanner at {above:?} (design frame): check the design model (--design or design.path) and the scanner pose (the transform from the scan's frame to frames.design, or frames.static_scanner_pose); a registered or merged cloud, whose frame is not where the scanner stood, needs frames.viewpoint"
     );
     assert!(stderr.contains(&expected), "expected {expected:?} in:\n{stderr}");
     assert!(!stderr.contains("scan 1"), "no scan may be processed:\n{stderr}");

@@ -96,6 +96,11 @@ pub struct FramesConfig {
     /// Fallback scanner pose in the design frame when no tf arrives: x, y, z, qx, qy, qz, qw.
     /// Empty: a transform is required.
     pub static_scanner_pose: Vec<f64>,
+    /// Where the scanner stood, in the design frame: x, y, z. Empty: the origin of the scan's
+    /// frame. ROS defines a cloud's frame as the frame its points are in, not as the sensor's
+    /// viewpoint: a registered or merged cloud (published in a map or the design frame) does not
+    /// say where it was seen from, and the scanned face and the top edge's sampling depend on it.
+    pub viewpoint: Vec<f64>,
 }
 
 /// Refinement of the scanner pose from the print bed around the wall.
@@ -269,11 +274,24 @@ impl FramesConfig {
             _ => None,
         }
     }
+
+    /// Where the scanner stood in the design frame for a scan whose frame has the pose
+    /// `scanner_to_design` there: `viewpoint` when given (validated to be empty or three
+    /// numbers), else the origin of the scan's frame.
+    pub fn scanner_position(&self, scanner_to_design: &crate::core::geometry::Pose) -> [f64; 3] {
+        match self.viewpoint[..] {
+            [x, y, z] => [x, y, z],
+            _ => {
+                let t = scanner_to_design.translation.vector;
+                [t.x, t.y, t.z]
+            }
+        }
+    }
 }
 
 impl Default for FramesConfig {
     fn default() -> Self {
-        Self { design: "wall".into(), static_scanner_pose: Vec::new() }
+        Self { design: "wall".into(), static_scanner_pose: Vec::new(), viewpoint: Vec::new() }
     }
 }
 
@@ -600,6 +618,13 @@ impl Config {
             format!("{pose:?}"),
             "must be empty or [x, y, z, qx, qy, qz, qw]",
         )?;
+        let at = &c.frames.viewpoint;
+        check(
+            at.is_empty() || (at.len() == 3 && at.iter().all(|v| v.is_finite())),
+            "frames.viewpoint",
+            format!("{at:?}"),
+            "must be empty or [x, y, z] (finite, metres, design frame)",
+        )?;
         Ok(())
     }
 
@@ -790,6 +815,16 @@ mod tests {
         assert_eq!(c.diagnostics.max_scan_age, 600.0);
         let err = Config::default().with_overrides(&["diagnostics.max_scan_age:=-1.0".into()]).expect_err("negative");
         assert!(err.to_string().contains("diagnostics.max_scan_age"), "{err}");
+    }
+
+    #[test]
+    fn a_viewpoint_is_three_numbers_and_stands_in_for_the_scan_frame_origin() {
+        let pose = crate::core::geometry::pose_from_tf([1.0, -3.0, 0.5], [0.0, 0.0, 0.0, 1.0]);
+        assert_eq!(Config::default().frames.scanner_position(&pose), [1.0, -3.0, 0.5]);
+        let c = Config::default().with_overrides(&["frames.viewpoint:=[0.5, -4.0, 1.2]".into()]).expect("three");
+        assert_eq!(c.frames.scanner_position(&pose), [0.5, -4.0, 1.2]);
+        let err = Config::default().with_overrides(&["frames.viewpoint:=[0.5, -4.0]".into()]).expect_err("two");
+        assert!(err.to_string().contains("frames.viewpoint"), "{err}");
     }
 
     #[test]

@@ -49,7 +49,7 @@ pub enum DesignError {
     NotWatertight { open_edges: usize, nonmanifold_edges: usize, example: [f64; 3] },
     #[error("design model is not consistently oriented: {conflicting_edges} edges are shared by triangles winding the same way (one at {example:?})")]
     NotOriented { conflicting_edges: usize, example: [f64; 3] },
-    #[error("no near-vertical face of the design model faces the scanner at {scanner:?} (design frame): check the design model (--design or design.path) and the scanner pose (the transform from the scan's frame to frames.design, or frames.static_scanner_pose)")]
+    #[error("no near-vertical face of the design model faces the scanner at {scanner:?} (design frame): check the design model (--design or design.path) and the scanner pose (the transform from the scan's frame to frames.design, or frames.static_scanner_pose); a registered or merged cloud, whose frame is not where the scanner stood, needs frames.viewpoint")]
     NoFaceTowardsScanner { scanner: [f64; 3] },
 }
 

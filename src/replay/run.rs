@@ -114,8 +114,7 @@ fn check_scanned_face(
     let Ok(pose) = scan::scanner_pose(tf, &config.frames, frame, Some(stamp), tf_topics) else {
         return Ok(());
     };
-    let at = pose.translation.vector;
-    design.scanned_face([at.x, at.y, at.z])?;
+    design.scanned_face(config.frames.scanner_position(&pose))?;
     Ok(())
 }
 

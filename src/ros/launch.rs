@@ -35,8 +35,7 @@ pub fn setup(options: &LaunchOptions) -> Result<(NodeSetup, Arc<dyn Processor + 
     // face is one start-up error, as in the replay, not an error on every scan. Without one the
     // pose comes from tf with each scan, and each scan says so.
     if let Some(pose) = config.frames.static_pose() {
-        let at = pose.translation.vector;
-        design.scanned_face([at.x, at.y, at.z])?;
+        design.scanned_face(config.frames.scanner_position(&pose))?;
     }
     let processor: Arc<dyn Processor + Send + Sync> = Arc::new(PipelineProcessor { design, config: config.clone() });
     Ok((setup, processor))

@@ -19,6 +19,9 @@ filament_qc:
       design: wall
       # Fallback scanner pose in the design frame [x, y, z, qx, qy, qz, qw] when no tf arrives.
       static_scanner_pose: []
+      # Where the scanner stood [x, y, z] in the design frame, for a registered or merged cloud
+      # whose frame is not the scanner's. Empty: the origin of the scan's frame.
+      viewpoint: []
     registration:
       # Correct the scanner pose's height, pitch and roll from the floor around the wall.
       bed_refine: true

@@ -109,7 +109,10 @@ pub fn process_scan(
         warnings.push(format!("bed registration: {note}"));
     }
     lap("register", &mut timings);
-    let scanner = pose.translation.vector;
+    // The viewpoint moves with the bed's correction of the pose.
+    let correction = pose * scan.scanner_to_design.inverse();
+    let scanner =
+        correction.transform_point(&nalgebra::Point3::from(config.frames.scanner_position(&scan.scanner_to_design)));
     let face = design
         .scanned_face([scanner.x, scanner.y, scanner.z])
         .map_err(|e| PipelineError::NoScannedFace(e.to_string()))?;
