@@ -316,31 +316,37 @@ pub fn log_likelihood_ratios(bands: &Bands, t: &Template, grid: &StateGrid, phi:
         let (cross, energy) = m.centred();
         ((2.0 * cross - energy) / (2.0 * sigma2)) as f32
     };
+    // One row of states per band, written in place: collected band by band, the rows were
+    // gathered in pieces and copied together again.
+    let states = grid.states;
+    let mut out = vec![0f32; bands.count * states];
+    if states == 0 {
+        return out;
+    }
+    let rows = out.par_chunks_mut(states).enumerate();
     let Some(phases) = Phases::new(t, grid, phi) else {
         // States off a whole fraction of the pixel: the window of every state, one by one.
-        return (0..bands.count)
-            .into_par_iter()
-            .flat_map_iter(|b| {
-                let mut win = Window::new();
-                let (profile, bridged) = (bands.band(b), bands.bridged_of(b));
-                (0..grid.states).map(move |s| {
-                    win.fill(profile, bridged, t, grid.v(s), phi);
-                    llr(&win.sums())
-                })
-            })
-            .collect();
-    };
-    (0..bands.count)
-        .into_par_iter()
-        .flat_map_iter(|b| {
+        rows.for_each(|(b, row)| {
+            let mut win = Window::new();
             let (profile, bridged) = (bands.band(b), bands.bridged_of(b));
-            let (lo, hi) = phases.reach(grid.states);
-            let hi = (hi.max(0) as usize).min(profile.len());
-            let lo = (lo.max(0) as usize).min(hi);
-            let whitened = whiten(profile, phi, lo..hi);
-            phases.band_sums(&whitened, &bridged[lo..hi], lo, grid.states).into_iter().map(move |m| llr(&m))
-        })
-        .collect()
+            for (s, o) in row.iter_mut().enumerate() {
+                win.fill(profile, bridged, t, grid.v(s), phi);
+                *o = llr(&win.sums());
+            }
+        });
+        return out;
+    };
+    rows.for_each(|(b, row)| {
+        let (profile, bridged) = (bands.band(b), bands.bridged_of(b));
+        let (lo, hi) = phases.reach(states);
+        let hi = (hi.max(0) as usize).min(profile.len());
+        let lo = (lo.max(0) as usize).min(hi);
+        let whitened = whiten(profile, phi, lo..hi);
+        for (o, m) in row.iter_mut().zip(phases.band_sums(&whitened, &bridged[lo..hi], lo, states)) {
+            *o = llr(&m);
+        }
+    });
+    out
 }
 
 /// Rows `rows` of a profile through the whitening filter; NaN where a row or one of its two
