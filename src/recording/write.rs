@@ -53,31 +53,33 @@ impl<W: Write + Seek> RecordingWriter<W> {
     /// Like [`new`](Self::new) with a target uncompressed chunk size: the unit lost when a
     /// recording is cut short.
     pub fn with_chunk_size(w: W, latched_topics: &[&str], chunk_size: u64) -> Result<Self, RecordingError> {
-        Self::with_options(w, latched_topics, chunk_size, 0, 0)
+        Self::with_options(w, latched_topics, chunk_size, Some((0, 0)))
     }
 
-    /// Like [`new`](Self::new), compressing at zstd level 1: for outputs written while the
-    /// cell waits for them. On a large wall's results.mcap (113 MB of messages, mostly two
-    /// point clouds) level 1 took 0.61 s of CPU against the default level's 1.16 s, for a
-    /// file 2 % larger (87.6 against 85.7 MB; `zstd -1` / `-3 -T1` on the same bytes).
-    pub fn fast(w: W, latched_topics: &[&str]) -> Result<Self, RecordingError> {
-        Self::with_options(w, latched_topics, 8 * WriteOptions::DEFAULT_CHUNK_SIZE, 1, 2)
+    /// Like [`new`](Self::new), with uncompressed chunks (as `ros2 bag record` writes by
+    /// default): for outputs written while the cell waits for them. On a large wall's
+    /// results.mcap (3 M points, mostly two point clouds) zstd level 1 on two threads saved 22 %
+    /// of the file (87.6 against 113.0 MB) for 0.3 s of the replay's 1.5 s and 25 MB of peak
+    /// memory; point coordinates barely compress.
+    pub fn uncompressed(w: W, latched_topics: &[&str]) -> Result<Self, RecordingError> {
+        Self::with_options(w, latched_topics, 8 * WriteOptions::DEFAULT_CHUNK_SIZE, None)
     }
 
-    /// `level` 0 is zstd's default level; `threads` 0 compresses on the calling thread.
+    /// `zstd`: (level, threads), or None for uncompressed chunks; level 0 is zstd's default
+    /// level, threads 0 compresses on the calling thread.
     fn with_options(
         w: W,
         latched_topics: &[&str],
         chunk_size: u64,
-        level: u32,
-        threads: u32,
+        zstd: Option<(u32, u32)>,
     ) -> Result<Self, RecordingError> {
+        let (level, threads) = zstd.unwrap_or((0, 0));
         let options = WriteOptions::new()
             .chunk_size(Some(chunk_size))
             .compression_level(level)
             .profile("ros2")
             .library(concat!("filament-qc/", env!("CARGO_PKG_VERSION")))
-            .compression(Some(Compression::Zstd))
+            .compression(zstd.map(|_| Compression::Zstd))
             .compression_threads(threads);
         let inner = options.create(w).map_err(write_err)?;
         Ok(Self {

@@ -83,7 +83,8 @@ impl ResultsWriter {
         let file = File::create(path).map_err(|source| write_error(path, source))?;
         let t = &config.topics;
         let latched = [t.tf_static.as_str(), t.path.as_str(), FILAMENTS, QUALITY, MARKERS];
-        let inner = RecordingWriter::fast(BufWriter::new(file), &latched).map_err(|e| recording_error(path, e))?;
+        let inner =
+            RecordingWriter::uncompressed(BufWriter::new(file), &latched).map_err(|e| recording_error(path, e))?;
         Ok(Self {
             inner,
             path: path.to_path_buf(),
