@@ -142,7 +142,7 @@ impl ResultsWriter {
             .map_err(|e| RecordingError::Write(format!("{FACE_POINTS}: {e}")))?;
         self.inner.write_raw(FACE_POINTS, POINT_CLOUD2, t, t, &cloud)?;
         // The cloud's chunk goes to the file now, not with the next scan's or at the end: a
-        // chunk is held compressed in memory until it is closed.
+        // chunk is held in memory until it is closed.
         drop(cloud);
         self.inner.end_chunk()?;
         self.inner.write(MARKERS, MARKER_ARRAY, t, &outputs::markers(&outcome, &header))?;

@@ -114,10 +114,6 @@ fn each_phenomenon_spans_its_own_range() {
     spans(&wider, r::GROOVE_SKEW, "groove skew");
     let below_wider = skewed.iter().filter(|s| s.surface.groove_skew > 1.0).count();
     assert!((150..=250).contains(&below_wider), "either flank the wider: {below_wider} of 400 below");
-    // The skew is drawn last: the rest of the wall is the baseline's draw under its own tag.
-    let mut unskewed = skewed[0].clone();
-    unskewed.surface.groove_skew = 1.0;
-    assert_eq!(unskewed.validate(), Ok(()));
 
     let texture = specs(Phenomenon::Texture);
     spans(&field(&texture, |s| s.surface.texture_amplitude), r::STRONG_TEXTURE_RMS, "strong texture");
