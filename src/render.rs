@@ -170,7 +170,7 @@ mod tests {
             sampling,
             material_top: Some(h as f64 * 0.001),
             column_top: vec![Some(h as f64 * 0.001); w as usize],
-            column_highest: vec![Some(h as f64 * 0.001); w as usize],
+            column_highest: vec![vec![h as f64 * 0.001]; w as usize],
         }
     }
 

@@ -166,13 +166,27 @@ impl TopView {
     }
 }
 
-/// Expected maximum of n independent standard normal samples, n = 1..=16 (Tippett 1925, by
-/// numerical integration); more samples take the 16th, which understates the lift by less than
-/// 0.3 sigma up to 30 samples (a bin's top seldom holds more).
-const EXPECTED_MAX_OF_NORMALS: [f64; 16] = [
-    0.0, 0.5642, 0.8463, 1.0294, 1.1630, 1.2672, 1.3522, 1.4236, 1.4850, 1.5388, 1.5864, 1.6292, 1.6680, 1.7034,
-    1.7359, 1.7660,
-];
+/// Expected maximum of `n` independent standard normal samples (Tippett 1925): the integral of
+/// x n phi(x) Phi(x)^(n-1), by the midpoint rule over [-8, 8] in steps of 1/256, with Phi
+/// accumulated on the same grid. A top seen from above holds hundreds of samples per bin, so
+/// no short table serves.
+fn expected_max_of_normals(n: usize) -> f64 {
+    if n <= 1 {
+        return 0.0;
+    }
+    const STEP: f64 = 1.0 / 256.0;
+    let density = |x: f64| (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    let (mut cdf, mut sum) = (0.0f64, 0.0f64);
+    for i in 0..(16.0 / STEP) as usize {
+        let x = -8.0 + (i as f64 + 0.5) * STEP;
+        let p = density(x) * STEP;
+        // Phi at the cell's middle: everything below plus half the cell.
+        let phi = cdf + 0.5 * p;
+        sum += x * n as f64 * p * phi.powi(n as i32 - 1);
+        cdf += p;
+    }
+    sum
+}
 
 /// The top of the material per bin of u, from the highest sample near the bin (its own v, not
 /// its pixel's edge: [`DeviationMap::column_highest`]), within a window of at least one point
@@ -193,9 +207,11 @@ const EXPECTED_MAX_OF_NORMALS: [f64; 16] = [
 ///   it a little larger).
 /// - Above the edge by the noise. The samples' v scatter by sigma_v (`top_scatter`: range
 ///   noise along a beam descending by e moves v by sigma_r sin e); of n samples competing for
-///   the maximum (those of its scan row, within half a spacing of it: the next row lies a
-///   spacing lower) the highest lies E[max of n normals] sigma_v above their common height on
-///   average, and scatters by less than sigma_v about that.
+///   the maximum (every sample of the window within half a spacing of it, the next row lying a
+///   spacing lower: one per column of a rising beam's last row, several per column where a
+///   descending beam's rows land on the top's upper surface) the highest lies
+///   E[max of n normals] sigma_v above their common height on average, and scatters by less
+///   than sigma_v about that.
 ///
 /// The sigma is the gap's and the noise's together: neighbouring bins' tops come from the same
 /// scan rows, so their errors are shared, not averaged away. Where no sample is near a bin,
@@ -210,7 +226,11 @@ pub fn material_top_polyline(
     let per_bin = ((TOP_STEP / map.pixel_size).round() as usize).max(1);
     let spacing = if map.sampling.mean_spacing.is_finite() { map.sampling.mean_spacing } else { 0.0 };
     let half_window = (0.5 * TOP_STEP).max(spacing);
-    let scatter = top_scatter(map, spacing);
+    // Rows of a descending beam that land on the top's upper surface within the crop, per
+    // column, in the middle of the wall.
+    let rows_on_top =
+        if spacing > 0.0 { view.crop_depth * view.descent(0.5 * width, material_top) / spacing } else { 0.0 };
+    let TopScatter { sigma: scatter, reach } = top_scatter(map, spacing, rows_on_top);
     let mut polyline = Vec::new();
     let mut sigma = Vec::new();
     for b in 0..columns.div_ceil(per_bin) {
@@ -228,8 +248,8 @@ pub fn material_top_polyline(
                 let seen_on_top = if spacing > 0.0 { (view.crop_depth * tan_e / spacing).clamp(0.0, 1.0) } else { 1.0 };
                 let gap = (1.0 - seen_on_top) * 0.5 * spacing;
                 let gap_variance = ((1.0 - seen_on_top) * spacing * spacing / 3.0 - gap * gap).max(0.0);
-                let competing = highest.iter().filter(|&&v| v > h - 0.5 * spacing).count();
-                let lift = scatter * EXPECTED_MAX_OF_NORMALS[competing.clamp(1, EXPECTED_MAX_OF_NORMALS.len()) - 1];
+                let competing = highest.iter().filter(|&&v| v > h - reach).count();
+                let lift = scatter * expected_max_of_normals(competing);
                 (h + gap - lift, (gap_variance + scatter * scatter).sqrt())
             }
         };
@@ -248,31 +268,111 @@ pub fn material_top_polyline(
     (polyline, sigma)
 }
 
-/// How far the highest samples of neighbouring columns scatter in v about each other: the
-/// robust scale of the differences between the highest samples of sampled columns at most one
-/// point spacing apart, over sqrt(2), counting only differences below half a spacing (two
-/// samples of the same scan row; the rows lie a spacing apart). It is the noise of the very
-/// samples whose maximum is the top, whatever moves them: range noise along a beam that
-/// descends or rises, pointing noise, a rough top. (A range noise from the C2M scatter on the
-/// face would need the beam's angle on top, and on our simulator it came out at about half the
-/// simulated range noise on walls seen from above.) Each column's highest sample is already the
-/// maximum of the column's samples of that row, so where a column holds several (a top surface
-/// seen steeply from above) this understates the single sample's scatter. Zero where there are
-/// too few pairs to tell.
-fn top_scatter(map: &DeviationMap, spacing: f64) -> f64 {
-    let sampled = map.column_highest.iter().enumerate().filter_map(|(x, h)| h.map(|h| (x as f64 * map.pixel_size, h)));
+/// How far single samples near the top scatter in v, and how far below a highest sample the
+/// others of its surface reach.
+struct TopScatter {
+    sigma: f64,
+    reach: f64,
+}
+
+/// The noise of the very samples whose maximum is the top, whatever moves them (range noise
+/// along a beam that descends or rises, pointing noise, a rough top). Two estimates, for the
+/// two ways a top is seen:
+///
+/// - Where columns hold three or more samples near their highest (a descending beam's rows on
+///   the top's upper surface, all at its height), their scatter about each column's mean,
+///   pooled. "Near" is half a spacing; where `rows_on_top` (a column's rows landing on the top
+///   surface) are many, it widens to reach three sigmas of the last estimate below the
+///   samples' middle, at most four spacings: a noisy top's samples spread further than half a
+///   spacing, and a window that cut them off would see only their upper tail. (With few rows
+///   on top, a wider window would take in the face's rows below the edge as often as the
+///   top's own, and read their gap as noise.)
+/// - Otherwise each column's highest is one sample of the last row: the robust scale of the
+///   differences between neighbouring columns' highest samples (at most a spacing, or a
+///   pixel, apart), over sqrt(2), counting only differences below half a spacing (two samples
+///   of the same scan row; the rows lie a spacing apart).
+///
+/// (A range noise from the C2M scatter on the face would need the beam's angle on top, and on
+/// our simulator it came out at about half the simulated range noise on walls seen from
+/// above.) Sigma zero where there are too few samples to tell.
+fn top_scatter(map: &DeviationMap, spacing: f64, rows_on_top: f64) -> TopScatter {
+    let mut reach = 0.5 * spacing;
+    let mut found = None;
+    let rounds = if rows_on_top >= MANY_ROWS_ON_TOP { TOP_REACH_ROUNDS } else { 1 };
+    for _ in 0..rounds {
+        let Some((sigma, per_column)) = within_columns(map, reach) else { break };
+        found = Some(TopScatter { sigma, reach });
+        // A column's highest of m samples stands E[max of m] sigmas above their middle; the
+        // window reaches three sigmas below that.
+        let wider = ((expected_max_of_normals(per_column) + 3.0) * sigma).clamp(0.5 * spacing, MAX_TOP_REACH * spacing);
+        if wider <= reach {
+            break;
+        }
+        reach = wider;
+    }
+    if let Some(found) = found {
+        return found;
+    }
+    let sampled =
+        map.column_highest.iter().enumerate().filter_map(|(x, h)| h.first().map(|&h| (x as f64 * map.pixel_size, h)));
+    // Neighbouring columns are a pixel apart however dense the scan: where the pixel is wider
+    // than the spacing, adjacent columns are the nearest pairs there are (half a pixel of slack
+    // for the rounding of u).
+    let pair_reach = spacing.max(1.5 * map.pixel_size);
     let mut previous: Option<(f64, f64)> = None;
     let mut differences = Vec::new();
     for (u, h) in sampled {
         if let Some((up, hp)) = previous {
-            if u - up <= spacing && (h - hp).abs() < 0.5 * spacing {
+            if u - up <= pair_reach && (h - hp).abs() < 0.5 * spacing {
                 differences.push(h - hp);
             }
         }
         previous = Some((u, h));
     }
-    noise::robust_variance(differences.into_iter()).map_or(0.0, |v| (0.5 * v).sqrt())
+    let sigma = noise::robust_variance(differences.into_iter()).map_or(0.0, |v| (0.5 * v).sqrt());
+    TopScatter { sigma, reach: 0.5 * spacing }
 }
+
+/// Rounds of widening the window of a top's own samples (each round at most triples it).
+const TOP_REACH_ROUNDS: usize = 4;
+
+/// How far below a column's highest the window of its top's samples may reach, in spacings
+/// (the raster keeps that many).
+pub const MAX_TOP_REACH: f64 = 4.0;
+
+/// Rows on the top per column from which its window may widen: then at most one in six of the
+/// near samples is the face's last row, which a median-based scale shrugs off.
+const MANY_ROWS_ON_TOP: f64 = 5.0;
+
+/// The pooled scatter of the samples within `reach` of their column's highest about the
+/// column's mean, from columns with three or more such samples (two could be the top's first
+/// row and the face's last one, a gap apart rather than a noise), and how many such samples a
+/// column holds on average; None from too few.
+fn within_columns(map: &DeviationMap, reach: f64) -> Option<(f64, usize)> {
+    let mut deviations = Vec::new();
+    let mut columns = 0usize;
+    for column in &map.column_highest {
+        let Some(&h) = column.first() else { continue };
+        let near: Vec<f64> = column.iter().copied().filter(|&v| v > h - reach).collect();
+        if near.len() < 3 {
+            continue;
+        }
+        columns += 1;
+        let mean = near.iter().sum::<f64>() / near.len() as f64;
+        // Deviations from a mean of m samples are sqrt((m - 1) / m) of the samples' own scatter.
+        let scale = (near.len() as f64 / (near.len() - 1) as f64).sqrt();
+        deviations.extend(near.iter().map(|v| (v - mean) * scale));
+    }
+    if deviations.len() < MIN_TOP_DEVIATIONS {
+        return None;
+    }
+    let per_column = deviations.len() / columns;
+    noise::robust_variance(deviations.into_iter()).map(|v| (v.sqrt(), per_column))
+}
+
+/// Samples about their columns' means that make the within-column scatter the estimate (a
+/// robust scale from fewer is itself uncertain by more than a quarter).
+const MIN_TOP_DEVIATIONS: usize = 32;
 
 fn measure(map: &DeviationMap, lower: &[[f64; 2]], upper: &[[f64; 2]]) -> FilamentMeasures {
     let (w, _) = map.image.dimensions();
@@ -358,7 +458,7 @@ mod tests {
         let mut map = DeviationMap::fully_measured(image, 0.001);
         map.sampling.mean_spacing = spacing;
         map.column_top = highest.iter().map(|h| h.map(|h| (h / 0.001).ceil() * 0.001)).collect();
-        map.column_highest = highest;
+        map.column_highest = highest.into_iter().map(|h| h.into_iter().collect()).collect();
         map
     }
 
@@ -435,6 +535,49 @@ mod tests {
         let (top, _) = material_top_polyline(&map, 0.06, 0.4, &TopView::from_front(3.0, 0.0, 0.05));
         let (bias, _) = errors(&top, &sigma, |_| 0.06);
         assert!(bias > 0.5e-3, "bias {bias}");
+    }
+
+    #[test]
+    fn a_steep_view_onto_the_top_sees_many_rows_per_column() {
+        // Beams descending by 30 degrees onto a top 60 mm high, 50 mm of it kept: about 29
+        // scan rows 1 mm apart land on the top surface in every 1 mm column, each sample at
+        // the top's height with 0.6 mm of noise in v (range noise along the beam), and one
+        // face row somewhere below the edge. The maximum of a window's ~90 samples stands
+        // about 2.5 noises above the top: the lift must count every sample, and the noise must
+        // come from the samples, not from the columns' maxima (which scatter less).
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (noise, spacing) = (0.0006, 0.001);
+        let view = TopView::from_front(3.0, 0.06 + 3.0 * 30f64.to_radians().tan(), 0.05);
+        let rows = (0.05 * 30f64.to_radians().tan() / spacing) as usize;
+        let mut map = top_map(vec![Some(0.0); 400], spacing);
+        map.column_highest = (0..400)
+            .map(|_| {
+                let face_row = 0.06 - spacing * rng.random::<f64>();
+                let mut column: Vec<f64> =
+                    (0..rows).map(|_| 0.06 + noise * rng.sample::<f64, _>(rand_distr::StandardNormal)).collect();
+                column.push(face_row);
+                column.sort_by(|a, b| b.total_cmp(a));
+                let h = column[0];
+                column.retain(|&v| v >= h - MAX_TOP_REACH * spacing);
+                column
+            })
+            .collect();
+        let (top, sigma) = material_top_polyline(&map, 0.06, 0.4, &view);
+        let (bias, within) = errors(&top, &sigma, |_| 0.06);
+        assert!(bias.abs() < 0.5 * noise, "bias {bias}");
+        assert!(within > 0.85, "within 2 sigma {within}");
+        let highest = map.column_highest.iter().map(|c| c[0]).sum::<f64>() / 400.0;
+        assert!(highest - 0.06 > 2.0 * noise, "the columns' maxima stand {} above", highest - 0.06);
+    }
+
+    #[test]
+    fn expected_maxima_of_normals_match_tippetts_values() {
+        for (n, want) in [(1, 0.0), (2, 0.5642), (5, 1.1630), (10, 1.5388), (16, 1.7660), (100, 2.5076), (1000, 3.2414)]
+        {
+            let got = expected_max_of_normals(n);
+            assert!((got - want).abs() < 2e-4, "n {n}: {got}, want {want}");
+        }
     }
 
     #[test]

@@ -34,10 +34,13 @@ pub struct DeviationMap {
     /// face point, a filled pixel, or a point nearest the design's top or ends
     /// ([`FacePoints::edge`]); None where the column has none.
     pub column_top: Vec<Option<f64>>,
-    /// Per column, the v of the highest sample in it (a face point or an edge point): the
-    /// sample's own coordinate, not its pixel's edge, for the order statistics of the material
-    /// top. None where no sample fell in the column (a filled pixel is no sample).
-    pub column_highest: Vec<Option<f64>>,
+    /// Per column, the v of the highest sample in it (a face point or an edge point) and of
+    /// every other sample within four point spacings below it, highest first: the samples' own
+    /// coordinates, not their pixels' edges, for the order statistics of the material top.
+    /// Several where a descending beam sees the top's upper surface (its samples all lie at
+    /// the top's height), one where a rising beam's last row is the highest; empty where no
+    /// sample fell in the column (a filled pixel is no sample).
+    pub column_highest: Vec<Vec<f64>>,
 }
 
 impl DeviationMap {
@@ -57,7 +60,7 @@ impl DeviationMap {
             },
             material_top: Some(h as f64 * pixel_size),
             column_top: vec![Some(h as f64 * pixel_size); w as usize],
-            column_highest: vec![Some(h as f64 * pixel_size); w as usize],
+            column_highest: vec![vec![h as f64 * pixel_size]; w as usize],
             image,
             pixel_size,
         }
@@ -139,27 +142,41 @@ pub fn rasterize(points: &FacePoints, face: &Face, config: &RasterConfig) -> Res
                 .map(|y| (tall - y) as f64 * px)
         })
         .collect();
-    let column_highest = column_highest(points, px, width);
+    // As far below its highest as the top's own samples are looked for.
+    let spacing = if sampling.mean_spacing.is_finite() { sampling.mean_spacing } else { px };
+    let reach = crate::core::pipeline::filaments::MAX_TOP_REACH * spacing;
+    let column_highest = column_highest(points, px, width, reach);
     let image = to_image(width, height, values, f32::NAN);
     let measured = to_image(width, height, measured, 0u8);
     Ok(DeviationMap { image, measured, pixel_size: px, sampling, material_top, column_top, column_highest })
 }
 
-/// Per column of `width` pixels of size `px`, the v of the highest face or edge point in it.
-fn column_highest(points: &FacePoints, px: f64, width: usize) -> Vec<Option<f64>> {
-    let mut highest: Vec<Option<f64>> = vec![None; width];
-    let face = points.u.iter().zip(&points.v).zip(&points.d).filter(|(_, d)| d.is_finite()).map(|(p, _)| p);
-    for (&u, &v) in face.chain(points.edge.iter().map(|e| (&e[0], &e[1]))) {
-        let (x, v) = (u as f64 / px, v as f64);
-        // The comparisons also reject NaN coordinates.
-        if x >= 0.0 && x < width as f64 && v.is_finite() {
-            let h = &mut highest[x as usize];
-            if h.is_none_or(|h| v > h) {
-                *h = Some(v);
-            }
+/// Per column of `width` pixels of size `px`, the v of the highest face or edge point in it
+/// and of every other within `reach` below it, highest first (two passes: the highest, then
+/// its neighbours).
+fn column_highest(points: &FacePoints, px: f64, width: usize, reach: f64) -> Vec<Vec<f64>> {
+    let samples = || {
+        let face = points.u.iter().zip(&points.v).zip(&points.d).filter(|(_, d)| d.is_finite()).map(|(p, _)| p);
+        face.chain(points.edge.iter().map(|e| (&e[0], &e[1]))).filter_map(move |(&u, &v)| {
+            let (x, v) = (u as f64 / px, v as f64);
+            // The comparisons also reject NaN coordinates.
+            (x >= 0.0 && x < width as f64 && v.is_finite()).then_some((x as usize, v))
+        })
+    };
+    let mut highest = vec![f64::NEG_INFINITY; width];
+    for (x, v) in samples() {
+        highest[x] = highest[x].max(v);
+    }
+    let mut near: Vec<Vec<f64>> = vec![Vec::new(); width];
+    for (x, v) in samples() {
+        if v >= highest[x] - reach {
+            near[x].push(v);
         }
     }
-    highest
+    for column in &mut near {
+        column.sort_by(|a, b| b.total_cmp(a));
+    }
+    near
 }
 
 /// Sets the pixel of every edge point inside a `width` x `height` mask (row 0 at the top).

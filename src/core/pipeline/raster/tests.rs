@@ -142,7 +142,7 @@ fn edge_points_raise_the_material_top_but_not_the_map() {
     assert!(map.column_top.iter().all(|t| t.is_some_and(|t| (t - 0.072).abs() < 1e-12)), "{:?}", map.column_top);
     // The highest sample of each column is the edge point itself, not its pixel's top edge.
     assert!(
-        map.column_highest.iter().all(|h| h.is_some_and(|h| (h - 0.07175).abs() < 1e-6)),
+        map.column_highest.iter().all(|h| h.first().is_some_and(|h| (h - 0.07175).abs() < 1e-6)),
         "{:?}",
         map.column_highest
     );
