@@ -9,6 +9,7 @@ pub mod edges;
 pub mod filaments;
 pub mod groove;
 pub mod lines;
+pub mod material_top;
 pub mod model;
 pub mod msac;
 pub mod noise;
@@ -198,7 +199,7 @@ pub fn process_scan(
     let tops = path.shifted(path_z_offset);
     let context = FaceContext { plan: &tops, material_top, width: face.width };
 
-    let view = filaments::TopView {
+    let view = material_top::TopView {
         scanner: face.to_face(&nalgebra::Point3::from(scanner)),
         crop_depth: config.c2m.max_distance,
     };

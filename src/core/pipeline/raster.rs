@@ -144,7 +144,7 @@ pub fn rasterize(points: &FacePoints, face: &Face, config: &RasterConfig) -> Res
         .collect();
     // As far below its highest as the top's own samples are looked for.
     let spacing = if sampling.mean_spacing.is_finite() { sampling.mean_spacing } else { px };
-    let reach = crate::core::pipeline::filaments::MAX_TOP_REACH * spacing;
+    let reach = crate::core::pipeline::material_top::MAX_TOP_REACH * spacing;
     let column_highest = column_highest(points, px, width, reach);
     let image = to_image(width, height, values, f32::NAN);
     let measured = to_image(width, height, measured, 0u8);

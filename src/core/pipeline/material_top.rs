@@ -1,0 +1,389 @@
+//! The top of the printed material: per bin of u, the highest samples near it as an order
+//! statistic, corrected for where the scanner saw the edge from (below it, the last scan row
+//! under the edge; from above, the top's upper surface as well), with its 1-sigma.
+
+use crate::core::pipeline::noise;
+use crate::core::pipeline::raster::DeviationMap;
+
+/// Top-of-material polylines are medians over bins of this width.
+const TOP_STEP: f64 = 0.005;
+
+/// Where the scan saw the top of the material from, so that the material top knows on which
+/// side of its highest samples the true edge lies. Face coordinates, v the height on the face.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TopView {
+    /// The scanner's (u, v, w), w its distance in front of the face plane.
+    pub scanner: [f64; 3],
+    /// How far behind the face plane samples are kept (`c2m.max_distance`): the depth of the
+    /// material's top surface that a descending beam can show.
+    pub crop_depth: f64,
+}
+
+impl TopView {
+    /// A scanner `distance` in front of the face at height `height`, in front of u = 0.
+    #[cfg(test)]
+    pub fn from_front(distance: f64, height: f64, crop_depth: f64) -> Self {
+        TopView { scanner: [0.0, height, distance], crop_depth }
+    }
+
+    /// Tangent of the angle by which the beam from the scanner to the face point (u, v)
+    /// descends below the horizontal (negative where it rises; zero from straight above).
+    fn descent(&self, u: f64, v: f64) -> f64 {
+        let [su, sv, sw] = self.scanner;
+        let horizontal = (su - u).hypot(sw);
+        if horizontal > 0.0 {
+            (sv - v) / horizontal
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Expected maximum of `n` independent standard normal samples (Tippett 1925): the integral of
+/// x n phi(x) Phi(x)^(n-1), by the midpoint rule over [-8, 8] in steps of 1/256, with Phi
+/// accumulated on the same grid. A top seen from above holds hundreds of samples per bin, so
+/// no short table serves.
+fn expected_max_of_normals(n: usize) -> f64 {
+    if n <= 1 {
+        return 0.0;
+    }
+    const STEP: f64 = 1.0 / 256.0;
+    let density = |x: f64| (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    let (mut cdf, mut sum) = (0.0f64, 0.0f64);
+    for i in 0..(16.0 / STEP) as usize {
+        let x = -8.0 + (i as f64 + 0.5) * STEP;
+        let p = density(x) * STEP;
+        // Phi at the cell's middle: everything below plus half the cell.
+        let phi = cdf + 0.5 * p;
+        sum += x * n as f64 * p * phi.powi(n as i32 - 1);
+        cdf += p;
+    }
+    sum
+}
+
+/// The top of the material per bin of u, from the highest sample near the bin (its own v, not
+/// its pixel's edge: [`DeviationMap::column_highest`]), within a window of at least one point
+/// spacing on either side of the bin's centre, so that it holds a sample of every scan row
+/// (narrower, the window may miss the highest row and fall a whole spacing short). That
+/// sample is an order statistic of the scan, corrected for where it lies relative to the edge:
+///
+/// - Below the edge by the sampling gap. A beam that rises to the top (scanner below it) sees
+///   only the face: the highest sample is the last scan row below the edge, which lies
+///   anywhere within one row spacing s below it (the rows' phase against the edge is
+///   arbitrary), so the gap is uniform on [0, s): mean s/2, 1-sigma s/sqrt(12). A beam that
+///   descends by the angle e sees the material's top surface too, whose samples lie at the
+///   edge's height: the row just above the edge at the face plane meets the top surface
+///   (gap/tan e) behind it, inside the crop when the gap is below crop_depth tan e. So a
+///   fraction p = min(1, crop_depth tan e / s) of the gaps is zero, the rest uniform as
+///   before: mean (1-p) s/2, variance (1-p) s^2/3 - mean^2. The mean point spacing stands in
+///   for the row spacing (a scanner steps equal angles in azimuth and elevation; dropouts make
+///   it a little larger).
+/// - Above the edge by the noise. The samples' v scatter by sigma_v (`top_scatter`: range
+///   noise along a beam descending by e moves v by sigma_r sin e); of n samples competing for
+///   the maximum (every sample of the window within half a spacing of it, the next row lying a
+///   spacing lower: one per column of a rising beam's last row, several per column where a
+///   descending beam's rows land on the top's upper surface) the highest lies
+///   E[max of n normals] sigma_v above their common height on average, and scatters by less
+///   than sigma_v about that.
+///
+/// The sigma is the gap's and the noise's together: neighbouring bins' tops come from the same
+/// scan rows, so their errors are shared, not averaged away. Where no sample is near a bin,
+/// the map's top row stands in for it, uncertain by about the bin it should have come from.
+pub fn polyline(map: &DeviationMap, material_top: f64, width: f64, view: &TopView) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
+    let columns = map.column_highest.len();
+    let per_bin = ((TOP_STEP / map.pixel_size).round() as usize).max(1);
+    let spacing = if map.sampling.mean_spacing.is_finite() { map.sampling.mean_spacing } else { 0.0 };
+    let half_window = (0.5 * TOP_STEP).max(spacing);
+    // Rows of a descending beam that land on the top's upper surface within the crop, per
+    // column, in the middle of the wall.
+    let rows_on_top =
+        if spacing > 0.0 { view.crop_depth * view.descent(0.5 * width, material_top) / spacing } else { 0.0 };
+    let TopScatter { sigma: scatter, reach } = top_scatter(map, spacing, rows_on_top);
+    let mut polyline = Vec::new();
+    let mut sigma = Vec::new();
+    for b in 0..columns.div_ceil(per_bin) {
+        let in_bin = per_bin.min(columns - b * per_bin);
+        let u = ((b * per_bin) as f64 + 0.5 * in_bin as f64) * map.pixel_size;
+        // Columns whose centres lie within the window.
+        let first = ((u - half_window) / map.pixel_size - 0.5).ceil().max(0.0) as usize;
+        let last = (((u + half_window) / map.pixel_size - 0.5).floor().max(0.0) as usize).min(columns - 1);
+        let window = map.column_highest.get(first..=last).unwrap_or(&[]);
+        let highest: Vec<f64> = window.iter().flatten().copied().collect();
+        let (v, s) = match highest.iter().copied().reduce(f64::max) {
+            None => (material_top, TOP_STEP),
+            Some(h) => {
+                let tan_e = view.descent(u, h);
+                let seen_on_top = if spacing > 0.0 { (view.crop_depth * tan_e / spacing).clamp(0.0, 1.0) } else { 1.0 };
+                let gap = (1.0 - seen_on_top) * 0.5 * spacing;
+                let gap_variance = ((1.0 - seen_on_top) * spacing * spacing / 3.0 - gap * gap).max(0.0);
+                let competing = highest.iter().filter(|&&v| v > h - reach).count();
+                let lift = scatter * expected_max_of_normals(competing);
+                (h + gap - lift, (gap_variance + scatter * scatter).sqrt())
+            }
+        };
+        if u < width {
+            polyline.push([u, v]);
+            sigma.push([u, s]);
+        }
+    }
+    if let (Some(&[_, v0]), Some(&[_, v1])) = (polyline.first(), polyline.last()) {
+        polyline.insert(0, [0.0, v0]);
+        polyline.push([width, v1]);
+        let (s0, s1) = (sigma[0][1], sigma[sigma.len() - 1][1]);
+        sigma.insert(0, [0.0, s0]);
+        sigma.push([width, s1]);
+    }
+    (polyline, sigma)
+}
+
+/// How far single samples near the top scatter in v, and how far below a highest sample the
+/// others of its surface reach.
+struct TopScatter {
+    sigma: f64,
+    reach: f64,
+}
+
+/// The noise of the very samples whose maximum is the top, whatever moves them (range noise
+/// along a beam that descends or rises, pointing noise, a rough top). Two estimates, for the
+/// two ways a top is seen:
+///
+/// - Where columns hold three or more samples near their highest (a descending beam's rows on
+///   the top's upper surface, all at its height), their scatter about each column's mean,
+///   pooled. "Near" is half a spacing; where `rows_on_top` (a column's rows landing on the top
+///   surface) are many, it widens to reach three sigmas of the last estimate below the
+///   samples' middle, at most four spacings: a noisy top's samples spread further than half a
+///   spacing, and a window that cut them off would see only their upper tail. (With few rows
+///   on top, a wider window would take in the face's rows below the edge as often as the
+///   top's own, and read their gap as noise.)
+/// - Otherwise each column's highest is one sample of the last row: the robust scale of the
+///   differences between neighbouring columns' highest samples (at most a spacing, or a
+///   pixel, apart), over sqrt(2), counting only differences below half a spacing (two samples
+///   of the same scan row; the rows lie a spacing apart).
+///
+/// (A range noise from the C2M scatter on the face would need the beam's angle on top, and on
+/// our simulator it came out at about half the simulated range noise on walls seen from
+/// above.) Sigma zero where there are too few samples to tell.
+fn top_scatter(map: &DeviationMap, spacing: f64, rows_on_top: f64) -> TopScatter {
+    let mut reach = 0.5 * spacing;
+    let mut found = None;
+    let rounds = if rows_on_top >= MANY_ROWS_ON_TOP { TOP_REACH_ROUNDS } else { 1 };
+    for _ in 0..rounds {
+        let Some((sigma, per_column)) = within_columns(map, reach) else { break };
+        found = Some(TopScatter { sigma, reach });
+        // A column's highest of m samples stands E[max of m] sigmas above their middle; the
+        // window reaches three sigmas below that.
+        let wider = ((expected_max_of_normals(per_column) + 3.0) * sigma).clamp(0.5 * spacing, MAX_TOP_REACH * spacing);
+        if wider <= reach {
+            break;
+        }
+        reach = wider;
+    }
+    if let Some(found) = found {
+        return found;
+    }
+    let sampled =
+        map.column_highest.iter().enumerate().filter_map(|(x, h)| h.first().map(|&h| (x as f64 * map.pixel_size, h)));
+    // Neighbouring columns are a pixel apart however dense the scan: where the pixel is wider
+    // than the spacing, adjacent columns are the nearest pairs there are (half a pixel of slack
+    // for the rounding of u).
+    let pair_reach = spacing.max(1.5 * map.pixel_size);
+    let mut previous: Option<(f64, f64)> = None;
+    let mut differences = Vec::new();
+    for (u, h) in sampled {
+        if let Some((up, hp)) = previous {
+            if u - up <= pair_reach && (h - hp).abs() < 0.5 * spacing {
+                differences.push(h - hp);
+            }
+        }
+        previous = Some((u, h));
+    }
+    let sigma = noise::robust_variance(differences.into_iter()).map_or(0.0, |v| (0.5 * v).sqrt());
+    TopScatter { sigma, reach: 0.5 * spacing }
+}
+
+/// Rounds of widening the window of a top's own samples (each round at most triples it).
+const TOP_REACH_ROUNDS: usize = 4;
+
+/// How far below a column's highest the window of its top's samples may reach, in spacings
+/// (the raster keeps that many).
+pub const MAX_TOP_REACH: f64 = 4.0;
+
+/// Rows on the top per column from which its window may widen: then at most one in six of the
+/// near samples is the face's last row, which a median-based scale shrugs off.
+const MANY_ROWS_ON_TOP: f64 = 5.0;
+
+/// The pooled scatter of the samples within `reach` of their column's highest about the
+/// column's mean, from columns with three or more such samples (two could be the top's first
+/// row and the face's last one, a gap apart rather than a noise), and how many such samples a
+/// column holds on average; None from too few.
+fn within_columns(map: &DeviationMap, reach: f64) -> Option<(f64, usize)> {
+    let mut deviations = Vec::new();
+    let mut columns = 0usize;
+    for column in &map.column_highest {
+        let Some(&h) = column.first() else { continue };
+        let near: Vec<f64> = column.iter().copied().filter(|&v| v > h - reach).collect();
+        if near.len() < 3 {
+            continue;
+        }
+        columns += 1;
+        let mean = near.iter().sum::<f64>() / near.len() as f64;
+        // Deviations from a mean of m samples are sqrt((m - 1) / m) of the samples' own scatter.
+        let scale = (near.len() as f64 / (near.len() - 1) as f64).sqrt();
+        deviations.extend(near.iter().map(|v| (v - mean) * scale));
+    }
+    if deviations.len() < MIN_TOP_DEVIATIONS {
+        return None;
+    }
+    let per_column = deviations.len() / columns;
+    noise::robust_variance(deviations.into_iter()).map(|v| (v.sqrt(), per_column))
+}
+
+/// Samples about their columns' means that make the within-column scatter the estimate (a
+/// robust scale from fewer is itself uncertain by more than a quarter).
+const MIN_TOP_DEVIATIONS: usize = 32;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::geometry::polyline_at;
+
+    /// A map of `columns` 1 mm columns whose highest samples are `highest`, scanned every
+    /// `spacing`, the pixel tops as the raster would set them (the top edge of the sample's pixel).
+    fn top_map(highest: Vec<Option<f64>>, spacing: f64) -> DeviationMap {
+        let image = crate::core::pipeline::DeviationImage::from_pixel(highest.len() as u32, 80, image::Luma([0.0]));
+        let mut map = DeviationMap::fully_measured(image, 0.001);
+        map.sampling.mean_spacing = spacing;
+        map.column_top = highest.iter().map(|h| h.map(|h| (h / 0.001).ceil() * 0.001)).collect();
+        map.column_highest = highest.into_iter().map(|h| h.into_iter().collect()).collect();
+        map
+    }
+
+    /// Mean error against `truth` and the fraction of points within two sigma of it.
+    fn errors(top: &[[f64; 2]], sigma: &[[f64; 2]], truth: impl Fn(f64) -> f64) -> (f64, f64) {
+        let inner: Vec<(f64, f64)> = top
+            .iter()
+            .zip(sigma)
+            .filter(|(p, _)| p[0] > 0.0 && p[0] < 0.4)
+            .map(|(p, s)| (p[1] - truth(p[0]), s[1]))
+            .collect();
+        let mean = inner.iter().map(|e| e.0).sum::<f64>() / inner.len() as f64;
+        let within = inner.iter().filter(|e| e.0.abs() <= 2.0 * e.1).count() as f64 / inner.len() as f64;
+        (mean, within)
+    }
+
+    #[test]
+    fn a_rising_beam_leaves_the_top_half_a_spacing_above_the_highest_row() {
+        // Scan rows every 4 mm; the true top rises by one spacing across the wall, so the
+        // highest row's gap below it takes every value in [0, 4 mm). One scan column every
+        // 4 mm. Seen from below, the top is half a spacing above the highest row on average.
+        let s = 0.004;
+        let truth = |u: f64| 0.06 + s * u / 0.4;
+        let highest = (0..400)
+            .map(|x| {
+                let u = (x as f64 + 0.5) * 0.001;
+                (x % 4 == 0).then(|| (truth(u) / s).floor() * s)
+            })
+            .collect();
+        let map = top_map(highest, s);
+        let below = TopView::from_front(3.0, 0.0, 0.05);
+        let (top, sigma) = polyline(&map, 0.06, 0.4, &below);
+        let (bias, within) = errors(&top, &sigma, truth);
+        // The highest pixels' top edges (the former estimator) fall 1.5 mm short on average.
+        assert!(bias.abs() < 2e-4, "bias {bias}");
+        assert!(within > 0.9, "within 2 sigma {within}");
+        let want = s / 12f64.sqrt();
+        assert!(sigma.iter().all(|p| (p[1] - want).abs() < 1e-9), "{sigma:?} vs {want}");
+        let (old, _) = errors(
+            &map.column_top
+                .iter()
+                .enumerate()
+                .filter_map(|(x, t)| t.map(|t| [(x as f64 + 0.5) * 0.001, t]))
+                .collect::<Vec<_>>(),
+            &vec![[0.0, 1.0]; 100],
+            truth,
+        );
+        assert!(old < -1e-3, "pixel tops {old}");
+    }
+
+    #[test]
+    fn a_descending_beam_sees_the_top_and_its_noise() {
+        // Seen from above (beams descending by 18 degrees, 50 mm of the top surface kept) every
+        // column's highest sample lies on the top itself, 60 mm, with 0.5 mm of noise in v:
+        // no gap, but the maximum of a window's samples is lifted by the noise.
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let noise = 0.0005;
+        let highest: Vec<Option<f64>> = (0..400)
+            .map(|_| Some(0.06 + noise * rand::Rng::sample::<f64, _>(&mut rng, rand_distr::StandardNormal)))
+            .collect();
+        let map = top_map(highest.clone(), 0.004);
+        let above = TopView::from_front(3.0, 1.0, 0.05);
+        let (top, sigma) = polyline(&map, 0.06, 0.4, &above);
+        let (bias, within) = errors(&top, &sigma, |_| 0.06);
+        assert!(bias.abs() < 0.3 * noise, "bias {bias}");
+        assert!(within > 0.85, "within 2 sigma {within}");
+        // The scatter is measured from the samples: about the noise.
+        assert!(sigma.iter().all(|p| (p[1] / noise - 1.0).abs() < 0.2), "{sigma:?}");
+        // Uncorrected, the maximum of a window (nine samples) stands more than a noise above it.
+        let raw = (4..396).map(|x| highest[x - 4..=x + 4].iter().flatten().copied().fold(f64::MIN, f64::max));
+        assert!(raw.map(|h| h - 0.06).sum::<f64>() / 392.0 > noise);
+        // Seen from below, the same samples would be taken for the last row under the top.
+        let (top, _) = polyline(&map, 0.06, 0.4, &TopView::from_front(3.0, 0.0, 0.05));
+        let (bias, _) = errors(&top, &sigma, |_| 0.06);
+        assert!(bias > 0.5e-3, "bias {bias}");
+    }
+
+    #[test]
+    fn a_steep_view_onto_the_top_sees_many_rows_per_column() {
+        // Beams descending by 30 degrees onto a top 60 mm high, 50 mm of it kept: about 29
+        // scan rows 1 mm apart land on the top surface in every 1 mm column, each sample at
+        // the top's height with 0.6 mm of noise in v (range noise along the beam), and one
+        // face row somewhere below the edge. The maximum of a window's ~90 samples stands
+        // about 2.5 noises above the top: the lift must count every sample, and the noise must
+        // come from the samples, not from the columns' maxima (which scatter less).
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (noise, spacing) = (0.0006, 0.001);
+        let view = TopView::from_front(3.0, 0.06 + 3.0 * 30f64.to_radians().tan(), 0.05);
+        let rows = (0.05 * 30f64.to_radians().tan() / spacing) as usize;
+        let mut map = top_map(vec![Some(0.0); 400], spacing);
+        map.column_highest = (0..400)
+            .map(|_| {
+                let face_row = 0.06 - spacing * rng.random::<f64>();
+                let mut column: Vec<f64> =
+                    (0..rows).map(|_| 0.06 + noise * rng.sample::<f64, _>(rand_distr::StandardNormal)).collect();
+                column.push(face_row);
+                column.sort_by(|a, b| b.total_cmp(a));
+                let h = column[0];
+                column.retain(|&v| v >= h - MAX_TOP_REACH * spacing);
+                column
+            })
+            .collect();
+        let (top, sigma) = polyline(&map, 0.06, 0.4, &view);
+        let (bias, within) = errors(&top, &sigma, |_| 0.06);
+        assert!(bias.abs() < 0.5 * noise, "bias {bias}");
+        assert!(within > 0.85, "within 2 sigma {within}");
+        let highest = map.column_highest.iter().map(|c| c[0]).sum::<f64>() / 400.0;
+        assert!(highest - 0.06 > 2.0 * noise, "the columns' maxima stand {} above", highest - 0.06);
+    }
+
+    #[test]
+    fn expected_maxima_of_normals_match_tippetts_values() {
+        for (n, want) in [(1, 0.0), (2, 0.5642), (5, 1.1630), (10, 1.5388), (16, 1.7660), (100, 2.5076), (1000, 3.2414)]
+        {
+            let got = expected_max_of_normals(n);
+            assert!((got - want).abs() < 2e-4, "n {n}: {got}, want {want}");
+        }
+    }
+
+    #[test]
+    fn a_bin_without_samples_takes_the_map_top() {
+        let mut highest = vec![Some(0.05); 400];
+        highest[100..120].iter_mut().for_each(|h| *h = None);
+        let map = top_map(highest, 0.001);
+        let (top, sigma) = polyline(&map, 0.07, 0.4, &TopView::from_front(3.0, 0.0, 0.05));
+        assert!((polyline_at(&top, 0.11) - 0.07).abs() < 1e-12, "{top:?}");
+        assert_eq!(polyline_at(&sigma, 0.11), TOP_STEP);
+        assert!((polyline_at(&top, 0.3) - 0.0505).abs() < 1e-12);
+    }
+}
