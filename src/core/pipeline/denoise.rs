@@ -14,10 +14,26 @@ struct Tap {
 /// Bilateral filter; NaN pixels neither receive nor give weight (they stay NaN).
 ///
 /// The window is the disc of radius `ceil(2 * sigma_space_px)`; each neighbour weighs
-/// `exp(-r^2 / (2 sigma_s^2) - (d - d0)^2 / (2 sigma_r^2))`. The loops run over whole rows per
-/// window offset so that they vectorize, with a NaN frame around the image instead of bounds
-/// checks. A non-positive or non-finite sigma returns a copy.
+/// `exp(-r^2 / (2 sigma_s^2) - (d - d0)^2 / (2 sigma_r^2))`. A non-positive or non-finite sigma
+/// returns a copy.
+///
+/// The weight of a pixel pair is symmetric, so each is computed once, for the half of the disc
+/// that lies below (or to the right, on the same row), and added to both pixels' sums: half the
+/// exponentials, which dominate the cost. The loops run over whole rows per window offset so
+/// that they vectorize, with a NaN frame around the image instead of bounds checks. Blocks of
+/// rows run in parallel, each recomputing the pairs that reach into it from the `r` rows above
+/// (a few per cent of the work), so no block waits for or writes into another.
 pub fn bilateral(image: &DeviationImage, sigma_space_px: f32, sigma_range: f32) -> DeviationImage {
+    bilateral_blocked(image, sigma_space_px, sigma_range, None)
+}
+
+/// [`bilateral`] in blocks of `rows_per_block` rows, or of [`block_rows`] if `None`.
+fn bilateral_blocked(
+    image: &DeviationImage,
+    sigma_space_px: f32,
+    sigma_range: f32,
+    rows_per_block: Option<usize>,
+) -> DeviationImage {
     let (w, h) = (image.width() as usize, image.height() as usize);
     let valid = |s: f32| s.is_finite() && s > 0.0;
     if !valid(sigma_space_px) || !valid(sigma_range) || w == 0 || h == 0 {
@@ -25,85 +41,229 @@ pub fn bilateral(image: &DeviationImage, sigma_space_px: f32, sigma_range: f32) 
     }
     // A window larger than the image adds only NaN frame.
     let r = ((2.0 * sigma_space_px).ceil() as usize).min(w.max(h));
-    let taps = disc_taps(r, sigma_space_px);
-    let inv_two_sr2 = 1.0 / (2.0 * sigma_range * sigma_range);
-
+    let taps = half_disc_taps(r, sigma_space_px);
     let pw = w + 2 * r;
     let mut padded = vec![f32::NAN; pw * (h + 2 * r)];
     for (src, dst) in image.as_raw().chunks_exact(w).zip(padded[r * pw..].chunks_exact_mut(pw)) {
         dst[r..r + w].copy_from_slice(src);
     }
+    let filter = Filter {
+        padded: &padded,
+        stride: pw,
+        width: w,
+        radius: r,
+        taps: &taps,
+        inv_two_sr2: 1.0 / (2.0 * sigma_range * sigma_range),
+    };
 
+    let block = rows_per_block.unwrap_or_else(|| block_rows(h, r, rayon::current_num_threads())).max(1);
     let mut out = image.clone();
-    out.par_chunks_mut(w).enumerate().for_each_init(
-        || (vec![0f32; w], vec![0f32; w]),
-        |(sum_w, sum_dv), (y, out_row)| {
-            let center = &padded[(y + r) * pw + r..][..w];
-            let window = Window { padded: &padded, stride: pw, taps: &taps, inv_two_sr2 };
-            sum_rows(&window, y, center, sum_w, sum_dv);
-            for (((o, &c), &sw), &sdv) in out_row.iter_mut().zip(center).zip(sum_w.iter()).zip(sum_dv.iter()) {
-                // The centre tap (weight 1) keeps sw >= 1 wherever c is known.
-                *o = if c.is_nan() { f32::NAN } else { c + sdv / sw };
-            }
-        },
-    );
+    out.par_chunks_mut(block * w).enumerate().for_each(|(b, rows)| filter.block(b * block, rows));
     out
 }
 
-/// Offsets of the disc of radius `r` (into the padded image, so always non-negative).
-fn disc_taps(r: usize, sigma: f32) -> Vec<Tap> {
+/// Rows per parallel block: a multiple of the thread count of blocks, so they share out
+/// evenly, each at least eight windows tall, so the pairs it recomputes above itself stay a few
+/// per cent of its work. An image too small for that is one block.
+fn block_rows(h: usize, r: usize, threads: usize) -> usize {
+    let threads = threads.max(1);
+    let blocks = (h / min_block_rows(r) / threads * threads).max(1);
+    h.div_ceil(blocks)
+}
+
+fn min_block_rows(r: usize) -> usize {
+    (8 * r).max(32)
+}
+
+/// Offsets of the half disc of radius `r` that pairs each pixel with the neighbours after it
+/// in row-major order: `dy > 0`, or `dy == 0` and `dx > 0` (the centre is left out: its
+/// weight is 1). `dx` indexes the padded image (`0..=2r`, the pixel itself at `r`).
+fn half_disc_taps(r: usize, sigma: f32) -> Vec<Tap> {
     let ri = r as i64;
     let inv_two_ss2 = 1.0 / (2.0 * sigma as f64 * sigma as f64);
     let mut taps = Vec::new();
-    for dy in -ri..=ri {
+    for dy in 0..=ri {
         for dx in -ri..=ri {
             let d2 = dx * dx + dy * dy;
-            if d2 <= ri * ri {
+            if (dy > 0 || dx > 0) && d2 <= ri * ri {
                 let log_spatial = (-(d2 as f64) * inv_two_ss2) as f32;
-                taps.push(Tap { dx: (dx + ri) as usize, dy: (dy + ri) as usize, log_spatial });
+                taps.push(Tap { dx: (dx + ri) as usize, dy: dy as usize, log_spatial });
             }
         }
     }
     taps
 }
 
-/// What every row needs to sum its window.
-struct Window<'a> {
+/// Running sums of one row: weights and weighted differences, indexed like the padded image's
+/// columns (a neighbour's column can reach `r` past either side).
+#[derive(Clone, Debug)]
+struct Sums {
+    weight: Vec<f32>,
+    weighted_diff: Vec<f32>,
+}
+
+impl Sums {
+    fn new(len: usize) -> Self {
+        Self { weight: vec![0.0; len], weighted_diff: vec![0.0; len] }
+    }
+
+    /// Back to just the centre tap: weight 1 (exp 0), no difference.
+    fn reset(&mut self) {
+        self.weight.fill(1.0);
+        self.weighted_diff.fill(0.0);
+    }
+}
+
+/// The two distinct rows `a` and `b` of `rows`, both mutable.
+fn two_rows(rows: &mut [Sums], a: usize, b: usize) -> (&mut Sums, &mut Sums) {
+    debug_assert_ne!(a, b);
+    if a < b {
+        let (lo, hi) = rows.split_at_mut(b);
+        (&mut lo[a], &mut hi[0])
+    } else {
+        let (lo, hi) = rows.split_at_mut(a);
+        (&mut hi[0], &mut lo[b])
+    }
+}
+
+/// What every block needs to filter its rows.
+struct Filter<'a> {
     padded: &'a [f32],
     stride: usize,
+    width: usize,
+    radius: usize,
     taps: &'a [Tap],
     inv_two_sr2: f32,
 }
 
-/// Sums weights and weighted differences of output row `y` over the window, 8 lanes wide with
-/// fused multiply-adds where the CPU has AVX2 and FMA (the portable build targets SSE2 only).
-fn sum_rows(win: &Window<'_>, y: usize, center: &[f32], sw: &mut [f32], sdv: &mut [f32]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-        // SAFETY: the CPU supports AVX2 and FMA, checked just above; the function has no other
-        // requirement.
-        unsafe { sum_rows_avx2(win, y, center, sw, sdv) };
-        return;
+impl Filter<'_> {
+    /// Image row `y` of the padded image from padded column `x`, one image width long.
+    fn row(&self, y: usize, x: usize) -> &[f32] {
+        &self.padded[(y + self.radius) * self.stride + x..][..self.width]
     }
-    sum_rows_portable::<false>(win, y, center, sw, sdv);
+
+    /// Filters image rows `y0..` into `out` (whole rows), 8 lanes wide with fused multiply-adds
+    /// where the CPU has AVX2 and FMA (the portable build targets SSE2 only).
+    fn block(&self, y0: usize, out: &mut [f32]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports AVX2 and FMA, checked just above; the function has no
+            // other requirement.
+            unsafe { self.block_avx2(y0, out) };
+            return;
+        }
+        self.block_portable::<false>(y0, out);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn block_avx2(&self, y0: usize, out: &mut [f32]) {
+        self.block_portable::<true>(y0, out);
+    }
+
+    /// Sweeps the source rows from `r` above the block to its last row, keeping the sums of the
+    /// `r + 1` rows a source row's pairs reach in a ring. A row's sums are complete once it has
+    /// been the source (every pair that reaches it from above came first), so it is written out
+    /// then and its slot reused for the row `r + 1` below. Pairs that end above the block are
+    /// skipped; those below it only serve the source row.
+    ///
+    /// `FUSED`: multiply-adds as one instruction (only where the CPU has FMA: elsewhere
+    /// `mul_add` is a library call per element).
+    #[inline(always)]
+    fn block_portable<const FUSED: bool>(&self, y0: usize, out: &mut [f32]) {
+        let (w, r) = (self.width, self.radius);
+        let y1 = y0 + out.len() / w;
+        let slots = r + 1;
+        let mut ring = vec![Sums::new(self.stride); slots];
+        ring.iter_mut().for_each(Sums::reset);
+        let mut same_row = Sums::new(w);
+        for y in y0.saturating_sub(r)..y1 {
+            let center = self.row(y, r);
+            for tap in self.taps.iter().filter(|t| y + t.dy >= y0) {
+                let neighbour = self.row(y + tap.dy, tap.dx);
+                let weigh = Weigh { center, neighbour, log_spatial: tap.log_spatial, inv_two_sr2: self.inv_two_sr2 };
+                if tap.dy == 0 {
+                    let sums = &mut ring[y % slots];
+                    weigh.into_row::<FUSED>(sums, r, tap.dx, &mut same_row);
+                } else {
+                    let (p, q) = two_rows(&mut ring, y % slots, (y + tap.dy) % slots);
+                    weigh.into_rows::<FUSED>(p, r, q, tap.dx);
+                }
+            }
+            let sums = &mut ring[y % slots];
+            if y >= y0 {
+                let out_row = &mut out[(y - y0) * w..][..w];
+                let (sw, sdv) = (&sums.weight[r..r + w], &sums.weighted_diff[r..r + w]);
+                for (((o, &c), &sw), &sdv) in out_row.iter_mut().zip(center).zip(sw).zip(sdv) {
+                    // The centre tap (weight 1) keeps sw >= 1 wherever c is known.
+                    *o = if c.is_nan() { f32::NAN } else { c + sdv / sw };
+                }
+            }
+            sums.reset();
+        }
+    }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn sum_rows_avx2(win: &Window<'_>, y: usize, center: &[f32], sw: &mut [f32], sdv: &mut [f32]) {
-    sum_rows_portable::<true>(win, y, center, sw, sdv);
+/// One window offset over a whole row: each pixel of `center` against the pixel of
+/// `neighbour` at the same index.
+struct Weigh<'a> {
+    center: &'a [f32],
+    neighbour: &'a [f32],
+    log_spatial: f32,
+    inv_two_sr2: f32,
 }
 
-/// `FUSED`: multiply-adds as one instruction (only where the CPU has FMA: elsewhere `mul_add`
-/// is a library call per element).
-#[inline(always)]
-fn sum_rows_portable<const FUSED: bool>(win: &Window<'_>, y: usize, center: &[f32], sw: &mut [f32], sdv: &mut [f32]) {
-    sw.fill(0.0);
-    sdv.fill(0.0);
-    let w = center.len();
-    for tap in win.taps {
-        let neighbour = &win.padded[(y + tap.dy) * win.stride + tap.dx..][..w];
-        accumulate::<FUSED>(center, neighbour, tap.log_spatial, win.inv_two_sr2, sw, sdv);
+impl Weigh<'_> {
+    /// Adds each pair's weight and weighted difference to the centre's sums in `p` (from
+    /// column `pc`) and to the neighbour's in `q` (from column `qc`, with the difference's
+    /// sign turned).
+    #[inline(always)]
+    fn into_rows<const FUSED: bool>(&self, p: &mut Sums, pc: usize, q: &mut Sums, qc: usize) {
+        let w = self.center.len();
+        let (p_w, p_dv) = (&mut p.weight[pc..pc + w], &mut p.weighted_diff[pc..pc + w]);
+        let (q_w, q_dv) = (&mut q.weight[qc..qc + w], &mut q.weighted_diff[qc..qc + w]);
+        for i in 0..w {
+            let (weight, diff) = self.pair::<FUSED>(i);
+            p_w[i] += weight;
+            p_dv[i] = mul_add::<FUSED>(weight, diff, p_dv[i]);
+            q_w[i] += weight;
+            q_dv[i] = mul_add::<FUSED>(-weight, diff, q_dv[i]);
+        }
+    }
+
+    /// [`Self::into_rows`] for a neighbour on the centre's own row: `q` would overlap `p`
+    /// within a vector's reach, so the neighbours' share goes through `scratch` and is added
+    /// in a second pass.
+    #[inline(always)]
+    fn into_row<const FUSED: bool>(&self, sums: &mut Sums, pc: usize, qc: usize, scratch: &mut Sums) {
+        let w = self.center.len();
+        {
+            let (p_w, p_dv) = (&mut sums.weight[pc..pc + w], &mut sums.weighted_diff[pc..pc + w]);
+            let (s_w, s_dv) = (&mut scratch.weight[..w], &mut scratch.weighted_diff[..w]);
+            for i in 0..w {
+                let (weight, diff) = self.pair::<FUSED>(i);
+                let weighted = weight * diff;
+                p_w[i] += weight;
+                p_dv[i] += weighted;
+                s_w[i] = weight;
+                s_dv[i] = weighted;
+            }
+        }
+        let (q_w, q_dv) = (&mut sums.weight[qc..qc + w], &mut sums.weighted_diff[qc..qc + w]);
+        for (((q_w, q_dv), &s_w), &s_dv) in q_w.iter_mut().zip(q_dv).zip(&scratch.weight).zip(&scratch.weighted_diff) {
+            *q_w += s_w;
+            *q_dv -= s_dv;
+        }
+    }
+
+    /// Weight and difference (neighbour minus centre) of pair `i`; both 0 if either is NaN.
+    #[inline(always)]
+    fn pair<const FUSED: bool>(&self, i: usize) -> (f32, f32) {
+        let diff = self.neighbour[i] - self.center[i];
+        let known = !diff.is_nan();
+        let diff = if known { diff } else { 0.0 };
+        let weight = exp_neg::<FUSED>(mul_add::<FUSED>(-diff * diff, self.inv_two_sr2, self.log_spatial));
+        (if known { weight } else { 0.0 }, diff)
     }
 }
 
@@ -114,27 +274,6 @@ fn mul_add<const FUSED: bool>(a: f32, b: f32, c: f32) -> f32 {
         a.mul_add(b, c)
     } else {
         a * b + c
-    }
-}
-
-/// Adds one window offset's weights and weighted differences for a whole row.
-#[inline(always)]
-fn accumulate<const FUSED: bool>(
-    center: &[f32],
-    neighbour: &[f32],
-    log_spatial: f32,
-    inv_two_sr2: f32,
-    sw: &mut [f32],
-    sdv: &mut [f32],
-) {
-    for (((&c, &n), w), dv) in center.iter().zip(neighbour).zip(sw.iter_mut()).zip(sdv.iter_mut()) {
-        let diff = n - c;
-        let known = !diff.is_nan();
-        let diff = if known { diff } else { 0.0 };
-        let weight = exp_neg::<FUSED>(mul_add::<FUSED>(-diff * diff, inv_two_sr2, log_spatial));
-        let weight = if known { weight } else { 0.0 };
-        *w += weight;
-        *dv = mul_add::<FUSED>(weight, diff, *dv);
     }
 }
 
@@ -240,19 +379,59 @@ mod tests {
     #[test]
     fn dispatched_rows_match_portable_rows() {
         let mut rng = ChaCha8Rng::seed_from_u64(8);
-        let (w, r) = (37usize, 3usize);
-        let padded: Vec<f32> = (0..(w + 2 * r) * (2 * r + 1))
+        let (w, h, r) = (37usize, 11usize, 3usize);
+        let padded: Vec<f32> = (0..(w + 2 * r) * (h + 2 * r))
             .map(|_| if rng.random_bool(0.1) { f32::NAN } else { rng.random_range(-0.01..0.01) })
             .collect();
-        let taps = disc_taps(r, 1.4);
-        let win = Window { padded: &padded, stride: w + 2 * r, taps: &taps, inv_two_sr2: 1.0 / (2.0 * 0.002 * 0.002) };
-        let center = &padded[r * (w + 2 * r) + r..][..w];
-        let (mut a, mut b, mut c, mut d) = (vec![0.0; w], vec![0.0; w], vec![0.0; w], vec![0.0; w]);
-        sum_rows(&win, 0, center, &mut a, &mut b);
-        sum_rows_portable::<false>(&win, 0, center, &mut c, &mut d);
+        let taps = half_disc_taps(r, 1.4);
+        let filter = Filter {
+            padded: &padded,
+            stride: w + 2 * r,
+            width: w,
+            radius: r,
+            taps: &taps,
+            inv_two_sr2: 1.0 / (2.0 * 0.002 * 0.002),
+        };
+        // From row 4, so the block also recomputes the pairs reaching in from above.
+        let (mut fast, mut portable) = (vec![0.0; w * (h - 4)], vec![0.0; w * (h - 4)]);
+        filter.block(4, &mut fast);
+        filter.block_portable::<false>(4, &mut portable);
         // Fused multiply-adds round once where the portable code rounds twice.
-        for (fast, portable) in a.iter().zip(&c).chain(b.iter().zip(&d)) {
-            assert!((fast - portable).abs() <= 1e-5 * portable.abs().max(1e-6), "{fast} vs {portable}");
+        for (fast, portable) in fast.iter().zip(&portable) {
+            assert_eq!(fast.is_nan(), portable.is_nan());
+            if !portable.is_nan() {
+                assert!((fast - portable).abs() <= 1e-5 * portable.abs().max(1e-6), "{fast} vs {portable}");
+            }
+        }
+    }
+
+    #[test]
+    fn blocks_of_any_height_give_the_same_bits() {
+        // Every row sums the same pairs in the same order whichever block it falls in, so block
+        // edges show up as any difference at all.
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        for (w, h, sigma_s, nan) in [(31, 40, 2.0, 0.05), (9, 25, 1.2, 0.3), (20, 7, 3.0, 0.0)] {
+            let img = random_map(&mut rng, w, h, nan);
+            let whole = bilateral_blocked(&img, sigma_s, 0.002, Some(h as usize));
+            for block in [1, 2, 3, 5, 6, 13] {
+                let blocked = bilateral_blocked(&img, sigma_s, 0.002, Some(block));
+                for (a, b) in blocked.pixels().zip(whole.pixels()) {
+                    assert_eq!(a[0].to_bits(), b[0].to_bits(), "{w}x{h} blocks of {block}: {} vs {}", a[0], b[0]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn block_heights_share_out_the_rows() {
+        for (h, r, threads) in [(1, 6, 2), (95, 6, 2), (96, 6, 2), (430, 6, 2), (1700, 6, 2), (1685, 6, 3), (50, 40, 8)]
+        {
+            let block = block_rows(h, r, threads);
+            let blocks = h.div_ceil(block);
+            assert!(block <= h && block >= min_block_rows(r).min(h), "{h} rows, r {r}: block {block}");
+            if h >= threads * min_block_rows(r) {
+                assert!(blocks >= threads, "{h} rows, r {r}, {threads} threads: {blocks} blocks");
+            }
         }
     }
 
