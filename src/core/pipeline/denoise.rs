@@ -3,12 +3,12 @@
 use crate::core::pipeline::raster::DeviationImage;
 use rayon::prelude::*;
 
-/// One window offset with the log of its spatial weight.
+/// One window offset with the base-2 log of its spatial weight.
 #[derive(Clone, Copy, Debug)]
 struct Tap {
     dx: usize,
     dy: usize,
-    log_spatial: f32,
+    log2_spatial: f32,
 }
 
 /// Bilateral filter; NaN pixels neither receive nor give weight (they stay NaN).
@@ -53,7 +53,7 @@ fn bilateral_blocked(
         width: w,
         radius: r,
         taps: &taps,
-        inv_two_sr2: 1.0 / (2.0 * sigma_range * sigma_range),
+        log2_range: range_log2_factor(sigma_range),
     };
 
     let block = rows_per_block.unwrap_or_else(|| block_rows(h, r, rayon::current_num_threads())).max(1);
@@ -86,8 +86,8 @@ fn half_disc_taps(r: usize, sigma: f32) -> Vec<Tap> {
         for dx in -ri..=ri {
             let d2 = dx * dx + dy * dy;
             if (dy > 0 || dx > 0) && d2 <= ri * ri {
-                let log_spatial = (-(d2 as f64) * inv_two_ss2) as f32;
-                taps.push(Tap { dx: (dx + ri) as usize, dy: dy as usize, log_spatial });
+                let log2_spatial = (-(d2 as f64) * inv_two_ss2 * std::f64::consts::LOG2_E) as f32;
+                taps.push(Tap { dx: (dx + ri) as usize, dy: dy as usize, log2_spatial });
             }
         }
     }
@@ -133,7 +133,9 @@ struct Filter<'a> {
     width: usize,
     radius: usize,
     taps: &'a [Tap],
-    inv_two_sr2: f32,
+    /// `-log2(e) / (2 sigma_r^2)`: times the squared difference, the base-2 log of the range
+    /// weight.
+    log2_range: f32,
 }
 
 impl Filter<'_> {
@@ -181,7 +183,7 @@ impl Filter<'_> {
             let center = self.row(y, r);
             for tap in self.taps.iter().filter(|t| y + t.dy >= y0) {
                 let neighbour = self.row(y + tap.dy, tap.dx);
-                let weigh = Weigh { center, neighbour, log_spatial: tap.log_spatial, inv_two_sr2: self.inv_two_sr2 };
+                let weigh = Weigh { center, neighbour, log2_spatial: tap.log2_spatial, log2_range: self.log2_range };
                 if tap.dy == 0 {
                     let sums = &mut ring[y % slots];
                     weigh.into_row::<FUSED>(sums, r, tap.dx, &mut same_row);
@@ -209,8 +211,8 @@ impl Filter<'_> {
 struct Weigh<'a> {
     center: &'a [f32],
     neighbour: &'a [f32],
-    log_spatial: f32,
-    inv_two_sr2: f32,
+    log2_spatial: f32,
+    log2_range: f32,
 }
 
 impl Weigh<'_> {
@@ -262,7 +264,7 @@ impl Weigh<'_> {
         let diff = self.neighbour[i] - self.center[i];
         let known = !diff.is_nan();
         let diff = if known { diff } else { 0.0 };
-        let weight = exp_neg::<FUSED>(mul_add::<FUSED>(-diff * diff, self.inv_two_sr2, self.log_spatial));
+        let weight = exp2_neg::<FUSED>(mul_add::<FUSED>(diff * diff, self.log2_range, self.log2_spatial));
         (if known { weight } else { 0.0 }, diff)
     }
 }
@@ -277,24 +279,34 @@ fn mul_add<const FUSED: bool>(a: f32, b: f32, c: f32) -> f32 {
     }
 }
 
-/// exp(x) for x <= 0 (clamped below at -87, where it is ~1e-38), relative error below 1e-6 + 1e-7 |x| (mostly the f32 rounding of x * log2 e).
-/// Branch-free so the row loops vectorize; std's exp is a libm call per element.
+/// `-log2(e) / (2 sigma_r^2)`, the factor that turns a squared difference into the base-2 log
+/// of its range weight (in f64, then rounded once).
+fn range_log2_factor(sigma_range: f32) -> f32 {
+    (-std::f64::consts::LOG2_E / (2.0 * sigma_range as f64 * sigma_range as f64)) as f32
+}
+
+/// 2^t for t <= 0 (clamped below at -125, where it is ~2e-38), relative error below 3e-7.
+///
+/// The weights' exponent is taken in base 2 (the factors folded into the taps and the range
+/// factor), which saves the multiplication by log2(e) here. Branch-free so the row loops
+/// vectorize; std's exp2 is a libm call per element.
 #[inline(always)]
-fn exp_neg<const FUSED: bool>(x: f32) -> f32 {
-    const LOG2E: f32 = std::f32::consts::LOG2_E;
+fn exp2_neg<const FUSED: bool>(t: f32) -> f32 {
     // Adding 1.5 * 2^23 rounds to the nearest integer, which then sits in the low mantissa bits.
     const ROUND: f32 = 12_582_912.0;
-    let x = if x > -87.0 { x } else { -87.0 };
-    let t = x * LOG2E;
+    // Minimax for 2^f on [-0.5, 0.5] in relative error (Remez, 7.5e-8 before f32 rounding;
+    // Horner in f32 adds up to about 1.5e-7).
+    const C: [f32; 6] = [1.000_000_1, 0.693_146_94, 0.240_221_2, 0.055_507_13, 0.009_675_541, 0.001_327_647_2];
+    let t = if t > -125.0 { t } else { -125.0 };
     let shifted = t + ROUND;
     let n = shifted - ROUND;
-    let f = t - n; // in [-0.5, 0.5]
+    let f = t - n; // in [-0.5, 0.5], exact
     let int = (shifted.to_bits() as i32).wrapping_sub(ROUND.to_bits() as i32);
-    // 2^f by its Taylor series in f * ln 2, to degree 6.
-    let g = f * std::f32::consts::LN_2;
     let m = mul_add::<FUSED>;
-    let p = m(g, m(g, m(g, m(g, m(g, m(g, 1.0 / 720.0, 1.0 / 120.0), 1.0 / 24.0), 1.0 / 6.0), 0.5), 1.0), 1.0);
-    p * f32::from_bits((int.wrapping_add(127) as u32) << 23)
+    let p = m(f, m(f, m(f, m(f, m(f, C[5], C[4]), C[3]), C[2]), C[1]), C[0]);
+    // Times 2^int by adding int to the exponent field (an integer add, not a multiply): p lies
+    // in [0.70, 1.42], so for int >= -125 the result stays a normal number.
+    f32::from_bits((p.to_bits() as i32).wrapping_add(int << 23) as u32)
 }
 
 #[cfg(test)]
@@ -345,16 +357,54 @@ mod tests {
     }
 
     #[test]
-    fn exp_neg_is_accurate() {
-        for i in 0..=86_000 {
-            let x = -(i as f32) * 1e-3;
-            for got in [exp_neg::<false>(x), exp_neg::<true>(x)] {
-                let (got, want) = (got as f64, (x as f64).exp());
-                assert!(((got - want) / want).abs() < 1e-6 + 1e-7 * x.abs() as f64, "exp({x}) = {got}, want {want}");
+    fn exp2_neg_is_accurate() {
+        for i in 0..125_000 {
+            let t = -(i as f32) * 1e-3;
+            for got in [exp2_neg::<false>(t), exp2_neg::<true>(t)] {
+                let (got, want) = (got as f64, (t as f64).exp2());
+                assert!(((got - want) / want).abs() < 3e-7, "2^{t} = {got}, want {want}");
             }
         }
-        assert!(exp_neg::<false>(-1e30) >= 0.0 && exp_neg::<false>(-1e30) < 1e-37);
-        assert!(exp_neg::<true>(f32::NEG_INFINITY) < 1e-37);
+        assert!(exp2_neg::<false>(-1e30) >= 0.0 && exp2_neg::<false>(-1e30) < 1e-37);
+        assert!(exp2_neg::<true>(f32::NEG_INFINITY) < 1e-37);
+        assert!(exp2_neg::<true>(f32::NAN) < 1e-37);
+    }
+
+    #[test]
+    fn pair_weights_are_accurate() {
+        // The whole weight against f64: exp(-r^2 / (2 sigma_s^2) - d^2 / (2 sigma_r^2)). On top
+        // of exp2_neg's 3e-7, the exponent is formed in f32 from the difference, its square,
+        // the range factor and a fused add: four roundings of up to 6e-8 of it each, so up to
+        // 2.5e-7 |x| (as before the base-2 exponent; it only matters for weights near 1, where
+        // |x| is small).
+        let (sigma_s, sigma_r) = (3.0f32, 0.002f32);
+        let taps = half_disc_taps(6, sigma_s);
+        let center = vec![0.001f32; 2000];
+        let neighbour: Vec<f32> = (0..2000).map(|i| 0.001 + (i as f32 - 1000.0) * 2e-5).collect();
+        for tap in &taps {
+            let weigh = Weigh {
+                center: &center,
+                neighbour: &neighbour,
+                log2_spatial: tap.log2_spatial,
+                log2_range: range_log2_factor(sigma_r),
+            };
+            let (dx, dy) = (tap.dx as f64 - 6.0, tap.dy as f64);
+            for i in 0..center.len() {
+                let d = neighbour[i] as f64 - center[i] as f64;
+                let x = -(dx * dx + dy * dy) / (2.0 * 9.0) - d * d / (2.0 * sigma_r as f64 * sigma_r as f64);
+                if x < -87.0 {
+                    continue;
+                }
+                for (got, got_d) in [weigh.pair::<false>(i), weigh.pair::<true>(i)] {
+                    assert_eq!(got_d as f64, (neighbour[i] - center[i]) as f64);
+                    let want = x.exp();
+                    assert!(
+                        ((got as f64 - want) / want).abs() < 3e-7 + 2.5e-7 * x.abs(),
+                        "exp({x}) = {got}, want {want}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
@@ -390,7 +440,7 @@ mod tests {
             width: w,
             radius: r,
             taps: &taps,
-            inv_two_sr2: 1.0 / (2.0 * 0.002 * 0.002),
+            log2_range: range_log2_factor(0.002),
         };
         // From row 4, so the block also recomputes the pairs reaching in from above.
         let (mut fast, mut portable) = (vec![0.0; w * (h - 4)], vec![0.0; w * (h - 4)]);
@@ -475,14 +525,23 @@ mod tests {
         assert_eq!(bilateral(&DeviationImage::new(0, 0), 2.0, 0.002).dimensions(), (0, 0));
     }
 
-    /// Not a test of speed (no assertion): prints the time on a realistic map, for tuning.
+    /// Not a test of speed (no assertion): prints the times on a realistic map, for tuning. The
+    /// machine is shared, so it runs several times and prints each, the fastest and the median.
     #[test]
     #[ignore]
     fn timing_2000x1700() {
         let mut rng = ChaCha8Rng::seed_from_u64(2);
         let img = random_map(&mut rng, 2000, 1700, 0.01);
-        let t = std::time::Instant::now();
-        let out = bilateral(&img, 3.0, 0.002);
-        eprintln!("bilateral 2000x1700 sigma 3 px: {:?} ({})", t.elapsed(), out.get_pixel(5, 5)[0]);
+        let mut ms: Vec<f64> = (0..7)
+            .map(|_| {
+                let t = std::time::Instant::now();
+                let out = bilateral(&img, 3.0, 0.002);
+                std::hint::black_box(out);
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        let runs = ms.iter().map(|t| format!("{t:.1}")).collect::<Vec<_>>().join(" ");
+        ms.sort_by(f64::total_cmp);
+        eprintln!("bilateral 2000x1700 sigma 3 px, ms: {runs}; min {:.1}, median {:.1}", ms[0], ms[3]);
     }
 }
