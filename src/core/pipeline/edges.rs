@@ -29,7 +29,9 @@ pub fn canny(image: &DeviationImage, pixel_size: f64, low: f64, high: f64) -> Gr
     if w < 3 || h < 3 || pixel_size.is_nan() || pixel_size <= 0.0 || low.is_nan() || high.is_nan() {
         return edges;
     }
-    let (magnitude, direction) = gradients(image.as_raw(), w, h, (1.0 / (8.0 * pixel_size)) as f32);
+    let data = image.as_raw();
+    let scale = (1.0 / (8.0 * pixel_size)) as f32;
+    let magnitude = magnitudes(data, w, h, scale);
     let (low, high) = (low as f32, high as f32);
 
     // Non-maximum suppression: 2 = strong, 1 = weak candidate, 0 = none.
@@ -41,7 +43,9 @@ pub fn canny(image: &DeviationImage, pixel_size: f64, low: f64, high: f64) -> Gr
             if m < low {
                 continue;
             }
-            let (a, b) = match direction[i] {
+            // Few pixels get here, so their direction is worked out again rather than stored
+            // for every pixel.
+            let (a, b) = match direction(data, w, i, scale) {
                 Direction::Horizontal => (i - 1, i + 1),
                 Direction::Vertical => (i - w, i + w),
                 Direction::Diagonal => (i - w - 1, i + w + 1),
@@ -60,43 +64,56 @@ pub fn canny(image: &DeviationImage, pixel_size: f64, low: f64, high: f64) -> Gr
     edges
 }
 
-/// Sobel gradient magnitude (scaled to a slope) and quantized direction per pixel; zero where
-/// the 3x3 neighbourhood is not all known or not inside the image.
-fn gradients(data: &[f32], w: usize, h: usize, scale: f32) -> (Vec<f32>, Vec<Direction>) {
+/// Sobel gradient of a 3x3 neighbourhood (rows top to bottom), times `scale`, and whether it
+/// exists: any non-finite value among the nine makes the sums or the centre non-finite.
+#[inline(always)]
+fn sobel(n: [[f32; 3]; 3], scale: f32) -> (f32, f32, bool) {
+    let [[a, b, c], [d, e, f], [g, hh, k]] = n;
+    let gx = (c + 2.0 * f + k) - (a + 2.0 * d + g);
+    let gy = (g + 2.0 * hh + k) - (a + 2.0 * b + c);
+    (gx * scale, gy * scale, gx.is_finite() && gy.is_finite() && e.is_finite())
+}
+
+/// Sobel gradient magnitude per pixel, scaled to a slope; zero where the 3x3 neighbourhood is
+/// not all known or not inside the image. Branch-free over slices cut to one length, so the
+/// row loop vectorizes.
+fn magnitudes(data: &[f32], w: usize, h: usize, scale: f32) -> Vec<f32> {
     let mut magnitude = vec![0f32; w * h];
-    let mut direction = vec![Direction::Horizontal; w * h];
+    let n = w - 2;
+    magnitude.par_chunks_mut(w).enumerate().skip(1).take(h - 2).for_each(|(y, mag)| {
+        // Row dy, shifted by dx: the neighbour (dx - 1, dy - 1) of output pixel 1 + i at i.
+        let at = |dy: usize, dx: usize| &data[(y + dy - 1) * w + dx..][..n];
+        let [u0, u1, u2, m0, m1, m2, d0, d1, d2] =
+            [at(0, 0), at(0, 1), at(0, 2), at(1, 0), at(1, 1), at(1, 2), at(2, 0), at(2, 1), at(2, 2)];
+        for (i, out) in mag[1..w - 1].iter_mut().enumerate() {
+            let (gx, gy, known) = sobel([[u0[i], u1[i], u2[i]], [m0[i], m1[i], m2[i]], [d0[i], d1[i], d2[i]]], scale);
+            let m = (gx * gx + gy * gy).sqrt();
+            *out = if known { m } else { 0.0 };
+        }
+    });
+    magnitude
+}
+
+/// The quantized gradient direction at interior pixel `i`; horizontal where there is no
+/// gradient (as its magnitude is then zero, this only matters for a threshold of zero).
+fn direction(data: &[f32], w: usize, i: usize, scale: f32) -> Direction {
+    let at = |j: usize| [data[j - 1], data[j], data[j + 1]];
+    let (gx, gy, known) = sobel([at(i - w), at(i), at(i + w)], scale);
+    if !known {
+        return Direction::Horizontal;
+    }
     // tan(22.5 deg) and tan(67.5 deg) bound the four sectors.
     let (t1, t2) = (0.414_213_57_f32, 2.414_213_6_f32);
-    magnitude.par_chunks_mut(w).zip(direction.par_chunks_mut(w)).enumerate().skip(1).take(h - 2).for_each(
-        |(y, (mag, dir))| {
-            let (up, mid, down) =
-                (&data[(y - 1) * w..y * w], &data[y * w..(y + 1) * w], &data[(y + 1) * w..(y + 2) * w]);
-            for x in 1..w - 1 {
-                let (a, b, c) = (up[x - 1], up[x], up[x + 1]);
-                let (d, f) = (mid[x - 1], mid[x + 1]);
-                let (g, hh, k) = (down[x - 1], down[x], down[x + 1]);
-                let gx = (c + 2.0 * f + k) - (a + 2.0 * d + g);
-                let gy = (g + 2.0 * hh + k) - (a + 2.0 * b + c);
-                // Any NaN among the nine (the centre included) makes the sums or the centre NaN.
-                if !(gx.is_finite() && gy.is_finite() && mid[x].is_finite()) {
-                    continue;
-                }
-                let (gx, gy) = (gx * scale, gy * scale);
-                mag[x] = (gx * gx + gy * gy).sqrt();
-                let (ax, ay) = (gx.abs(), gy.abs());
-                dir[x] = if ay <= t1 * ax {
-                    Direction::Horizontal
-                } else if ay >= t2 * ax {
-                    Direction::Vertical
-                } else if (gx > 0.0) == (gy > 0.0) {
-                    Direction::Diagonal
-                } else {
-                    Direction::AntiDiagonal
-                };
-            }
-        },
-    );
-    (magnitude, direction)
+    let (ax, ay) = (gx.abs(), gy.abs());
+    if ay <= t1 * ax {
+        Direction::Horizontal
+    } else if ay >= t2 * ax {
+        Direction::Vertical
+    } else if (gx > 0.0) == (gy > 0.0) {
+        Direction::Diagonal
+    } else {
+        Direction::AntiDiagonal
+    }
 }
 
 /// Promotes weak pixels 8-connected to strong ones (flood fill from every strong pixel).

@@ -127,3 +127,118 @@ proptest! {
         prop_assert_eq!(open_horizontal(&e, len), naive_opening(&e, len));
     }
 }
+
+/// Textbook Canny as the module documents it: per pixel, with explicit bounds and NaN checks,
+/// the direction stored for every pixel, hysteresis by repeated sweeps until nothing changes.
+fn naive_canny(img: &DeviationImage, pixel_size: f64, low: f64, high: f64) -> GrayImage {
+    let (w, h) = (img.width() as i64, img.height() as i64);
+    let scale = (1.0 / (8.0 * pixel_size)) as f32;
+    let (low, high) = (low as f32, high as f32);
+    let v = |x: i64, y: i64| img.get_pixel(x as u32, y as u32)[0];
+    let inside = |x: i64, y: i64| x >= 1 && y >= 1 && x < w - 1 && y < h - 1;
+    // (magnitude, (step x, step y) to the neighbours compared); zero magnitude and horizontal
+    // where there is no gradient.
+    let grad = |x: i64, y: i64| -> (f32, (i64, i64)) {
+        if !inside(x, y) || (-1..=1).any(|dy| (-1..=1).any(|dx| !v(x + dx, y + dy).is_finite())) {
+            return (0.0, (1, 0));
+        }
+        let gx = (v(x + 1, y - 1) + 2.0 * v(x + 1, y) + v(x + 1, y + 1))
+            - (v(x - 1, y - 1) + 2.0 * v(x - 1, y) + v(x - 1, y + 1));
+        let gy = (v(x - 1, y + 1) + 2.0 * v(x, y + 1) + v(x + 1, y + 1))
+            - (v(x - 1, y - 1) + 2.0 * v(x, y - 1) + v(x + 1, y - 1));
+        let (gx, gy) = (gx * scale, gy * scale);
+        let (ax, ay) = (gx.abs(), gy.abs());
+        let step = if ay <= 0.414_213_57 * ax {
+            (1, 0)
+        } else if ay >= 2.414_213_6 * ax {
+            (0, 1)
+        } else if (gx > 0.0) == (gy > 0.0) {
+            (1, 1)
+        } else {
+            (-1, 1)
+        };
+        ((gx * gx + gy * gy).sqrt(), step)
+    };
+    let mut class = vec![0u8; (w * h) as usize];
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let (m, (sx, sy)) = grad(x, y);
+            if m >= low && m > grad(x - sx, y - sy).0 && m >= grad(x + sx, y + sy).0 {
+                class[(y * w + x) as usize] = if m >= high { 2 } else { 1 };
+            }
+        }
+    }
+    loop {
+        let mut changed = false;
+        for y in 0..h {
+            for x in 0..w {
+                let strong_near = (-1..=1).any(|dy: i64| {
+                    (-1..=1).any(|dx: i64| {
+                        let (nx, ny) = (x + dx, y + dy);
+                        nx >= 0 && ny >= 0 && nx < w && ny < h && class[(ny * w + nx) as usize] == 2
+                    })
+                });
+                if class[(y * w + x) as usize] == 1 && strong_near {
+                    class[(y * w + x) as usize] = 2;
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    GrayImage::from_fn(w as u32, h as u32, |x, y| {
+        image::Luma([if class[(y as i64 * w + x as i64) as usize] == 2 { 255 } else { 0 }])
+    })
+}
+
+#[test]
+fn matches_naive_canny() {
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let mut edge_pixels = 0;
+    for (w, h, nan, low, high) in [
+        (60, 50, 0.0, 0.3, 0.9),
+        (41, 37, 0.05, 0.5, 1.5),
+        (33, 3, 0.0, 0.2, 0.6),
+        (3, 29, 0.1, 0.0, 0.5),
+        (50, 40, 0.02, 0.0, 0.0),
+    ] {
+        // Filament-like steps every 6 rows, a slope across, noise, holes; sparse quantization
+        // makes ties between neighbouring magnitudes (the plateau rule) happen too.
+        let img = map(w, h, |x, y| {
+            let v =
+                if (y / 6) % 2 == 0 { 0.004 } else { -0.002 } + 1e-4 * x as f32 + rng.random_range(-0.001f32..0.001);
+            if rng.random_bool(nan) {
+                f32::NAN
+            } else {
+                (v * 2000.0).round() / 2000.0
+            }
+        });
+        let (fast, slow) = (canny(&img, PX, low, high), naive_canny(&img, PX, low, high));
+        assert_eq!(fast.as_raw(), slow.as_raw(), "{w}x{h} nan {nan} thresholds {low} {high}");
+        edge_pixels += fast.pixels().filter(|p| p[0] != 0).count();
+    }
+    assert!(edge_pixels > 100, "the maps should have edges: {edge_pixels}");
+}
+
+/// Not a test of speed (no assertion): prints the times of Canny and the opening on a map of
+/// filament-like steps with noise, for tuning. Runs several times (the machine is shared).
+#[test]
+#[ignore]
+fn timing_canny_2000x1200() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let img = map(2000, 1200, |x, y| {
+        let v = if (y / 60) % 2 == 0 { 0.004 } else { -0.002 } + 1e-6 * x as f32;
+        v + rng.random_range(-0.0002f32..0.0002)
+    });
+    let ms: Vec<String> = (0..7)
+        .map(|_| {
+            let t = std::time::Instant::now();
+            let e = open_horizontal(&canny(&img, PX, 0.05, 0.15), 3);
+            std::hint::black_box(e);
+            format!("{:.1}", t.elapsed().as_secs_f64() * 1e3)
+        })
+        .collect();
+    eprintln!("canny + opening 2000x1200, ms: {}", ms.join(" "));
+}
