@@ -186,10 +186,10 @@ impl Filter<'_> {
                 let weigh = Weigh { center, neighbour, log2_spatial: tap.log2_spatial, log2_range: self.log2_range };
                 if tap.dy == 0 {
                     let sums = &mut ring[y % slots];
-                    weigh.into_row::<FUSED>(sums, r, tap.dx, &mut same_row);
+                    weigh.add_to_row::<FUSED>(sums, r, tap.dx, &mut same_row);
                 } else {
                     let (p, q) = two_rows(&mut ring, y % slots, (y + tap.dy) % slots);
-                    weigh.into_rows::<FUSED>(p, r, q, tap.dx);
+                    weigh.add_to_rows::<FUSED>(p, r, q, tap.dx);
                 }
             }
             let sums = &mut ring[y % slots];
@@ -220,7 +220,7 @@ impl Weigh<'_> {
     /// column `pc`) and to the neighbour's in `q` (from column `qc`, with the difference's
     /// sign turned).
     #[inline(always)]
-    fn into_rows<const FUSED: bool>(&self, p: &mut Sums, pc: usize, q: &mut Sums, qc: usize) {
+    fn add_to_rows<const FUSED: bool>(&self, p: &mut Sums, pc: usize, q: &mut Sums, qc: usize) {
         let w = self.center.len();
         let (p_w, p_dv) = (&mut p.weight[pc..pc + w], &mut p.weighted_diff[pc..pc + w]);
         let (q_w, q_dv) = (&mut q.weight[qc..qc + w], &mut q.weighted_diff[qc..qc + w]);
@@ -233,11 +233,11 @@ impl Weigh<'_> {
         }
     }
 
-    /// [`Self::into_rows`] for a neighbour on the centre's own row: `q` would overlap `p`
+    /// [`Self::add_to_rows`] for a neighbour on the centre's own row: `q` would overlap `p`
     /// within a vector's reach, so the neighbours' share goes through `scratch` and is added
     /// in a second pass.
     #[inline(always)]
-    fn into_row<const FUSED: bool>(&self, sums: &mut Sums, pc: usize, qc: usize, scratch: &mut Sums) {
+    fn add_to_row<const FUSED: bool>(&self, sums: &mut Sums, pc: usize, qc: usize, scratch: &mut Sums) {
         let w = self.center.len();
         {
             let (p_w, p_dv) = (&mut sums.weight[pc..pc + w], &mut sums.weighted_diff[pc..pc + w]);
