@@ -152,27 +152,64 @@ pub fn rasterize(points: &FacePoints, face: &Face, config: &RasterConfig) -> Res
 }
 
 /// Per column of `width` pixels of size `px`, the v of the highest face or edge point in it
-/// and of every other within `reach` below it, highest first (two passes: the highest, then
-/// its neighbours).
+/// and of every other within `reach` below it, highest first: two passes (the highest, then its
+/// neighbours), each over chunks of the face points in parallel (a serial pass over millions of
+/// points would cost the raster a third more) and then over the few edge points.
 fn column_highest(points: &FacePoints, px: f64, width: usize, reach: f64) -> Vec<Vec<f64>> {
-    let samples = || {
-        let face = points.u.iter().zip(&points.v).zip(&points.d).filter(|(_, d)| d.is_finite()).map(|(p, _)| p);
-        face.chain(points.edge.iter().map(|e| (&e[0], &e[1]))).filter_map(move |(&u, &v)| {
-            let (x, v) = (u as f64 / px, v as f64);
-            // The comparisons also reject NaN coordinates.
-            (x >= 0.0 && x < width as f64 && v.is_finite()).then_some((x as usize, v))
-        })
+    use rayon::prelude::*;
+    const CHUNK: usize = 1 << 16;
+    let column = |u: f32, v: f32| {
+        let (x, v) = (u as f64 / px, v as f64);
+        // The comparisons also reject NaN coordinates.
+        (x >= 0.0 && x < width as f64 && v.is_finite()).then_some((x as usize, v))
     };
-    let mut highest = vec![f64::NEG_INFINITY; width];
-    for (x, v) in samples() {
-        highest[x] = highest[x].max(v);
-    }
-    let mut near: Vec<Vec<f64>> = vec![Vec::new(); width];
-    for (x, v) in samples() {
+    let face = |start: usize| {
+        let end = (start + CHUNK).min(points.u.len());
+        (start..end).filter(|&i| points.d[i].is_finite()).filter_map(|i| column(points.u[i], points.v[i]))
+    };
+    let edge = || points.edge.iter().filter_map(|e| column(e[0], e[1]));
+    let starts: Vec<usize> = (0..points.u.len()).step_by(CHUNK).collect();
+
+    let mut highest = starts
+        .par_iter()
+        .fold(
+            || vec![f64::NEG_INFINITY; width],
+            |mut acc, &start| {
+                face(start).for_each(|(x, v)| acc[x] = acc[x].max(v));
+                acc
+            },
+        )
+        .reduce(
+            || vec![f64::NEG_INFINITY; width],
+            |mut a, b| {
+                a.iter_mut().zip(b).for_each(|(a, b)| *a = a.max(b));
+                a
+            },
+        );
+    edge().for_each(|(x, v)| highest[x] = highest[x].max(v));
+
+    let near_of = |acc: &mut Vec<Vec<f64>>, (x, v): (usize, f64)| {
         if v >= highest[x] - reach {
-            near[x].push(v);
+            acc[x].push(v);
         }
-    }
+    };
+    let mut near = starts
+        .par_iter()
+        .fold(
+            || vec![Vec::new(); width],
+            |mut acc, &start| {
+                face(start).for_each(|s| near_of(&mut acc, s));
+                acc
+            },
+        )
+        .reduce(
+            || vec![Vec::new(); width],
+            |mut a, b| {
+                a.iter_mut().zip(b).for_each(|(a, b)| a.extend(b));
+                a
+            },
+        );
+    edge().for_each(|s| near_of(&mut near, s));
     for column in &mut near {
         column.sort_by(|a, b| b.total_cmp(a));
     }
