@@ -80,14 +80,17 @@ fn expected_max_of_normals(n: usize) -> f64 {
 ///   it a little larger).
 /// - Above the edge by the noise. The samples' v scatter by sigma_v (`top_scatter`: range
 ///   noise along a beam descending by e moves v by sigma_r sin e); of n samples competing for
-///   the maximum (every sample of the window within half a spacing of it, the next row lying a
-///   spacing lower: one per column of a rising beam's last row, several per column where a
-///   descending beam's rows land on the top's upper surface) the highest lies
+///   the maximum (every sample of the window within the reach of the top's own samples below
+///   it: half a spacing, the next row lying a spacing lower, or wider on a noisy top seen
+///   steeply, see `top_scatter`; one per column of a rising beam's last row, several per
+///   column where a descending beam's rows land on the top's upper surface) the highest lies
 ///   E[max of n normals] sigma_v above their common height on average, and scatters by less
 ///   than sigma_v about that.
 ///
-/// The sigma is the gap's and the noise's together: neighbouring bins' tops come from the same
-/// scan rows, so their errors are shared, not averaged away. Where no sample is near a bin,
+/// The sigma is the gap's and the noise's together, the noise's whole sigma_v rather than the
+/// smaller spread of a maximum: the lift also carries the error of the noise estimate itself.
+/// Neighbouring bins' tops come from the same scan rows, so their errors are shared, not
+/// averaged away. Where no sample is near a bin,
 /// the map's top row stands in for it, uncertain by about the bin it should have come from.
 pub fn polyline(map: &DeviationMap, material_top: f64, width: f64, view: &TopView) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
     let columns = map.column_highest.len();
