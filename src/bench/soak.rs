@@ -298,7 +298,7 @@ fn feed(o: &SoakOptions, f: &Fixture, node: &mut Child, log: &FsPath) -> Result<
         // that one reading at a random moment of the node's cycle may miss or exaggerate.
         window_max = window_max.max(Memory::of(node.id()).map_or(0, |m| m.rss));
         let sent = i as u64 + 1;
-        if sent % o.every.max(1) as u64 == 0 || i + 1 == o.scans {
+        if sent.is_multiple_of(o.every.max(1) as u64) || i + 1 == o.scans {
             let settled = settle(o, &mut feeder, node, sent - refused, log)?;
             let memory = Memory::of(node.id()).unwrap_or_default();
             let window = window_max.max(memory.rss);

@@ -36,7 +36,7 @@ pub fn significance(
     let block = block.max(1);
     let (mut even, mut odd): (Vec<usize>, Vec<usize>) = (Vec::new(), Vec::new());
     for b in central.clone() {
-        if ((b - central.start) / block) % 2 == 0 {
+        if ((b - central.start) / block).is_multiple_of(2) {
             even.push(b);
         } else {
             odd.push(b);
