@@ -208,7 +208,11 @@ fn top_scatter(map: &DeviationMap, spacing: f64, rows_on_top: f64) -> TopScatter
 const TOP_REACH_ROUNDS: usize = 4;
 
 /// How far below a column's highest the window of its top's samples may reach, in spacings
-/// (the raster keeps that many).
+/// (the raster keeps that many). A cap, not a scale of the surface: the face's rows below the
+/// edge lie a spacing apart, so it lets at most four of them per column into a window that
+/// only widens where more than five rows land on the top. Raised from two when a top with
+/// noise 0.6 × the spacing (29 rows per column, `a_steep_view_onto_the_top_sees_many_rows_per_column`)
+/// still came out 1.5 noises (0.9 mm) high: its samples spread over about five noises.
 pub const MAX_TOP_REACH: f64 = 4.0;
 
 /// Rows on the top per column from which its window may widen: then at most one in six of the
