@@ -60,16 +60,34 @@ impl Template {
         self.centre_at(0.5)
     }
 
-    /// How far the groove's own shape leaves its centre undefined: the flank midpoints at a
-    /// quarter and at three quarters of the depth differ when the two flanks are not mirror
-    /// images (a flat bottom leaning, rims of different slopes), and any point between them is
-    /// as much "the" interlayer. 1-sigma of a uniform spread over that range; 0 for symmetric
-    /// grooves.
+    /// How far the groove's own shape leaves its interlayer undefined. Each of these is as
+    /// much "the" interlayer as the flank midpoint at half depth (the reported centre): the
+    /// flank midpoints at a quarter and at three quarters of the depth, which differ when the
+    /// flanks are not mirror images (a flat bottom leaning, rims of different slopes), and the
+    /// deepest point, where two convex beads touch, which leaves the flanks' midpoint when one
+    /// flank is a stretched copy of the other (a bead's rounded top under the next one's
+    /// pressed underside). 1-sigma: the RMS distance from the centre to a point spread
+    /// uniformly over the range they span; 0 for a symmetric groove. The centre itself stays
+    /// at half depth: the deepest point is the noisier of the two, and a steep view that
+    /// shadows one flank moves it as a lopsided groove would.
     pub fn shape_sigma(&self) -> f64 {
-        match (self.centre_at(0.25), self.centre_at(0.75)) {
-            (Some(a), Some(b)) => (a - b).abs() / 12f64.sqrt(),
-            _ => 0.0,
+        let Some(centre) = self.centre() else { return 0.0 };
+        let (mut lo, mut hi) = (0.0f64, 0.0f64);
+        for x in [self.centre_at(0.25), self.centre_at(0.75), self.deepest()].into_iter().flatten() {
+            lo = lo.min(x - centre);
+            hi = hi.max(x - centre);
         }
+        ((lo * lo + lo * hi + hi * hi) / 3.0).sqrt()
+    }
+
+    /// The deepest point: the vertex of the parabola through the lowest sample near the centre
+    /// and its two neighbours (that sample itself where the three are not convex).
+    fn deepest(&self) -> Option<f64> {
+        let (m, low) = self.lowest_near_centre()?;
+        let (before, after) = (*self.values.get(m.checked_sub(1)?)?, *self.values.get(m + 1)?);
+        let curvature = before - 2.0 * low + after;
+        let offset = if curvature > 0.0 { 0.5 * (before - after) / curvature } else { 0.0 };
+        Some(self.tau(m) + offset * self.pixel_size)
     }
 
     /// The midpoint of the two flanks where they cross `fraction` of the depth above the bottom.
@@ -433,19 +451,29 @@ mod tests {
 
     #[test]
     fn only_a_lopsided_groove_has_a_shape_sigma() {
-        let v = |tau: f64| (tau.abs() - 0.003).clamp(0.0, 0.004);
+        // Mirror images: a V and a rounded groove, centred on a sample.
+        let v = |tau: f64| (tau.abs() * 1.0).min(0.004);
         assert!(template_of(v, 20, 20).shape_sigma() < 1e-9);
-        // Flat bottom 6 mm wide; the lower flank rises 1 mm per mm, the upper one steeply at
-        // first and then slowly (depth y at 3 mm + y^3 / 16 mm): its midpoints at a quarter and
-        // three quarters of the 4 mm depth are 0.47 and 0.66 mm below the centre (0.2-0.4 mm
-        // apart once sampled at 1 mm).
-        let lopsided = |tau: f64| {
-            let mm = tau * 1e3;
-            let y = if mm < 0.0 { (-mm - 3.0).max(0.0) } else { (16.0 * (mm - 3.0).max(0.0)).cbrt() };
-            y.min(4.0) * 1e-3
+        let rounded = |tau: f64| 0.002 * (1.0 - (std::f64::consts::PI * (tau / 0.008).clamp(-1.0, 1.0)).cos());
+        assert!(template_of(rounded, 20, 20).shape_sigma() < 1e-9);
+        // One flank a stretched copy of the other: 4 mm deep, reaching 4 mm below the cusp and
+        // 8 mm above it, the cusp (the interlayer) 0.3 mm off a sample. The flank midpoints
+        // lie at 0.3 + 2f mm at a fraction f of the depth: 1.3 mm at half depth, 0.8 and
+        // 1.8 mm at a quarter and three quarters. So the range is 1.0 mm below the centre to
+        // 0.5 mm above it, whose RMS about the centre is 0.5 mm, and twice it reaches the cusp.
+        // Sampled at 1 mm, less: the crossings put the centre at 1.375 mm, and a parabola
+        // through three samples places a lopsided V's cusp 0.15 mm towards its shallow flank.
+        let cusp = 0.0003;
+        let stretched = |tau: f64| {
+            let d = tau - cusp;
+            (if d < 0.0 { -d } else { 0.5 * d }).min(0.004)
         };
-        let s = template_of(lopsided, 20, 20).shape_sigma();
-        assert!(s > 0.15e-3 / 12f64.sqrt() && s < 0.45e-3 / 12f64.sqrt(), "{s}");
+        let t = template_of(stretched, 20, 20);
+        let centre = t.centre().expect("centre");
+        assert!((centre - 0.0013).abs() < 1e-4, "{centre}");
+        let s = t.shape_sigma();
+        assert!(s > 0.0004 && s < 0.00055, "{s}");
+        assert!(2.0 * s >= 0.8 * (centre - cusp).abs(), "{s} {centre}");
     }
 
     #[test]
