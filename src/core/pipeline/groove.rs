@@ -67,17 +67,30 @@ impl Template {
     /// deepest point, where two convex beads touch, which leaves the flanks' midpoint when one
     /// flank is a stretched copy of the other (a bead's rounded top under the next one's
     /// pressed underside). 1-sigma: the RMS distance from the centre to a point spread
-    /// uniformly over the range they span; 0 for a symmetric groove. The centre itself stays
-    /// at half depth: the deepest point is the noisier of the two, and a steep view that
-    /// shadows one flank moves it as a lopsided groove would.
-    pub fn shape_sigma(&self) -> f64 {
-        let Some(centre) = self.centre() else { return 0.0 };
+    /// uniformly over the range they span; 0 for a symmetric groove.
+    ///
+    /// Each offset is measured with noise (a flat bottom's lowest sample wanders with the
+    /// texture), which is already in the track's sigma. So an offset counts only where it
+    /// stands out of its own noise (`noise`, 1-sigma per definition, [`definition_noise`]), and
+    /// then by how much it exceeds it, as E[d²] = offset² + noise². The centre itself stays at
+    /// half depth: the deepest point is the noisiest, and a steep view that shadows one flank
+    /// moves it as a lopsided groove would.
+    pub fn shape_sigma(&self, noise: [f64; 3]) -> f64 {
         let (mut lo, mut hi) = (0.0f64, 0.0f64);
-        for x in [self.centre_at(0.25), self.centre_at(0.75), self.deepest()].into_iter().flatten() {
-            lo = lo.min(x - centre);
-            hi = hi.max(x - centre);
+        for (x, n) in self.definitions().into_iter().zip(noise) {
+            let Some(x) = x.filter(|x| x.abs() > SIGNIFICANT * n) else { continue };
+            let x = x.signum() * (x * x - n * n).sqrt();
+            lo = lo.min(x);
+            hi = hi.max(x);
         }
         ((lo * lo + lo * hi + hi * hi) / 3.0).sqrt()
+    }
+
+    /// The other definitions of the interlayer, relative to the centre: the flank midpoints at
+    /// a quarter and at three quarters of the depth, and the deepest point.
+    pub fn definitions(&self) -> [Option<f64>; 3] {
+        let Some(centre) = self.centre() else { return [None; 3] };
+        [self.centre_at(0.25), self.centre_at(0.75), self.deepest()].map(|x| x.map(|x| x - centre))
     }
 
     /// The deepest point: the vertex of the parabola through the lowest sample near the centre
@@ -163,6 +176,49 @@ pub fn template(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, a
         values.push(c[mid]);
     }
     Some(Template { below, values, pixel_size: px })
+}
+
+/// The scatter (1-sigma) of each of a template's [`Template::definitions`], pooled over a
+/// wall's grooves: each groove's bands split into the two halves of the wall give two
+/// templates, whose offsets differ by twice the full template's noise in quadrature
+/// (`(a - b)² / 4` estimates its variance). The median over the grooves, over the median of a
+/// chi-square with one degree of freedom (0.455), so that one groove whose halves truly differ
+/// (a bulging end, a fade) does not set it. `splits` holds each groove's `a - b`, NaN where
+/// a half had none.
+pub fn definition_noise(splits: &[[f64; 3]]) -> [f64; 3] {
+    std::array::from_fn(|i| {
+        let mut v: Vec<f64> = splits.iter().map(|d| d[i]).filter(|d| d.is_finite()).map(|d| d * d / 4.0).collect();
+        if v.is_empty() {
+            return 0.0;
+        }
+        let mid = v.len() / 2;
+        v.select_nth_unstable_by(mid, f64::total_cmp);
+        (v[mid] / CHI2_1_MEDIAN).sqrt()
+    })
+}
+
+/// How many of its own sigmas a definition must lie from the centre to say the groove is
+/// not a mirror image: two, so that about one symmetric groove in twenty widens its sigma
+/// for nothing.
+const SIGNIFICANT: f64 = 2.0;
+
+/// Median of a chi-square variable with one degree of freedom.
+const CHI2_1_MEDIAN: f64 = 0.455;
+
+/// The definitions' offsets in the templates from the two halves of the bands `use_band`
+/// selects, their differences (see [`definition_noise`]).
+pub fn split_definitions(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, above: usize) -> [f64; 3] {
+    let used: Vec<usize> = (0..bands.count.min(track.len())).filter(|&b| use_band[b]).collect();
+    let Some(&cut) = used.get(used.len() / 2) else { return [f64::NAN; 3] };
+    let half = |first: bool| {
+        let mask: Vec<bool> = (0..use_band.len()).map(|b| use_band[b] && ((b < cut) == first)).collect();
+        template(bands, track, &mask, below, above).map_or([None; 3], |t| t.definitions())
+    };
+    let (a, b) = (half(true), half(false));
+    std::array::from_fn(|i| match (a[i], b[i]) {
+        (Some(a), Some(b)) => a - b,
+        _ => f64::NAN,
+    })
 }
 
 impl Template {
@@ -453,9 +509,9 @@ mod tests {
     fn only_a_lopsided_groove_has_a_shape_sigma() {
         // Mirror images: a V and a rounded groove, centred on a sample.
         let v = |tau: f64| (tau.abs() * 1.0).min(0.004);
-        assert!(template_of(v, 20, 20).shape_sigma() < 1e-9);
+        assert!(template_of(v, 20, 20).shape_sigma([0.0; 3]) < 1e-9);
         let rounded = |tau: f64| 0.002 * (1.0 - (std::f64::consts::PI * (tau / 0.008).clamp(-1.0, 1.0)).cos());
-        assert!(template_of(rounded, 20, 20).shape_sigma() < 1e-9);
+        assert!(template_of(rounded, 20, 20).shape_sigma([0.0; 3]) < 1e-9);
         // One flank a stretched copy of the other: 4 mm deep, reaching 4 mm below the cusp and
         // 8 mm above it, the cusp (the interlayer) 0.3 mm off a sample. The flank midpoints
         // lie at 0.3 + 2f mm at a fraction f of the depth: 1.3 mm at half depth, 0.8 and
@@ -471,9 +527,39 @@ mod tests {
         let t = template_of(stretched, 20, 20);
         let centre = t.centre().expect("centre");
         assert!((centre - 0.0013).abs() < 1e-4, "{centre}");
-        let s = t.shape_sigma();
+        let s = t.shape_sigma([0.0; 3]);
         assert!(s > 0.0004 && s < 0.00055, "{s}");
         assert!(2.0 * s >= 0.8 * (centre - cusp).abs(), "{s} {centre}");
+        // A deepest point no farther from the centre than twice its own noise says nothing:
+        // only the flank midpoints' range counts (0.5 mm below to 0.5 mm above: 1 mm over the
+        // root of 12); beyond it, the excess over the noise.
+        let offset = t.definitions()[2].expect("deepest").abs();
+        let flanks_only = t.shape_sigma([0.0, 0.0, 0.5 * offset]);
+        assert!((flanks_only - 0.001 / 12f64.sqrt()).abs() < 0.5e-4, "{flanks_only}");
+        let some = t.shape_sigma([0.0, 0.0, 0.3 * offset]);
+        assert!(some > flanks_only && some < s, "{some}");
+        // Flank midpoints inside their noise leave only the range from the centre to the
+        // deepest point: its RMS about the centre is the offset over the root of 3.
+        let deepest_only = t.shape_sigma([1.0, 1.0, 0.0]);
+        assert!((deepest_only - offset / 3f64.sqrt()).abs() < 1e-9, "{deepest_only}");
+    }
+
+    #[test]
+    fn definition_noise_is_the_scatter_behind_the_halves_differences() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        // Each half's offset scatters by sqrt(2) x 0.4 mm, so the whole template's by 0.4 mm.
+        let half = Normal::new(0.0, 0.4e-3 * 2f64.sqrt()).expect("normal");
+        let splits: Vec<[f64; 3]> =
+            (0..400).map(|_| [0.0, f64::NAN, half.sample(&mut rng) - half.sample(&mut rng)]).collect();
+        let got = definition_noise(&splits);
+        assert_eq!(got[..2], [0.0, 0.0]);
+        assert!((got[2] - 0.4e-3).abs() < 0.05e-3, "{got:?}");
+        // A few grooves whose halves truly differ do not set it.
+        let mut with_ends = splits.clone();
+        with_ends.extend([0.02, -0.03, 0.05].map(|d| [0.0, 0.0, d]));
+        assert!((definition_noise(&with_ends)[2] - got[2]).abs() < 0.03e-3);
     }
 
     #[test]

@@ -89,14 +89,21 @@ pub fn refine(
     for pass in 0..2 {
         // Templates centred on their flanks around the current tracks; after the first pass
         // only from bands where the groove was seen (when there are enough of them).
-        tracks.par_iter_mut().zip(templates.par_iter_mut()).enumerate().for_each(|(k, (track, template))| {
-            let (below, above) = windows[k];
-            let use_band = if seen[k].iter().filter(|s| **s).count() * 4 >= n { &seen[k] } else { &all };
-            let limit = grooves[k].search;
-            if let Some(t) = centred_template(bands, track, use_band, below, above, limit) {
-                *template = Some(t);
-            }
-        });
+        let splits: Vec<[f64; 3]> = tracks
+            .par_iter_mut()
+            .zip(templates.par_iter_mut())
+            .enumerate()
+            .map(|(k, (track, template))| {
+                let (below, above) = windows[k];
+                let use_band = if seen[k].iter().filter(|s| **s).count() * 4 >= n { &seen[k] } else { &all };
+                let limit = grooves[k].search;
+                if let Some(t) = centred_template(bands, track, use_band, below, above, limit) {
+                    *template = Some(t);
+                }
+                groove::split_definitions(bands, track, use_band, below, above)
+            })
+            .collect();
+        let shape_noise = groove::definition_noise(&splits);
         if pass == 0 {
             // Around the coarse track, not the centred one: the search distance bounds where
             // this groove may be, wherever a template's flanks pointed.
@@ -146,7 +153,7 @@ pub fn refine(
                 (Some(p), Some(e)) => {
                     let t = track::track_evidence(e, &p.grid, model.step_sigma);
                     let seen = visible(bands, &p.template, &t.median, model.bands_per_texture, fade_fraction);
-                    let shape = p.template.shape_sigma();
+                    let shape = p.template.shape_sigma(shape_noise);
                     RefinedGroove {
                         v: t.median,
                         sigma: t.sigma.iter().map(|s| s.hypot(shape)).collect(),
