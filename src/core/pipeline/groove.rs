@@ -366,33 +366,48 @@ fn whiten(profile: &[f32], phi: [f64; 2], rows: std::ops::Range<usize>) -> Vec<f
 /// bridged rows: their interpolated values fit any template better than a measurement would,
 /// and would understate the noise).
 pub fn residuals(bands: &Bands, b: usize, t: &Template, v: f64, phi: [f64; 2]) -> Vec<f64> {
-    let mut win = Window::new();
-    win.fill(bands.band(b), bands.bridged_of(b), t, v, phi);
-    let mut out = vec![f64::NAN; t.len()];
-    let m = win.sums();
-    if m.n < 1.0 {
-        return out;
-    }
-    let level = (m.p - m.g) / m.n;
-    for ((p, g), &j) in win.p.iter().zip(&win.g).zip(&win.j) {
-        if let Some(o) = out.get_mut(j) {
-            *o = p - g - level;
+    with_window(|win| {
+        win.fill(bands.band(b), bands.bridged_of(b), t, v, phi);
+        let mut out = vec![f64::NAN; t.len()];
+        let m = win.sums();
+        if m.n < 1.0 {
+            return out;
         }
-    }
-    out
+        let level = (m.p - m.g) / m.n;
+        for ((p, g), &j) in win.p.iter().zip(&win.g).zip(&win.j) {
+            if let Some(o) = out.get_mut(j) {
+                *o = p - g - level;
+            }
+        }
+        out
+    })
 }
 
 /// Least-squares amplitude of the template in band `b` at centre `v` (1: as deep as the
 /// template, 0: no groove), on the unwhitened profile; None when too little is measured.
 pub fn amplitude(bands: &Bands, b: usize, t: &Template, v: f64) -> Option<f64> {
-    let mut win = Window::new();
-    win.fill(bands.band(b), bands.bridged_of(b), t, v, [0.0, 0.0]);
-    let m = win.sums();
+    let m = with_window(|win| {
+        win.fill(bands.band(b), bands.bridged_of(b), t, v, [0.0, 0.0]);
+        win.sums()
+    });
     if m.coverage < 0.5 * full_weight(t) || m.n <= 0.0 {
         return None;
     }
     let (cross, energy) = m.centred();
     (energy > 0.0).then(|| cross / energy)
+}
+
+thread_local! {
+    /// One [`Window`] per thread for [`residuals`] and [`amplitude`]: the refinement calls them
+    /// for every band of every groove, several times a pass, and a fresh window grew its five
+    /// vectors from empty each time (a tenth of the refinement's time went to the allocator).
+    /// `fill` clears it first, so nothing of one call reaches the next.
+    static WINDOW: std::cell::RefCell<Window> = std::cell::RefCell::new(Window::new());
+}
+
+/// `f` with this thread's window (never re-entered: `f` only fills and reads it).
+fn with_window<R>(f: impl FnOnce(&mut Window) -> R) -> R {
+    WINDOW.with(|w| f(&mut w.borrow_mut()))
 }
 
 #[cfg(test)]

@@ -359,6 +359,7 @@ pub fn profile_interlayers(
     width: f64,
     config: &ProfileConfig,
 ) -> Interlayers {
+    use rayon::prelude::*;
     let pixel_size = map.pixel_size;
     let width_px = smoothed.width() as usize;
     let troughs = trough_map(smoothed, pixel_size, config);
@@ -368,8 +369,9 @@ pub fn profile_interlayers(
         return Interlayers::default();
     }
     let band_width = troughs.band_width_px as f64 * pixel_size;
+    // One Viterbi per boundary, independent of the others: in parallel, collected in order.
     let coarse: Vec<CoarseGroove> = boundaries
-        .iter()
+        .par_iter()
         .map(|g| {
             let search = config.track * heights[g.planned];
             let tracked = track_boundary(&troughs, g.v, search, width_px, config);

@@ -182,13 +182,15 @@ struct Prepared {
 fn choose_step(prepared: &[Option<Prepared>], evidence: &[Option<track::Evidence>], band_width: f64) -> f64 {
     let evidence: Vec<(&track::Evidence, &StateGrid)> =
         prepared.iter().zip(evidence).filter_map(|(p, e)| Some((e.as_ref()?, &p.as_ref()?.grid))).collect();
-    let mut best = (f64::NEG_INFINITY, SLOPE_CANDIDATES[0] * band_width);
-    for slope in SLOPE_CANDIDATES {
-        let step = slope * band_width;
-        // Computed in parallel, summed in groove order: a parallel sum's order follows the
-        // thread count, and the node must choose the same step on any machine.
-        let per_groove: Vec<f64> = evidence.par_iter().map(|(e, grid)| track::log_likelihood(e, grid, step)).collect();
-        let ll: f64 = per_groove.iter().sum();
+    let steps = SLOPE_CANDIDATES.map(|slope| slope * band_width);
+    // Every candidate of a groove in one task (the grooves in parallel), then summed in groove
+    // order: a parallel sum's order follows the thread count, and the node must choose the
+    // same step on any machine.
+    let per_groove: Vec<Vec<f64>> =
+        evidence.par_iter().map(|(e, grid)| track::log_likelihoods(e, grid, &steps)).collect();
+    let mut best = (f64::NEG_INFINITY, steps[0]);
+    for (i, &step) in steps.iter().enumerate() {
+        let ll: f64 = per_groove.iter().map(|g| g[i]).sum();
         if ll > best.0 {
             best = (ll, step);
         }

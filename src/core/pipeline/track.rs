@@ -162,11 +162,32 @@ pub fn track(llr: &[f32], grid: &StateGrid, model: &TrackModel) -> Track {
 /// The log marginal likelihood of the evidence under a random-walk step of `step_sigma`: the
 /// forward pass alone, all that choosing the step needs (the same value [`track_evidence`]
 /// returns).
+#[cfg(test)]
 pub fn log_likelihood(evidence: &Evidence, grid: &StateGrid, step_sigma: f64) -> f64 {
+    log_likelihoods(evidence, grid, &[step_sigma])[0]
+}
+
+/// [`log_likelihood`] for each of `steps`, each forward pass run once per distinct kernel: steps
+/// below a quarter of the grid step all get the narrowest kernel (see [`kernel`]), so the
+/// stiffest candidates of the refinement are one pass, not three. The same bits as one call per
+/// step.
+pub fn log_likelihoods(evidence: &Evidence, grid: &StateGrid, steps: &[f64]) -> Vec<f64> {
     if evidence.bands() == 0 || evidence.states == 0 {
-        return 0.0;
+        return vec![0.0; steps.len()];
     }
-    forward(evidence, &kernel(step_sigma, grid.step), |_, _| {})
+    let mut done: Vec<(Vec<f64>, f64)> = Vec::with_capacity(steps.len());
+    steps
+        .iter()
+        .map(|&step| {
+            let k = kernel(step, grid.step);
+            if let Some((_, ll)) = done.iter().find(|(seen, _)| *seen == k) {
+                return *ll;
+            }
+            let ll = forward(evidence, &k, |_, _| {});
+            done.push((k, ll));
+            ll
+        })
+        .collect()
 }
 
 /// The scaled forward pass: hands each band's filtered distribution to `keep` and returns the
@@ -329,6 +350,24 @@ mod tests {
             let full = track_evidence(&evidence, &grid(), step).log_likelihood;
             assert_eq!(full.to_bits(), log_likelihood(&evidence, &grid(), step).to_bits(), "step {step}");
         }
+    }
+
+    #[test]
+    fn steps_sharing_a_kernel_share_a_pass_with_the_same_bits() {
+        let centres: Vec<Option<f64>> = (0..50).map(|b| (b % 7 != 3).then_some(0.008 + 0.00004 * b as f64)).collect();
+        let llr = llr_for(&centres, 0.0007);
+        let model = TrackModel { step_sigma: 0.0, weight: 0.4, not_visible: 0.05 };
+        let evidence = Evidence::new(&llr, &grid(), &model);
+        // The first three are below a quarter of the grid step: one kernel.
+        let q = grid().step;
+        let steps = [0.01 * q, 0.05 * q, 0.2 * q, 0.3 * q, 1.5 * q, 6.0 * q];
+        let all = log_likelihoods(&evidence, &grid(), &steps);
+        for (&step, ll) in steps.iter().zip(&all) {
+            let alone = forward(&evidence, &kernel(step, grid().step), |_, _| {});
+            assert_eq!(ll.to_bits(), alone.to_bits(), "step {step}");
+        }
+        assert_eq!(all[0].to_bits(), all[2].to_bits());
+        assert_ne!(all[2].to_bits(), all[3].to_bits());
     }
 
     #[test]
