@@ -72,7 +72,7 @@ impl Template {
     /// Each offset is measured with noise (a flat bottom's lowest sample wanders with the
     /// texture), which is already in the track's sigma. So an offset counts only where it
     /// stands out of its own noise (`noise`, 1-sigma per definition, [`definition_noise`]), and
-    /// then by how much it exceeds it, as E[d²] = offset² + noise². The centre itself stays at
+    /// then by how much it exceeds it, as `E[d²] = offset² + noise²`. The centre itself stays at
     /// half depth: the deepest point is the noisiest, and a steep view that shadows one flank
     /// moves it as a lopsided groove would.
     pub fn shape_sigma(&self, noise: [f64; 3]) -> f64 {
