@@ -15,6 +15,8 @@ pub struct Template {
     pub below: usize,
     pub values: Vec<f64>,
     pub pixel_size: f64,
+    /// Per offset, the fraction of the template's bands that measured it.
+    pub coverage: Vec<f64>,
 }
 
 /// Samples the whitening filter needs below each window (it looks two rows back).
@@ -72,9 +74,8 @@ impl Template {
     /// Each offset is measured with noise (a flat bottom's lowest sample wanders with the
     /// texture), which is already in the track's sigma. So an offset counts only where it
     /// stands out of its own noise (`noise`, 1-sigma per definition, [`definition_noise`]), and
-    /// then by how much it exceeds it, as `E[d²] = offset² + noise²`. The centre itself stays at
-    /// half depth: the deepest point is the noisiest, and a steep view that shadows one flank
-    /// moves it as a lopsided groove would.
+    /// then by how much it exceeds it, as `E[d²] = offset² + noise²`. Where the deepest point
+    /// can be measured, [`Template::lopsided_shift`] moves the interlayer there instead.
     pub fn shape_sigma(&self, noise: [f64; 3]) -> f64 {
         let (mut lo, mut hi) = (0.0f64, 0.0f64);
         for (x, n) in self.definitions().into_iter().zip(noise) {
@@ -84,6 +85,51 @@ impl Template {
             hi = hi.max(x);
         }
         ((lo * lo + lo * hi + hi * hi) / 3.0).sqrt()
+    }
+
+    /// Where the deepest point (where two beads touch) puts the interlayer, relative to the
+    /// centre, and that shift's 1-sigma, when it can be trusted: it stands two of its own
+    /// sigmas out of the centre (its noise the larger of `noise`, the halves' scatter, and
+    /// [`Template::deepest_noise`] from the values' noise `value_noise`), and every row between
+    /// the two, and one beyond, was measured in at least nine bands in ten. A steep view
+    /// shadows the bottom of one flank, and a template whose bottom comes only from the bands
+    /// that could see it is shaped by the view, not the groove. Debiased like the shape sigma.
+    /// Elsewhere the flank midpoint stays the interlayer, the noisier deepest point widening
+    /// its sigma.
+    pub fn lopsided_shift(&self, noise: f64, value_noise: f64) -> Option<(f64, f64)> {
+        let d = self.definitions()[2]?;
+        let noise = noise.max(self.deepest_noise(value_noise)?);
+        if d.abs() <= SIGNIFICANT * noise {
+            return None;
+        }
+        let centre = self.centre()?;
+        let row = |tau: f64| tau / self.pixel_size + self.below as f64;
+        let (a, b) = (row(centre.min(centre + d)).floor() - 1.0, row(centre.max(centre + d)).ceil() + 1.0);
+        let (a, b) = (a.max(0.0) as usize, (b as usize).min(self.len() - 1));
+        if self.coverage[a..=b].iter().any(|&c| c < FULL_COVERAGE) {
+            return None;
+        }
+        Some((d.signum() * (d * d - noise * noise).sqrt(), noise))
+    }
+
+    /// The deepest point's own noise from the template's values' noise: the parabola vertex's
+    /// scatter, or, where the bottom is flat within two noises of the lowest sample, the
+    /// spread of that flat run (any of its rows could be the lowest).
+    fn deepest_noise(&self, value_noise: f64) -> Option<f64> {
+        let (m, low) = self.lowest_near_centre()?;
+        let v = &self.values;
+        let (before, after) = (*v.get(m.checked_sub(1)?)?, *v.get(m + 1)?);
+        let curvature = before - 2.0 * low + after;
+        if curvature <= 0.0 {
+            return Some(f64::INFINITY);
+        }
+        let offset = 0.5 * (before - after) / curvature;
+        let vertex = self.pixel_size * value_noise / curvature * (0.5 + 6.0 * offset * offset).sqrt();
+        let level = low + 2.0 * value_noise;
+        let left = (0..m).rev().take_while(|&j| v[j] <= level).count();
+        let right = (m + 1..v.len()).take_while(|&j| v[j] <= level).count();
+        let flat = (left + right + 1) as f64 * self.pixel_size / 12f64.sqrt();
+        Some(vertex.max(flat))
     }
 
     /// The other definitions of the interlayer, relative to the centre: the flank midpoints at
@@ -141,6 +187,7 @@ pub fn template(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, a
     let len = below + above + 1;
     let mut columns: Vec<Vec<f64>> = vec![Vec::new(); len];
     let mut window = vec![f64::NAN; len];
+    let mut used = 0usize;
     for b in 0..bands.count.min(track.len()) {
         if !use_band[b] {
             continue;
@@ -159,6 +206,7 @@ pub fn template(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, a
         if 2 * n < len {
             continue;
         }
+        used += 1;
         let mean = sum / n as f64;
         for (c, w) in columns.iter_mut().zip(&window) {
             if w.is_finite() {
@@ -166,6 +214,7 @@ pub fn template(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, a
             }
         }
     }
+    let coverage = columns.iter().map(|c| c.len() as f64 / used.max(1) as f64).collect();
     let mut values = Vec::with_capacity(len);
     for mut c in columns {
         if c.is_empty() {
@@ -175,7 +224,7 @@ pub fn template(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, a
         c.select_nth_unstable_by(mid, f64::total_cmp);
         values.push(c[mid]);
     }
-    Some(Template { below, values, pixel_size: px })
+    Some(Template { below, values, pixel_size: px, coverage })
 }
 
 /// The scatter (1-sigma) of each of a template's [`Template::definitions`], pooled over a
@@ -185,7 +234,7 @@ pub fn template(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, a
 /// chi-square with one degree of freedom (0.455), so that one groove whose halves truly differ
 /// (a bulging end, a fade) does not set it. `splits` holds each groove's `a - b`, NaN where
 /// a half had none.
-pub fn definition_noise(splits: &[[f64; 3]]) -> [f64; 3] {
+pub fn definition_noise(splits: &[[f64; 4]]) -> [f64; 3] {
     std::array::from_fn(|i| {
         let mut v: Vec<f64> = splits.iter().map(|d| d[i]).filter(|d| d.is_finite()).map(|d| d * d / 4.0).collect();
         if v.is_empty() {
@@ -202,23 +251,44 @@ pub fn definition_noise(splits: &[[f64; 3]]) -> [f64; 3] {
 /// for nothing.
 const SIGNIFICANT: f64 = 2.0;
 
+/// Coverage of a groove's bottom rows under which the view shaped its template: a tenth of
+/// the bands missing a row is where a shadow, not the texture's gaps, starts to decide it.
+const FULL_COVERAGE: f64 = 0.9;
+
 /// Median of a chi-square variable with one degree of freedom.
 const CHI2_1_MEDIAN: f64 = 0.455;
 
 /// The definitions' offsets in the templates from the two halves of the bands `use_band`
 /// selects, their differences (see [`definition_noise`]).
-pub fn split_definitions(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, above: usize) -> [f64; 3] {
+pub fn split_definitions(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, above: usize) -> [f64; 4] {
     let used: Vec<usize> = (0..bands.count.min(track.len())).filter(|&b| use_band[b]).collect();
-    let Some(&cut) = used.get(used.len() / 2) else { return [f64::NAN; 3] };
+    let Some(&cut) = used.get(used.len() / 2) else { return [f64::NAN; 4] };
     let half = |first: bool| {
         let mask: Vec<bool> = (0..use_band.len()).map(|b| use_band[b] && ((b < cut) == first)).collect();
-        template(bands, track, &mask, below, above).map_or([None; 3], |t| t.definitions())
+        template(bands, track, &mask, below, above)
     };
-    let (a, b) = (half(true), half(false));
-    std::array::from_fn(|i| match (a[i], b[i]) {
+    let (Some(ta), Some(tb)) = (half(true), half(false)) else { return [f64::NAN; 4] };
+    let (a, b) = (ta.definitions(), tb.definitions());
+    let mut sq: Vec<f64> = ta.values.iter().zip(&tb.values).map(|(x, y)| (x - y) * (x - y) / 4.0).collect();
+    let mid = sq.len() / 2;
+    sq.select_nth_unstable_by(mid, f64::total_cmp);
+    let value_var = sq[mid] / CHI2_1_MEDIAN;
+    let d = |i: usize| match (a[i], b[i]) {
         (Some(a), Some(b)) => a - b,
         _ => f64::NAN,
-    })
+    };
+    [d(0), d(1), d(2), value_var]
+}
+
+/// The template values' noise (1-sigma), pooled over the grooves.
+pub fn value_noise(splits: &[[f64; 4]]) -> f64 {
+    let mut v: Vec<f64> = splits.iter().map(|s| s[3]).filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mid = v.len() / 2;
+    v.select_nth_unstable_by(mid, f64::total_cmp);
+    v[mid].sqrt()
 }
 
 impl Template {
@@ -494,6 +564,7 @@ mod tests {
             below,
             values: (0..=below + above).map(|j| f((j as f64 - below as f64) * px)).collect(),
             pixel_size: px,
+            coverage: vec![1.0; below + above + 1],
         }
     }
 
@@ -560,21 +631,51 @@ mod tests {
     }
 
     #[test]
-    fn definition_noise_is_the_scatter_behind_the_halves_differences() {
+    fn a_measurable_deepest_point_moves_the_interlayer_and_a_shadowed_or_flat_one_does_not() {
+        // The stretched groove above: cusp at 0.3 mm, flank midpoint at half depth 1.375 mm.
+        let cusp = 0.0003;
+        let stretched = |tau: f64| {
+            let d = tau - cusp;
+            (if d < 0.0 { -d } else { 0.5 * d }).min(0.004)
+        };
+        let mut t = template_of(stretched, 20, 20);
+        let centre = t.centre().expect("centre");
+        let (shift, sigma) = t.lopsided_shift(0.0, 0.02e-3).expect("a measurable cusp");
+        assert!((centre + shift - cusp).abs() < 0.2e-3, "{}", centre + shift);
+        // Its sigma is one pixel's uniform spread: the lowest sample alone is below two noises.
+        assert!((sigma - 1e-3 / 12f64.sqrt()).abs() < 1e-9, "{sigma}");
+        // Halves that disagree by more than the offset: not significant.
+        assert!(t.lopsided_shift(0.6e-3, 0.02e-3).is_none());
+        // Half the bands missed the bottom rows (a view shadowing one flank).
+        for c in &mut t.coverage[19..=21] {
+            *c = 0.5;
+        }
+        assert!(t.lopsided_shift(0.0, 0.02e-3).is_none());
+        // A flat bottom 8 mm wide with a wobble smaller than the noise: its lowest sample
+        // could be any of its rows.
+        let flat = |tau: f64| (tau.abs() - 0.004).clamp(0.0, 0.004) + 0.01e-3 * (tau * 1e3 + 3.0).abs();
+        assert!(template_of(flat, 20, 20).lopsided_shift(0.0, 0.05e-3).is_none());
+    }
+
+    #[test]
+    fn noises_are_the_scatter_behind_the_halves_differences() {
         use rand::SeedableRng;
         use rand_distr::{Distribution, Normal};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         // Each half's offset scatters by sqrt(2) x 0.4 mm, so the whole template's by 0.4 mm.
         let half = Normal::new(0.0, 0.4e-3 * 2f64.sqrt()).expect("normal");
-        let splits: Vec<[f64; 3]> =
-            (0..400).map(|_| [0.0, f64::NAN, half.sample(&mut rng) - half.sample(&mut rng)]).collect();
+        let splits: Vec<[f64; 4]> = (0..400)
+            .map(|_| [0.0, f64::NAN, half.sample(&mut rng) - half.sample(&mut rng), (0.1e-3f64).powi(2)])
+            .collect();
         let got = definition_noise(&splits);
         assert_eq!(got[..2], [0.0, 0.0]);
         assert!((got[2] - 0.4e-3).abs() < 0.05e-3, "{got:?}");
         // A few grooves whose halves truly differ do not set it.
         let mut with_ends = splits.clone();
-        with_ends.extend([0.02, -0.03, 0.05].map(|d| [0.0, 0.0, d]));
+        with_ends.extend([0.02, -0.03, 0.05].map(|d| [0.0, 0.0, d, 1.0]));
         assert!((definition_noise(&with_ends)[2] - got[2]).abs() < 0.03e-3);
+        // The values' noise: the median of the grooves' variances, as a sigma.
+        assert!((value_noise(&with_ends) - 0.1e-3).abs() < 1e-12);
     }
 
     #[test]

@@ -89,7 +89,7 @@ pub fn refine(
     for pass in 0..2 {
         // Templates centred on their flanks around the current tracks; after the first pass
         // only from bands where the groove was seen (when there are enough of them).
-        let splits: Vec<[f64; 3]> = tracks
+        let splits: Vec<[f64; 4]> = tracks
             .par_iter_mut()
             .zip(templates.par_iter_mut())
             .enumerate()
@@ -104,6 +104,7 @@ pub fn refine(
             })
             .collect();
         let shape_noise = groove::definition_noise(&splits);
+        let value_noise = groove::value_noise(&splits);
         if pass == 0 {
             // Around the coarse track, not the centred one: the search distance bounds where
             // this groove may be, wherever a template's flanks pointed.
@@ -153,9 +154,15 @@ pub fn refine(
                 (Some(p), Some(e)) => {
                     let t = track::track_evidence(e, &p.grid, model.step_sigma);
                     let seen = visible(bands, &p.template, &t.median, model.bands_per_texture, fade_fraction);
-                    let shape = p.template.shape_sigma(shape_noise);
+                    // Where the deepest point can be trusted it is the interlayer, known to
+                    // its own noise; elsewhere the flank midpoint, as uncertain as the
+                    // definitions' spread.
+                    let (shift, shape) = match p.template.lopsided_shift(shape_noise[2], value_noise) {
+                        Some(shift) => shift,
+                        None => (0.0, p.template.shape_sigma(shape_noise)),
+                    };
                     RefinedGroove {
-                        v: t.median,
+                        v: t.median.iter().map(|v| v + shift).collect(),
                         sigma: t.sigma.iter().map(|s| s.hypot(shape)).collect(),
                         seen,
                         depth: p.template.depth(),

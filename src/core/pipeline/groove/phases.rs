@@ -179,7 +179,7 @@ mod tests {
             .collect();
         let bridged: Vec<bool> = (0..rows).map(|r| (100..106).contains(&r)).collect();
         let values: Vec<f64> = (0..45).map(|j| -0.003 * (1.0 - ((j as f64 - 20.0).abs() / 8.0).min(1.0))).collect();
-        let t = Template { below: 20, values, pixel_size: 0.001 };
+        let t = Template { below: 20, coverage: vec![1.0; values.len()], values, pixel_size: 0.001 };
         let grid = StateGrid { v0: 0.0051, step: 0.00025, states: 560 };
         let phases = Phases::new(&t, &grid, [0.5, -0.1]).expect("a whole number of states per pixel");
         let all = phases.band_sums(&whitened, &bridged, 0, grid.states);
