@@ -90,7 +90,7 @@ impl Template {
     /// Where the deepest point (where two beads touch) puts the interlayer, relative to the
     /// centre, and that shift's 1-sigma, when it can be trusted: it stands two of its own
     /// sigmas out of the centre (its noise the larger of `noise`, the halves' scatter, and
-    /// [`Template::deepest_noise`] from the values' noise `value_noise`), and every row between
+    /// the vertex's or flat bottom's scatter under the values' noise `value_noise`), and every row between
     /// the two, and one beyond, was measured in at least nine bands in ten. A steep view
     /// shadows the bottom of one flank, and a template whose bottom comes only from the bands
     /// that could see it is shaped by the view, not the groove. Debiased like the shape sigma.
@@ -233,7 +233,7 @@ pub fn template(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, a
 /// (`(a - b)² / 4` estimates its variance). The median over the grooves, over the median of a
 /// chi-square with one degree of freedom (0.455), so that one groove whose halves truly differ
 /// (a bulging end, a fade) does not set it. `splits` holds each groove's `a - b`, NaN where
-/// a half had none.
+/// a half had none (and fourth its values' variance, see [`split_definitions`]).
 pub fn definition_noise(splits: &[[f64; 4]]) -> [f64; 3] {
     std::array::from_fn(|i| {
         let mut v: Vec<f64> = splits.iter().map(|d| d[i]).filter(|d| d.is_finite()).map(|d| d * d / 4.0).collect();
@@ -258,8 +258,10 @@ const FULL_COVERAGE: f64 = 0.9;
 /// Median of a chi-square variable with one degree of freedom.
 const CHI2_1_MEDIAN: f64 = 0.455;
 
-/// The definitions' offsets in the templates from the two halves of the bands `use_band`
-/// selects, their differences (see [`definition_noise`]).
+/// The templates from the two halves of the bands `use_band` selects: the differences of their
+/// definitions' offsets (see [`definition_noise`]), and fourth the variance of one template
+/// value their values' differences give (`(a - b)² / 4`, the median over the window's offsets
+/// over the median of a chi-square with one degree of freedom; see [`value_noise`]).
 pub fn split_definitions(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, above: usize) -> [f64; 4] {
     let used: Vec<usize> = (0..bands.count.min(track.len())).filter(|&b| use_band[b]).collect();
     let Some(&cut) = used.get(used.len() / 2) else { return [f64::NAN; 4] };
@@ -280,7 +282,8 @@ pub fn split_definitions(bands: &Bands, track: &[f64], use_band: &[bool], below:
     [d(0), d(1), d(2), value_var]
 }
 
-/// The template values' noise (1-sigma), pooled over the grooves.
+/// The template values' noise (1-sigma): the median over the grooves of the variances
+/// [`split_definitions`] gives, as a sigma.
 pub fn value_noise(splits: &[[f64; 4]]) -> f64 {
     let mut v: Vec<f64> = splits.iter().map(|s| s[3]).filter(|x| x.is_finite()).collect();
     if v.is_empty() {
