@@ -102,20 +102,29 @@ pub fn polyline(map: &DeviationMap, material_top: f64, width: f64, view: &TopVie
     let rows_on_top =
         if spacing > 0.0 { view.crop_depth * view.descent(0.5 * width, material_top) / spacing } else { 0.0 };
     let TopScatter { sigma: scatter, reach } = top_scatter(map, spacing, rows_on_top);
+    let bins: Vec<(f64, Vec<f64>)> = (0..columns.div_ceil(per_bin))
+        .map(|b| {
+            let in_bin = per_bin.min(columns - b * per_bin);
+            let u = ((b * per_bin) as f64 + 0.5 * in_bin as f64) * map.pixel_size;
+            // Columns whose centres lie within the window.
+            let first = ((u - half_window) / map.pixel_size - 0.5).ceil().max(0.0) as usize;
+            let last = (((u + half_window) / map.pixel_size - 0.5).floor().max(0.0) as usize).min(columns - 1);
+            let window = map.column_highest.get(first..=last).unwrap_or(&[]);
+            (u, window.iter().flatten().copied().collect())
+        })
+        .collect();
+    // Never closer than the face's: where the noise was underestimated, samples of one row
+    // would pass for two.
+    let row_spacing = last_rows_spacing(&bins, view, scatter, spacing).map_or(spacing, |s| s.max(spacing));
     let mut polyline = Vec::new();
     let mut sigma = Vec::new();
-    for b in 0..columns.div_ceil(per_bin) {
-        let in_bin = per_bin.min(columns - b * per_bin);
-        let u = ((b * per_bin) as f64 + 0.5 * in_bin as f64) * map.pixel_size;
-        // Columns whose centres lie within the window.
-        let first = ((u - half_window) / map.pixel_size - 0.5).ceil().max(0.0) as usize;
-        let last = (((u + half_window) / map.pixel_size - 0.5).floor().max(0.0) as usize).min(columns - 1);
-        let window = map.column_highest.get(first..=last).unwrap_or(&[]);
-        let highest: Vec<f64> = window.iter().flatten().copied().collect();
+    for (u, highest) in bins {
         let (v, s) = match highest.iter().copied().reduce(f64::max) {
             None => (material_top, TOP_STEP),
             Some(h) => {
                 let tan_e = view.descent(u, h);
+                // A rising beam's last rows: as far apart as measured there.
+                let spacing = if tan_e < 0.0 { row_spacing } else { spacing };
                 let seen_on_top = if spacing > 0.0 { (view.crop_depth * tan_e / spacing).clamp(0.0, 1.0) } else { 1.0 };
                 let gap = (1.0 - seen_on_top) * 0.5 * spacing;
                 let gap_variance = ((1.0 - seen_on_top) * spacing * spacing / 3.0 - gap * gap).max(0.0);
@@ -138,6 +147,41 @@ pub fn polyline(map: &DeviationMap, material_top: f64, width: f64, view: &TopVie
     }
     (polyline, sigma)
 }
+
+/// How far apart the last scan rows under the top lie, where a rising beam sees them: the
+/// median over bins of the drop from a bin's highest sample to the highest of the next row
+/// below (the first sample more than three noises lower; samples of one row scatter by the
+/// noise). Not the face's mean spacing: a top that rounds off away from the face spreads the
+/// rows that hit it (a beam with slope k across a surface receding with slope p: by k / (k -
+/// p)), and the edge's gap grows with them. None where the rows cannot be told apart (three
+/// noises past half a spacing) or fewer than `MIN_ROW_BINS` bins show two rows.
+fn last_rows_spacing(bins: &[(f64, Vec<f64>)], view: &TopView, scatter: f64, spacing: f64) -> Option<f64> {
+    let apart = 3.0 * scatter;
+    if spacing.is_nan() || spacing <= 0.0 || apart > 0.5 * spacing {
+        return None;
+    }
+    let mut drops: Vec<f64> = bins
+        .iter()
+        .filter_map(|(u, samples)| {
+            let h = samples.iter().copied().reduce(f64::max)?;
+            if view.descent(*u, h) >= 0.0 {
+                return None;
+            }
+            let next = samples.iter().copied().filter(|&v| v < h - apart).reduce(f64::max)?;
+            Some(h - next)
+        })
+        .collect();
+    if drops.len() < MIN_ROW_BINS {
+        return None;
+    }
+    let mid = drops.len() / 2;
+    drops.select_nth_unstable_by(mid, f64::total_cmp);
+    Some(drops[mid])
+}
+
+/// Bins that must show two rows for their spacing to stand in for the face's: a median of
+/// fewer is one dropout away from a whole row.
+const MIN_ROW_BINS: usize = 8;
 
 /// How far single samples near the top scatter in v, and how far below a highest sample the
 /// others of its surface reach.
@@ -310,6 +354,36 @@ mod tests {
             truth,
         );
         assert!(old < -1e-3, "pixel tops {old}");
+    }
+
+    #[test]
+    fn a_top_that_rounds_off_spreads_the_last_rows_and_their_gap() {
+        // The face is scanned every 4 mm, but the last rows under the top hit a corner that
+        // recedes from the face, 8 mm apart; the true top rises by 8 mm across the wall. The
+        // face's spacing would put the top 2 mm above the highest row on average; the rows'
+        // own spacing puts it 4 mm above, as it is.
+        let (face, rows) = (0.004, 0.008);
+        let truth = |u: f64| 0.06 + rows * u / 0.4;
+        let highest = (0..400)
+            .map(|x| {
+                let u = (x as f64 + 0.5) * 0.001;
+                let last = (truth(u) / rows).floor() * rows;
+                if x % 4 == 0 {
+                    vec![last, last - rows]
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
+        let mut map = top_map(vec![None; 400], face);
+        map.column_highest = highest;
+        let below = TopView::from_front(3.0, 0.0, 0.05);
+        let (top, sigma) = polyline(&map, 0.06, 0.4, &below);
+        let (bias, within) = errors(&top, &sigma, truth);
+        assert!(bias.abs() < 4e-4, "bias {bias}");
+        assert!(within > 0.9, "within 2 sigma {within}");
+        let want = rows / 12f64.sqrt();
+        assert!(sigma.iter().all(|p| (p[1] - want).abs() < 1e-9), "{sigma:?} vs {want}");
     }
 
     #[test]
