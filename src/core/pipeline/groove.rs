@@ -4,6 +4,7 @@
 //! groove's position (a whitened matched filter against that template).
 
 use crate::core::pipeline::bands::Bands;
+use crate::core::pipeline::noise;
 
 mod lanes;
 mod phases;
@@ -116,14 +117,11 @@ impl Template {
     /// scatter, or, where the bottom is flat within two noises of the lowest sample, the
     /// spread of that flat run (any of its rows could be the lowest).
     fn deepest_noise(&self, value_noise: f64) -> Option<f64> {
-        let (m, low) = self.lowest_near_centre()?;
-        let v = &self.values;
-        let (before, after) = (*v.get(m.checked_sub(1)?)?, *v.get(m + 1)?);
-        let curvature = before - 2.0 * low + after;
+        let (m, curvature, offset) = self.bottom()?;
         if curvature <= 0.0 {
             return Some(f64::INFINITY);
         }
-        let offset = 0.5 * (before - after) / curvature;
+        let (v, low) = (&self.values, self.values[m]);
         let vertex = self.pixel_size * value_noise / curvature * (0.5 + 6.0 * offset * offset).sqrt();
         let level = low + 2.0 * value_noise;
         let left = (0..m).rev().take_while(|&j| v[j] <= level).count();
@@ -142,11 +140,19 @@ impl Template {
     /// The deepest point: the vertex of the parabola through the lowest sample near the centre
     /// and its two neighbours (that sample itself where the three are not convex).
     fn deepest(&self) -> Option<f64> {
+        let (m, curvature, offset) = self.bottom()?;
+        let offset = if curvature > 0.0 { offset } else { 0.0 };
+        Some(self.tau(m) + offset * self.pixel_size)
+    }
+
+    /// The lowest sample near the centre, the curvature of the parabola through it and its two
+    /// neighbours (second difference, values' units), and the vertex's offset from it in samples
+    /// (meaningful where the curvature is positive).
+    fn bottom(&self) -> Option<(usize, f64, f64)> {
         let (m, low) = self.lowest_near_centre()?;
         let (before, after) = (*self.values.get(m.checked_sub(1)?)?, *self.values.get(m + 1)?);
         let curvature = before - 2.0 * low + after;
-        let offset = if curvature > 0.0 { 0.5 * (before - after) / curvature } else { 0.0 };
-        Some(self.tau(m) + offset * self.pixel_size)
+        Some((m, curvature, 0.5 * (before - after) / curvature))
     }
 
     /// The midpoint of the two flanks where they cross `fraction` of the depth above the bottom.
@@ -237,12 +243,7 @@ pub fn template(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, a
 pub fn definition_noise(splits: &[[f64; 4]]) -> [f64; 3] {
     std::array::from_fn(|i| {
         let mut v: Vec<f64> = splits.iter().map(|d| d[i]).filter(|d| d.is_finite()).map(|d| d * d / 4.0).collect();
-        if v.is_empty() {
-            return 0.0;
-        }
-        let mid = v.len() / 2;
-        v.select_nth_unstable_by(mid, f64::total_cmp);
-        (v[mid] / CHI2_1_MEDIAN).sqrt()
+        noise::upper_median(&mut v).map_or(0.0, |m| (m / CHI2_1_MEDIAN).sqrt())
     })
 }
 
@@ -272,9 +273,7 @@ pub fn split_definitions(bands: &Bands, track: &[f64], use_band: &[bool], below:
     let (Some(ta), Some(tb)) = (half(true), half(false)) else { return [f64::NAN; 4] };
     let (a, b) = (ta.definitions(), tb.definitions());
     let mut sq: Vec<f64> = ta.values.iter().zip(&tb.values).map(|(x, y)| (x - y) * (x - y) / 4.0).collect();
-    let mid = sq.len() / 2;
-    sq.select_nth_unstable_by(mid, f64::total_cmp);
-    let value_var = sq[mid] / CHI2_1_MEDIAN;
+    let value_var = noise::upper_median(&mut sq).map_or(f64::NAN, |m| m / CHI2_1_MEDIAN);
     let d = |i: usize| match (a[i], b[i]) {
         (Some(a), Some(b)) => a - b,
         _ => f64::NAN,
@@ -286,12 +285,7 @@ pub fn split_definitions(bands: &Bands, track: &[f64], use_band: &[bool], below:
 /// [`split_definitions`] gives, as a sigma.
 pub fn value_noise(splits: &[[f64; 4]]) -> f64 {
     let mut v: Vec<f64> = splits.iter().map(|s| s[3]).filter(|x| x.is_finite()).collect();
-    if v.is_empty() {
-        return 0.0;
-    }
-    let mid = v.len() / 2;
-    v.select_nth_unstable_by(mid, f64::total_cmp);
-    v[mid].sqrt()
+    noise::upper_median(&mut v).map_or(0.0, f64::sqrt)
 }
 
 impl Template {

@@ -174,9 +174,7 @@ fn last_rows_spacing(bins: &[(f64, Vec<f64>)], view: &TopView, scatter: f64, spa
     if drops.len() < MIN_ROW_BINS {
         return None;
     }
-    let mid = drops.len() / 2;
-    drops.select_nth_unstable_by(mid, f64::total_cmp);
-    Some(drops[mid])
+    noise::upper_median(&mut drops)
 }
 
 /// Bins that must show two rows for their spacing to stand in for the face's: a median of

@@ -86,6 +86,18 @@ pub fn integrated_correlation(acov: &[f64]) -> f64 {
     (1.0 + 2.0 * sum).max(1.0)
 }
 
+/// The upper median (the middle element, or the higher of the two middle ones), reordering
+/// `values`; None when empty. The refinement's robust statistics take the element itself,
+/// never an average of two, so that the same data give the same bits in any order.
+pub fn upper_median(values: &mut [f64]) -> Option<f64> {
+    if values.is_empty() {
+        return None;
+    }
+    let mid = values.len() / 2;
+    values.select_nth_unstable_by(mid, f64::total_cmp);
+    Some(values[mid])
+}
+
 /// Robust variance of zero-mean residuals: the squared MAD-scale of the finite values (None
 /// with fewer than eight; zero for residuals that are exactly zero).
 pub fn robust_variance(values: impl Iterator<Item = f64>) -> Option<f64> {

@@ -167,10 +167,10 @@ pub fn log_likelihood(evidence: &Evidence, grid: &StateGrid, step_sigma: f64) ->
     log_likelihoods(evidence, grid, &[step_sigma])[0]
 }
 
-/// The evidence's log-likelihood under each of `steps`, each forward pass run once per distinct kernel: steps
-/// below a quarter of the grid step all get the narrowest kernel (see `kernel`), so the
-/// stiffest candidates of the refinement are one pass, not three. The same bits as one call per
-/// step.
+/// The evidence's log-likelihood under each of `steps`, each forward pass run once per
+/// distinct kernel: steps below a quarter of the grid step all get the narrowest kernel (see
+/// `kernel`), so the stiffest candidates of the refinement are one pass, not three. The same
+/// bits as one call per step.
 pub fn log_likelihoods(evidence: &Evidence, grid: &StateGrid, steps: &[f64]) -> Vec<f64> {
     if evidence.bands() == 0 || evidence.states == 0 {
         return vec![0.0; steps.len()];
