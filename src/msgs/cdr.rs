@@ -127,6 +127,37 @@ mod tests {
     }
 
     #[test]
+    fn an_owned_cloud_keeps_its_buffer_and_decodes_as_a_borrowed_one() {
+        let cloud = PointCloud2 {
+            header: header(),
+            height: 1,
+            width: 3,
+            fields: vec![PointField::new("x", 0, PointField::FLOAT32, 1)],
+            point_step: 4,
+            row_step: 12,
+            data: (1..=12).collect(),
+            is_dense: true,
+            ..Default::default()
+        };
+        let le = encode(&cloud).expect("encode");
+        let mut be = vec![0x00, 0x00, 0x00, 0x00];
+        cdr_encoding::to_writer::<_, BigEndian, _>(&mut be, &cloud).expect("encode BE");
+        for bytes in [le, be] {
+            let buffer = bytes.as_ptr();
+            let owned = PointCloud2::decode_owned(bytes.clone()).expect("owned");
+            assert_eq!(owned, cloud);
+            assert_eq!(owned, decode::<PointCloud2>(&bytes).expect("borrowed"));
+            // The point data was moved within the payload's allocation, not copied out of it.
+            let moved = PointCloud2::decode_owned(bytes).expect("owned");
+            assert!(std::ptr::eq(moved.data.as_ptr(), buffer));
+        }
+        let bytes = encode(&cloud).expect("encode");
+        for cut in 0..bytes.len() - 1 {
+            assert!(PointCloud2::decode_owned(bytes[..cut].to_vec()).is_err(), "cut at {cut} decoded");
+        }
+    }
+
+    #[test]
     fn huge_sequence_length_fails_fast() {
         // Path with 0xFFFF_FFF0 poses announced and none present: must fail, not allocate.
         let mut bytes = encode(&Path { header: header(), poses: vec![] }).expect("encode");

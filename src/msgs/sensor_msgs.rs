@@ -50,7 +50,36 @@ pub struct PointCloud2 {
     pub is_dense: bool,
 }
 
+/// [`PointCloud2`] with its point data borrowed from the payload, to find where it lies.
+#[derive(Deserialize)]
+struct PointCloud2Shell<'a> {
+    header: Header,
+    height: u32,
+    width: u32,
+    fields: Vec<PointField>,
+    is_bigendian: bool,
+    point_step: u32,
+    row_step: u32,
+    #[serde(borrow)]
+    data: &'a serde_bytes::Bytes,
+    is_dense: bool,
+}
+
 impl PointCloud2 {
+    /// Decodes a CDR message that is already owned (a scan taken out of its recording): the
+    /// point data stays in the payload's buffer, moved to its front, instead of being copied
+    /// into a new one (tens of MB, and as many fresh pages, per scan).
+    pub fn decode_owned(payload: Vec<u8>) -> Result<Self, crate::msgs::error::CdrError> {
+        let shell: PointCloud2Shell = crate::msgs::cdr::decode_borrowed(&payload)?;
+        let (at, len) = (shell.data.as_ptr() as usize - payload.as_ptr() as usize, shell.data.len());
+        let PointCloud2Shell { header, height, width, fields, is_bigendian, point_step, row_step, is_dense, .. } =
+            shell;
+        let mut data = payload;
+        data.truncate(at + len);
+        data.drain(..at);
+        Ok(Self { header, height, width, fields, is_bigendian, point_step, row_step, data, is_dense })
+    }
+
     /// The CDR message (encapsulation header included) of this cloud with `len` bytes of point
     /// data written by `fill` in place: a large cloud is laid out once, in the message itself,
     /// instead of in `data` and again when serialized. `self.data` is not used.

@@ -15,6 +15,7 @@ use crate::recording::stream::{Event, Stream};
 use crate::recording::RecordingError;
 use mcap::Message;
 use serde::Deserialize;
+use std::borrow::Cow;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
 
@@ -254,7 +255,7 @@ impl Iterator for Scans<'_> {
             }
             let (log_time, publish_time) = (msg.log_time, msg.publish_time);
             return Some(
-                typed::<PointCloud2>(&msg, POINT_CLOUD2)
+                cloud(msg)
                     .map(|cloud| ScanMessage { log_time, publish_time, cloud })
                     .map_err(|reason| SkippedMessage { topic: self.topic.clone(), log_time, reason }),
             );
@@ -272,6 +273,12 @@ fn schema_matches(actual: &str, type_name: &str) -> bool {
 /// matter (our message mirrors are fixed), so a channel with another schema encoding (`ros2idl`,
 /// or one we do not know) is still read; [`RecordingSummary::notes`] says so.
 fn typed<'m, T: Deserialize<'m>>(msg: &'m Message<'_>, schema_name: &str) -> Result<T, String> {
+    check_type(msg, schema_name)?;
+    cdr::decode_borrowed(&msg.data).map_err(|e| e.to_string())
+}
+
+/// The channel of `msg` carries `schema_name` in CDR.
+fn check_type(msg: &Message<'_>, schema_name: &str) -> Result<(), String> {
     let channel = &msg.channel;
     let actual = channel.schema.as_ref().map(|s| s.name.as_str()).unwrap_or("<none>");
     if !schema_matches(actual, schema_name) {
@@ -280,7 +287,17 @@ fn typed<'m, T: Deserialize<'m>>(msg: &'m Message<'_>, schema_name: &str) -> Res
     if channel.message_encoding != MESSAGE_ENCODING {
         return Err(format!("message encoding is {:?}, expected {MESSAGE_ENCODING:?}", channel.message_encoding));
     }
-    cdr::decode_borrowed(&msg.data).map_err(|e| e.to_string())
+    Ok(())
+}
+
+/// A scan message as a cloud; an owned message keeps its buffer (see
+/// [`PointCloud2::decode_owned`]).
+fn cloud(msg: Message<'static>) -> Result<PointCloud2, String> {
+    check_type(&msg, POINT_CLOUD2)?;
+    match msg.data {
+        Cow::Owned(data) => PointCloud2::decode_owned(data).map_err(|e| e.to_string()),
+        Cow::Borrowed(data) => cdr::decode_borrowed(data).map_err(|e| e.to_string()),
+    }
 }
 
 /// The message stream of a recording after checking its magic: a file cut inside the magic is

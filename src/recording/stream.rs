@@ -35,6 +35,11 @@ const RECORD_PREFIX: usize = 9;
 /// it (the largest scans are a few hundred MB; a damaged size field can claim exabytes).
 const MAX_CHUNK_BYTES: u64 = 8 << 30;
 
+/// Compression ratio up to which a chunk's declared size is allocated before decompressing:
+/// scans compress by 1-3 times, text and zeros by tens; past this the buffer grows as the
+/// data comes.
+const PLAUSIBLE_RATIO: u64 = 64;
+
 /// Reader state over the whole file's bytes.
 pub struct Stream<'a> {
     bytes: &'a [u8],
@@ -247,10 +252,34 @@ impl<'a> Stream<'a> {
             return self
                 .skip_chunk(format!("chunk at byte {pos} has a bad CRC (saved {saved:#010x}, computed {crc:#010x})"));
         }
-        if let Err(e) = self.chunk_records(pos, &records) {
+        // A scan usually fills its chunk, as the chunk's last record: it takes the chunk's
+        // buffer instead of a copy of its data (tens of MB, and as many fresh pages).
+        let last = last_large_message(&records);
+        if let Err(e) = self.chunk_records(pos, &records[..last.unwrap_or(records.len())]) {
             // The records before the damage are taken; the rest of the chunk is lost.
             tracing::warn!("chunk at byte {pos}: {e}");
+            return;
         }
+        if let Some(at) = last {
+            self.take_last_message(pos, records, at);
+        }
+    }
+
+    /// The message record at `at`, the last of the chunk's `records`, taking their buffer.
+    fn take_last_message(&mut self, pos: usize, records: Vec<u8>, at: usize) {
+        let body = &records[at + RECORD_PREFIX..];
+        let parsed =
+            lengths::check(op::MESSAGE, body).and_then(|()| parse_record(op::MESSAGE, body).map_err(|e| e.to_string()));
+        let header = match parsed {
+            Ok(Record::Message { header, data }) => (header, data.len()),
+            Ok(_) => return,
+            Err(e) => return tracing::warn!("chunk at byte {pos}: {e}"),
+        };
+        let (header, len) = header;
+        let mut data = records;
+        // The message's data ends the record, which ends the chunk.
+        data.drain(..data.len() - len);
+        self.take(Record::Message { header, data: Cow::Owned(data) }, pos);
     }
 
     /// The records inside a chunk's uncompressed data, up to the first that does not parse or
@@ -328,15 +357,39 @@ fn message(
     }
 }
 
+/// Where the last record of a chunk's `records` starts, when it is a message holding more than
+/// half of them (a scan). Only the framing is read; the record is parsed when taken.
+fn last_large_message(records: &[u8]) -> Option<usize> {
+    let mut at = 0usize;
+    loop {
+        let prefix = records.get(at..at.checked_add(RECORD_PREFIX)?)?;
+        let length = usize::try_from(u64::from_le_bytes(prefix[1..].try_into().ok()?)).ok()?;
+        let end = at.checked_add(RECORD_PREFIX)?.checked_add(length)?;
+        if end == records.len() {
+            return (prefix[0] == op::MESSAGE && 2 * length > records.len()).then_some(at);
+        }
+        if end > records.len() {
+            return None;
+        }
+        at = end;
+    }
+}
+
 /// A chunk's records, decompressed, with nothing allocated beyond what the data yields.
 fn decompress(header: &ChunkHeader, data: &[u8]) -> Result<Vec<u8>, String> {
     let want = header.uncompressed_size;
     if want > MAX_CHUNK_BYTES {
         return Err(format!("it declares {want} bytes uncompressed, more than the {MAX_CHUNK_BYTES} accepted"));
     }
-    let mut out = Vec::new();
     // One byte more than declared, to notice a chunk that inflates beyond its size.
     let limit = want + 1;
+    // Room for the declared size up front (growing by doubling copies and faults in the
+    // whole buffer again and again), but only where it is a size the data could plausibly
+    // inflate to: a damaged size field gets what the data yields.
+    let mut out = Vec::new();
+    if want <= data.len() as u64 * PLAUSIBLE_RATIO {
+        let _ = out.try_reserve_exact(limit as usize);
+    }
     match header.compression.as_str() {
         "" => out.extend_from_slice(data),
         "zstd" => {
@@ -392,5 +445,38 @@ fn record_name(opcode: u8) -> &'static str {
         op::STATISTICS => "statistics",
         op::DATA_END => "data end",
         _ => "unknown",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(opcode: u8, body_len: usize) -> Vec<u8> {
+        let mut r = vec![opcode];
+        r.extend_from_slice(&(body_len as u64).to_le_bytes());
+        r.resize(RECORD_PREFIX + body_len, 7);
+        r
+    }
+
+    #[test]
+    fn only_a_final_message_filling_most_of_its_chunk_takes_the_buffer() {
+        let small = record(op::MESSAGE, 10);
+        let big = record(op::MESSAGE, 100);
+        let chunk = |records: &[&Vec<u8>]| records.iter().flat_map(|r| r.iter().copied()).collect::<Vec<u8>>();
+        assert_eq!(last_large_message(&chunk(&[&small, &small, &big])), Some(2 * small.len()));
+        assert_eq!(last_large_message(&chunk(&[&big])), Some(0));
+        // Not last, not most of the chunk, not a message, or framing that does not end at the
+        // chunk's end: the records are taken one by one, copied.
+        assert_eq!(last_large_message(&chunk(&[&big, &small])), None);
+        assert_eq!(
+            last_large_message(&chunk(&[&big, &small, &small, &small, &small, &small, &small, &small, &small, &small])),
+            None
+        );
+        assert_eq!(last_large_message(&chunk(&[&small, &record(op::SCHEMA, 100)])), None);
+        let mut cut = chunk(&[&small, &big]);
+        cut.pop();
+        assert_eq!(last_large_message(&cut), None);
+        assert_eq!(last_large_message(&[]), None);
     }
 }

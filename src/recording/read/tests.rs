@@ -98,6 +98,17 @@ fn written_recording_reads_back() {
 }
 
 #[test]
+fn scans_filling_their_chunks_read_back() {
+    // 40 000 points (640 kB) per scan in 256 kB chunks: each scan ends its chunk and takes the
+    // chunk's buffer; the tf after it opens the next.
+    let (bytes, clouds) = recording(3, 40_000, 256 << 10);
+    let read: Vec<PointCloud2> = read_scans(&bytes).into_iter().map(|r| r.expect("scan").cloud).collect();
+    assert_eq!(read, clouds);
+    let s = summarize(&bytes, &TopicsConfig::default()).expect("summary");
+    assert_eq!((s.scan_count, s.dynamic_transforms.len()), (3, 3));
+}
+
+#[test]
 fn channels_carry_rosbag2_metadata() {
     let (bytes, _) = recording(1, 5, 1 << 20);
     let mut seen = BTreeMap::new();
