@@ -62,6 +62,7 @@ impl WallSpec {
                 dropout_patch_radius: 0.015,
                 nan_fraction: 0.005,
                 mixed_pixel_fraction: 0.3,
+                beam_diameter: 0.0,
                 misregistration_angle: 0.0,
                 misregistration_offset: 0.0,
             },

@@ -47,10 +47,15 @@ pub enum Phenomenon {
     NoRelief,
     /// Point spacing 0.8-4 layer heights: far below the sampling limit.
     Undersampled,
+    /// A laser spot 2-10 mm wide, averaging the surface under it. Only here (the other rows
+    /// see ideal points).
+    Footprint,
 }
 
 impl Phenomenon {
-    pub const ALL: [Phenomenon; 14] = [
+    /// Footprint last: a phenomenon's seeds depend on its place here, and the rows before it
+    /// keep theirs.
+    pub const ALL: [Phenomenon; 15] = [
         Phenomenon::Baseline,
         Phenomenon::FlatGroove,
         Phenomenon::Texture,
@@ -65,6 +70,7 @@ impl Phenomenon {
         Phenomenon::SkewedGroove,
         Phenomenon::NoRelief,
         Phenomenon::Undersampled,
+        Phenomenon::Footprint,
     ];
 
     pub fn name(self) -> &'static str {
@@ -83,6 +89,7 @@ impl Phenomenon {
             Phenomenon::SkewedGroove => "skewed_groove",
             Phenomenon::NoRelief => "no_relief",
             Phenomenon::Undersampled => "undersampled",
+            Phenomenon::Footprint => "footprint",
         }
     }
 
@@ -187,6 +194,9 @@ pub mod ranges {
     pub const NAN: [f64; 2] = [0.0, 0.01];
     pub const STRONG_NAN: [f64; 2] = [0.01, 0.05];
     pub const MIXED_PIXEL: [f64; 2] = [0.0, 0.6];
+    /// Laser spot diameter at the face (1/e²): from a narrow-aperture scanner up close to a
+    /// wide, long-range one at several metres. Only in `footprint`.
+    pub const BEAM_DIAMETER: [f64; 2] = [0.002, 0.01];
     /// Misregistration: a rotation about a random axis through the scanner, drawn as the shift
     /// it causes at the wall (angle = shift / distance: 0.06-0.38 degrees at 3 m), and a
     /// translation. Larger errors would be noticed in the cell before any inspection.
@@ -227,6 +237,9 @@ impl WallSpec {
         if phenomenon == Phenomenon::SkewedGroove {
             let skew = log_uniform(&mut rng, r::GROOVE_SKEW);
             s.surface.groove_skew = if rng.random_bool(0.5) { skew } else { 1.0 / skew };
+        }
+        if phenomenon == Phenomenon::Footprint {
+            s.scanner.beam_diameter = uniform(&mut rng, r::BEAM_DIAMETER);
         }
         s
     }
@@ -301,6 +314,7 @@ fn base(rng: &mut ChaCha8Rng, phenomenon: Phenomenon) -> WallSpec {
         dropout_patch_radius: uniform(rng, r::DROPOUT_PATCH_RADIUS),
         nan_fraction: uniform(rng, r::NAN),
         mixed_pixel_fraction: uniform(rng, r::MIXED_PIXEL),
+        beam_diameter: 0.0,
         misregistration_angle: 0.0,
         misregistration_offset: 0.0,
     };
@@ -332,7 +346,7 @@ fn groove_depth(rng: &mut ChaCha8Rng, texture: f64, bulge: f64) -> f64 {
 /// Pushes the phenomenon's aspect to its own range.
 fn stress(s: &mut WallSpec, rng: &mut ChaCha8Rng, phenomenon: Phenomenon) {
     match phenomenon {
-        Phenomenon::Baseline | Phenomenon::LargeWall | Phenomenon::SkewedGroove => {}
+        Phenomenon::Baseline | Phenomenon::LargeWall | Phenomenon::SkewedGroove | Phenomenon::Footprint => {}
         Phenomenon::FlatGroove => {
             s.surface.groove_flat = uniform(rng, r::WIDE_GROOVE_FLAT);
             s.surface.groove_half_width = uniform(rng, r::WIDE_GROOVE_HALF_WIDTH);

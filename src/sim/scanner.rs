@@ -112,7 +112,57 @@ fn row_rng(seed: u64, row: usize, purpose: u64) -> ChaCha8Rng {
     rng
 }
 
-/// Casts every ray of the grid: the true first hits along slightly mis-pointed beams.
+/// Offsets (in units of the spot's sigma, a quarter of its 1/e² diameter) and weights of the
+/// rays that sample one laser spot: its centre and two rings of six, weighted as a Gaussian
+/// beam's intensity there, the outer ring turned by 30 degrees to fill the gaps.
+fn spot_pattern() -> [([f64; 2], f64); 13] {
+    let mut out = [([0.0, 0.0], 1.0); 13];
+    for k in 0..6 {
+        for (ring, radius) in [(0usize, 1.0f64), (1, 2.0)] {
+            let a = (k as f64 + 0.5 * ring as f64) * std::f64::consts::FRAC_PI_3;
+            out[1 + ring * 6 + k] = ([radius * a.cos(), radius * a.sin()], (-0.5 * radius * radius).exp());
+        }
+    }
+    out
+}
+
+/// The range a spot of `diameter` measures around the beam `d` that hit at range `t`: the
+/// intensity-weighted mean over the rays of [`spot_pattern`] that land on the same surface
+/// (within [`MIXED_PIXEL_JUMP`] of it; across a range jump the mixed pixels model the blend).
+fn spot_range(
+    scene: &Scene<'_>,
+    origin: &Vector3<f64>,
+    d: &Vector3<f64>,
+    t: f64,
+    diameter: f64,
+    max_range: f64,
+) -> f64 {
+    // Two directions across the beam.
+    let a = if d.z.abs() < 0.9 { Vector3::z() } else { Vector3::x() };
+    let e1 = d.cross(&a).normalize();
+    let e2 = d.cross(&e1);
+    let sigma = 0.25 * diameter / t;
+    let (mut sum, mut weight) = (0.0, 0.0);
+    for ([x, y], w) in spot_pattern() {
+        let ray = (d + (e1 * x + e2 * y) * sigma).normalize();
+        // Range along the central beam, so the spot's own tilt does not add to it.
+        if let Some(h) = scene.cast(origin, &ray, max_range) {
+            let along = h.t * ray.dot(d);
+            if (along - t).abs() <= MIXED_PIXEL_JUMP {
+                sum += w * along;
+                weight += w;
+            }
+        }
+    }
+    if weight > 0.0 {
+        sum / weight
+    } else {
+        t
+    }
+}
+
+/// Casts every ray of the grid: the true first hits along slightly mis-pointed beams, each
+/// averaged over its laser spot where the spec gives it one.
 fn cast_all(scene: &Scene<'_>, pose: &Pose, grid: &Grid, spec: &ScannerSpec, seed: u64) -> Vec<RayHit> {
     let origin = pose.translation.vector;
     let mut hits = vec![NO_HIT; grid.rays()];
@@ -127,7 +177,12 @@ fn cast_all(scene: &Scene<'_>, pose: &Pose, grid: &Grid, spec: &ScannerSpec, see
             };
             let d = pose.rotation * grid.direction(column as f64 + dc, row as f64 + dr);
             if let Some(h) = scene.cast(&origin, &d, spec.max_range) {
-                *hit = RayHit { t: h.t as f32, cos: h.cos_incidence as f32, reflectance: reflectance(h.object) };
+                let t = if spec.beam_diameter > 0.0 {
+                    spot_range(scene, &origin, &d, h.t, spec.beam_diameter, spec.max_range)
+                } else {
+                    h.t
+                };
+                *hit = RayHit { t: t as f32, cos: h.cos_incidence as f32, reflectance: reflectance(h.object) };
             }
         }
     });

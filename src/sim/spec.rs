@@ -182,6 +182,11 @@ pub struct ScannerSpec {
     pub nan_fraction: f64,
     /// Probability that a return next to a range jump mixes foreground and background range.
     pub mixed_pixel_fraction: f64,
+    /// Diameter (1/e² of the intensity) of the laser spot where it meets the surface; 0 is an
+    /// ideal point. A real spot averages the surface under it: a TLS leaves its aperture 2-7 mm
+    /// wide and widens by 0.2-0.5 mrad, so 2-10 mm at a few metres, as wide as a groove's flank.
+    #[serde(default)]
+    pub beam_diameter: f64,
     /// Error of the reported scanner pose: rotation angle and translation length.
     pub misregistration_angle: f64,
     pub misregistration_offset: f64,
@@ -330,6 +335,7 @@ impl WallSpec {
             (c.dropout_patch_radius, "scanner.dropout_patch_radius"),
             (c.misregistration_angle, "scanner.misregistration_angle"),
             (c.misregistration_offset, "scanner.misregistration_offset"),
+            (c.beam_diameter, "scanner.beam_diameter"),
         ] {
             non_negative(v, name)?;
         }

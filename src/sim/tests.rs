@@ -109,6 +109,36 @@ fn face_points_lie_on_the_labelled_surface() {
 }
 
 #[test]
+fn a_wide_laser_spot_fills_the_grooves_it_straddles() {
+    // Mean residual against the ideal surface within 2 mm of the interlayers: about 0 for a
+    // point-like beam; a 10 mm spot averages each groove bottom with its flanks, so the
+    // measured surface lies in front of the groove's bottom (it protrudes more).
+    let groove_residual = |diameter: f64| {
+        let mut spec = quick(6, vec![]);
+        spec.scanner.beam_diameter = diameter;
+        spec.scanner.range_noise = 1e-5;
+        let (case, model) = simulate_with_model(&spec, 5).expect("simulates");
+        let scan = &case.scans[0];
+        let n = scan.printed_layers;
+        let (mut sum, mut count) = (0.0, 0usize);
+        for p in wall_points(&case, scan) {
+            if p.y.abs() > 0.03 || p.x < 0.02 || p.x > spec.length - 0.02 {
+                continue;
+            }
+            if (1..n).any(|k| (p.z - model.boundaries.at(k, p.x)).abs() < 0.002) {
+                sum += p.y + model.protrusion(p.x, p.z, n);
+                count += 1;
+            }
+        }
+        assert!(count > 500, "{count} groove points");
+        sum / count as f64
+    };
+    let (point, spot) = (groove_residual(0.0), groove_residual(0.01));
+    assert!(point.abs() < 0.05e-3, "point beam: {point}");
+    assert!(spot < -0.2e-3, "10 mm spot: {spot}");
+}
+
+#[test]
 fn nan_and_dropout_fractions_are_as_configured() {
     let base = quick(6, vec![]);
     let clean = simulate(&base, 9).expect("simulates").scans.remove(0).points;

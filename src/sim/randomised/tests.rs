@@ -101,6 +101,7 @@ fn base_draw_spans_its_ranges() {
 
     assert!(all.iter().all(|s| s.bed_plate.is_none()));
     assert!(all.iter().all(|s| s.surface.groove_skew == 1.0), "skew only in its own row");
+    assert!(all.iter().all(|s| s.scanner.beam_diameter == 0.0), "a laser spot only in its own row");
 }
 
 #[test]
@@ -114,6 +115,9 @@ fn each_phenomenon_spans_its_own_range() {
     spans(&wider, r::GROOVE_SKEW, "groove skew");
     let below_wider = skewed.iter().filter(|s| s.surface.groove_skew > 1.0).count();
     assert!((150..=250).contains(&below_wider), "either flank the wider: {below_wider} of 400 below");
+
+    let spot = specs(Phenomenon::Footprint);
+    spans(&field(&spot, |s| s.scanner.beam_diameter), r::BEAM_DIAMETER, "beam diameter");
 
     let texture = specs(Phenomenon::Texture);
     spans(&field(&texture, |s| s.surface.texture_amplitude), r::STRONG_TEXTURE_RMS, "strong texture");
