@@ -44,7 +44,7 @@ pub struct FaceFrame {
 
 impl From<&Face> for FaceFrame {
     fn from(f: &Face) -> Self {
-        Self { origin: f.origin, u_axis: f.u_axis, v_axis: f.v_axis, size: Some([f.width, f.height]) }
+        Self { origin: f.origin(), u_axis: f.u_axis(), v_axis: f.v_axis(), size: Some([f.width, f.height]) }
     }
 }
 

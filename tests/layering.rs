@@ -107,3 +107,17 @@ fn report_and_pictures_know_no_messages_or_recordings() {
         assert!(found.is_empty(), "{dir} draws from core values only (ARCHITECTURE.md):\n{}", found.join("\n"));
     }
 }
+
+#[test]
+fn the_face_frame_is_read_only_where_it_is_published() {
+    // Face coordinates go through `Face`'s mappings (to_face, point, map_from, v_of_height), so
+    // a face that follows a curved path changes that type alone. Its frame at u = 0 is read only
+    // by the outputs that publish it, and by tests of the face finder.
+    let allowed = ["src/core/geometry.rs", "src/document.rs", "src/msgs/outputs.rs", "src/core/design/tests.rs"];
+    let found: Vec<String> = violations("src", &[".u_axis()", ".v_axis()", "face.origin()", "f.origin()"])
+        .into_iter()
+        .filter(|v| !allowed.iter().any(|a| v.starts_with(a)))
+        .collect();
+    assert!(found.is_empty(), "face coordinates come from Face's mappings (ARCHITECTURE.md):\n{}", found.join("\n"));
+    assert!(!violations("src/msgs", &[".u_axis()"]).is_empty(), "the rule must be able to fail");
+}

@@ -34,14 +34,7 @@ fn topic(name: &str) -> TopicSpec {
 
 /// Field names of `~/face_points`, from the node's own builder.
 fn face_point_fields() -> Vec<String> {
-    let face = Face {
-        origin: [0.0; 3],
-        u_axis: [1.0, 0.0, 0.0],
-        v_axis: [0.0, 0.0, 1.0],
-        normal: [0.0, -1.0, 0.0],
-        width: 1.0,
-        height: 1.0,
-    };
+    let face = Face::planar([0.0; 3], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0], 1.0, 1.0);
     let points = FacePoints { u: vec![0.1], v: vec![0.1], d: vec![0.001], edge: Vec::new() };
     let cloud = outputs::face_cloud(&points, &face, &[], &Header::new(Time { sec: 0, nanosec: 0 }, "wall"));
     cloud.fields.iter().map(|f| f.name.clone()).collect()

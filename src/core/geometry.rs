@@ -14,24 +14,81 @@ pub fn pose_from_tf(translation: [f64; 3], rotation_xyzw: [f64; 4]) -> Pose {
     Isometry3::from_parts(Translation3::new(translation[0], translation[1], translation[2]), q)
 }
 
-/// The planar design face that the scanner looks at.
+/// The design face that the scanner looks at, and its 2-D coordinates: u along the wall, v up
+/// from the print bed, w out of the material along the face's normal.
 ///
-/// A face point (u, v) sits at `origin + u * u_axis + v * v_axis` in the design frame. `v_axis`
+/// Every mapping between face coordinates and the design frame goes through this type, so that
+/// a face parametrised along a curved path changes this type alone. Today a face is planar: a
+/// face point (u, v) sits at `origin + u * u_axis + v * v_axis` in the design frame. `v_axis`
 /// is the design's up direction projected onto the face, `u_axis = v_axis x normal`, so
 /// (u, v, normal) is right-handed and u grows to the right as the scanner sees the face. The face
 /// spans `u in [0, width]`, `v in [0, height]`; v = 0 is the print bed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Face {
-    pub origin: [f64; 3],
-    pub u_axis: [f64; 3],
-    pub v_axis: [f64; 3],
+    origin: [f64; 3],
+    u_axis: [f64; 3],
+    v_axis: [f64; 3],
     /// Outward unit normal (from the material towards the scanner).
-    pub normal: [f64; 3],
+    normal: [f64; 3],
     pub width: f64,
     pub height: f64,
 }
 
 impl Face {
+    /// A planar face: `u_axis`, `v_axis` and the outward `normal` orthonormal and
+    /// right-handed, spanning `width` along u and `height` along v from `origin`.
+    pub fn planar(
+        origin: [f64; 3],
+        u_axis: [f64; 3],
+        v_axis: [f64; 3],
+        normal: [f64; 3],
+        width: f64,
+        height: f64,
+    ) -> Self {
+        Self { origin, u_axis, v_axis, normal, width, height }
+    }
+
+    /// The face's frame at u = 0, as the outputs publish it (`FilamentArray.face_*`,
+    /// filaments.json's face): its origin and its u and v axes, which for a planar face hold
+    /// everywhere.
+    pub fn origin(&self) -> [f64; 3] {
+        self.origin
+    }
+    pub fn u_axis(&self) -> [f64; 3] {
+        self.u_axis
+    }
+    pub fn v_axis(&self) -> [f64; 3] {
+        self.v_axis
+    }
+
+    /// The outward unit normal at `u` (the same everywhere on a planar face).
+    pub fn normal_at(&self, _u: f64) -> [f64; 3] {
+        self.normal
+    }
+
+    /// Design-frame point at face coordinates (u, v), `w` out of the face along its normal.
+    #[inline]
+    pub fn point(&self, u: f64, v: f64, w: f64) -> Point3<f64> {
+        self.to_design(u, v) + Vector3::from(self.normal_at(u)) * w
+    }
+
+    /// The v of design-frame height `z`: measured from the face's bottom edge along its up
+    /// axis, so a design whose bed is not at z = 0, or a leaning face, still lines up.
+    pub fn v_of_height(&self, z: f64) -> f64 {
+        let up = self.v_axis[2];
+        let scale = if up.abs() > 1e-6 { 1.0 / up } else { 1.0 };
+        (z - self.origin[2]) * scale
+    }
+
+    /// The face coordinates of scanner-frame points, for a scan whose scanner-to-design
+    /// transform is `pose`: one map per scan, applied to every point.
+    pub fn map_from(&self, pose: &Pose) -> FaceMap {
+        let r = pose.rotation.to_rotation_matrix();
+        let t = pose.translation.vector - Vector3::from(self.origin);
+        let axes = [self.u_axis, self.v_axis, self.normal].map(Vector3::from);
+        FaceMap { a: axes.map(|x| r.matrix().transpose() * x), b: axes.map(|x| x.dot(&t)) }
+    }
+
     /// Face coordinates (u, v, w) of a design-frame point; w is the height above the face plane
     /// along the outward normal.
     pub fn to_face(&self, p: &Point3<f64>) -> [f64; 3] {
@@ -45,23 +102,58 @@ impl Face {
     }
 }
 
+/// Face coordinates (u, v, w) of scanner-frame points for one scan (see [`Face::map_from`]):
+/// for a planar face one affine map, `u = a_u . p + b_u` and so on.
+pub struct FaceMap {
+    a: [Vector3<f64>; 3],
+    b: [f64; 3],
+}
+
+impl FaceMap {
+    #[inline]
+    pub fn apply(&self, p: &Vector3<f64>) -> [f64; 3] {
+        [0, 1, 2].map(|k| self.a[k].dot(p) + self.b[k])
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn face() -> Face {
+        Face::planar([1.0, 2.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0], 0.43, 1.685)
+    }
+
     #[test]
     fn face_round_trip() {
-        let face = Face {
-            origin: [1.0, 2.0, 0.0],
-            u_axis: [1.0, 0.0, 0.0],
-            v_axis: [0.0, 0.0, 1.0],
-            normal: [0.0, -1.0, 0.0],
-            width: 0.43,
-            height: 1.685,
-        };
+        let face = face();
         let p = face.to_design(0.2, 0.5) + Vector3::new(0.0, -0.01, 0.0);
         let [u, v, w] = face.to_face(&p);
         assert!((u - 0.2).abs() < 1e-12 && (v - 0.5).abs() < 1e-12 && (w - 0.01).abs() < 1e-12);
+        assert!((face.point(u, v, w) - p).norm() < 1e-12);
+    }
+
+    #[test]
+    fn scanner_points_map_to_the_face_coordinates_of_their_design_points() {
+        let face = face();
+        let pose = pose_from_tf([0.3, -2.0, 0.8], [0.1, -0.05, 0.3, 0.95f64].map(|x| x / 1.0062f64.sqrt()));
+        let map = face.map_from(&pose);
+        for p in [Point3::new(0.0, 0.0, 0.0), Point3::new(0.5, 3.0, -0.2), Point3::new(-1.0, 2.5, 0.7)] {
+            let want = face.to_face(&(pose * p));
+            let got = map.apply(&p.coords);
+            assert!((0..3).all(|k| (got[k] - want[k]).abs() < 1e-12), "{got:?} {want:?}");
+        }
+    }
+
+    #[test]
+    fn heights_become_v_along_the_up_axis_from_the_bottom_edge() {
+        let mut face = face();
+        face.origin[2] = 0.05;
+        assert!((face.v_of_height(0.55) - 0.5).abs() < 1e-12);
+        // Leaning back 10 degrees: the up axis is longer than its height.
+        let (s, c) = 10f64.to_radians().sin_cos();
+        let leaning = Face::planar([0.0; 3], [1.0, 0.0, 0.0], [0.0, s, c], [0.0, -c, s], 1.0, 1.0);
+        assert!((leaning.v_of_height(c) - 1.0).abs() < 1e-12);
     }
 
     #[test]

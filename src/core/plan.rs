@@ -94,9 +94,7 @@ impl PrintPlan {
     /// The plan in face coordinates: heights measured from the face's bottom edge (v = 0) along
     /// its up axis, so a design whose bed is not at z = 0 (or a leaning face) still lines up.
     pub fn on_face(&self, face: &crate::core::geometry::Face) -> Self {
-        let up = face.v_axis[2];
-        let scale = if up.abs() > 1e-6 { 1.0 / up } else { 1.0 };
-        Self { layer_tops: self.layer_tops.iter().map(|z| (z - face.origin[2]) * scale).collect() }
+        Self { layer_tops: self.layer_tops.iter().map(|&z| face.v_of_height(z)).collect() }
     }
 
     /// The plan with every height lowered by `offset`: path heights to layer tops.
@@ -156,14 +154,14 @@ mod tests {
     #[test]
     fn plan_moves_onto_a_face_whose_bed_is_not_at_zero() {
         let plan = PrintPlan { layer_tops: vec![0.56, 0.62] };
-        let face = crate::core::geometry::Face {
-            origin: [0.0, 0.0, 0.5],
-            u_axis: [1.0, 0.0, 0.0],
-            v_axis: [0.0, 0.0, 1.0],
-            normal: [0.0, -1.0, 0.0],
-            width: 0.43,
-            height: 0.12,
-        };
+        let face = crate::core::geometry::Face::planar(
+            [0.0, 0.0, 0.5],
+            [1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, -1.0, 0.0],
+            0.43,
+            0.12,
+        );
         let on = plan.on_face(&face);
         assert!((on.layer_tops[0] - 0.06).abs() < 1e-12 && (on.layer_tops[1] - 0.12).abs() < 1e-12);
     }

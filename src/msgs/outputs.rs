@@ -73,6 +73,10 @@ fn point(face: &Face, uv: [f64; 2]) -> Point {
     Point { x: p.x, y: p.y, z: p.z }
 }
 
+fn point_of([x, y, z]: [f64; 3]) -> Point {
+    Point { x, y, z }
+}
+
 fn vector(v: [f64; 3]) -> Vector3 {
     Vector3 { x: v[0], y: v[1], z: v[2] }
 }
@@ -81,9 +85,9 @@ pub fn filament_array(o: &ScanOutcome, header: &Header) -> FilamentArray {
     let f = &o.face;
     FilamentArray {
         header: header.clone(),
-        face_origin: Point { x: f.origin[0], y: f.origin[1], z: f.origin[2] },
-        face_u_axis: vector(f.u_axis),
-        face_v_axis: vector(f.v_axis),
+        face_origin: point_of(f.origin()),
+        face_u_axis: vector(f.u_axis()),
+        face_v_axis: vector(f.v_axis()),
         face_width: f.width,
         face_height: f.height,
         path_z_offset: o.quality.path_z_offset,
@@ -221,12 +225,11 @@ pub fn markers(o: &ScanOutcome, header: &Header) -> MarkerArray {
         m.points = line.polyline.iter().map(|&uv| point(&o.face, uv)).collect();
         out.push(m);
     }
-    let normal = o.face.normal;
     for fil in &o.filaments {
         let m = &fil.measures;
         let mut label = base("labels", fil.index as i32, Marker::TEXT_VIEW_FACING);
-        let p = o.face.to_design(o.face.width + 0.03, m.mean_height);
-        label.pose.position = Point { x: p.x + normal[0] * 0.01, y: p.y + normal[1] * 0.01, z: p.z + normal[2] * 0.01 };
+        let p = o.face.point(o.face.width + 0.03, m.mean_height, 0.01);
+        label.pose.position = Point { x: p.x, y: p.y, z: p.z };
         label.scale = Vector3 { x: 0.0, y: 0.0, z: 0.02 };
         label.color = color(filament_verdict(o, fil));
         label.text = format!("#{} {:.1} mm, dev {:+.1} mm", fil.index, m.mean_thickness * 1e3, m.deviation_mean * 1e3);
@@ -266,7 +269,6 @@ const FACE_CLOUD_RUN: usize = 1 << 16;
 
 /// One run of face points as x, y, z (design frame), deviation and filament index.
 fn face_points_run(us: &[f32], vs: &[f32], ds: &[f32], face: &Face, filaments: &[Filament], out: &mut [u8]) {
-    let n = face.normal;
     // Scans come in scan-line order, so a point is mostly in its predecessor's filament: try
     // that one first (a third of the replay's time for this cloud went to the search before),
     // and each boundary remembers its last segment.
@@ -274,9 +276,8 @@ fn face_points_run(us: &[f32], vs: &[f32], ds: &[f32], face: &Face, filaments: &
     let mut cursors = vec![(PolylineCursor::default(), PolylineCursor::default()); filaments.len()];
     let step = FACE_POINT_STEP as usize;
     for (((&u, &v), &d), bytes) in us.iter().zip(vs).zip(ds).zip(out.chunks_exact_mut(step)) {
-        let p = face.to_design(f64::from(u), f64::from(v));
-        let d64 = f64::from(d);
-        let xyz = [p.x + n[0] * d64, p.y + n[1] * d64, p.z + n[2] * d64];
+        let p = face.point(f64::from(u), f64::from(v), f64::from(d));
+        let xyz = [p.x, p.y, p.z];
         let (u, v) = (f64::from(u), f64::from(v));
         let mut inside = |i: &usize| {
             let (f, (lower, upper)) = (&filaments[*i], &mut cursors[*i]);
@@ -401,14 +402,7 @@ mod tests {
 
     /// Face x along, z up, outward normal -y (as the node's synthetic face), origin at (1, 2, 0).
     fn test_face() -> Face {
-        Face {
-            origin: [1.0, 2.0, 0.0],
-            u_axis: [1.0, 0.0, 0.0],
-            v_axis: [0.0, 0.0, 1.0],
-            normal: [0.0, -1.0, 0.0],
-            width: 1.0,
-            height: 0.2,
-        }
+        Face::planar([1.0, 2.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0], 1.0, 0.2)
     }
 
     #[test]

@@ -17,14 +17,7 @@ pub const WIDTH: f64 = 1.0;
 /// outward side -y; a point's deviation is its -y.
 pub fn outcome(points: &[[f32; 3]], pose: &Pose, plan: &PrintPlan) -> ScanOutcome {
     let top = plan.layer_tops.last().copied().unwrap_or(0.0);
-    let face = Face {
-        origin: [0.0, 0.0, 0.0],
-        u_axis: [1.0, 0.0, 0.0],
-        v_axis: [0.0, 0.0, 1.0],
-        normal: [0.0, -1.0, 0.0],
-        width: WIDTH,
-        height: top,
-    };
+    let face = Face::planar([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0], WIDTH, top);
     let n = plan.layer_count();
     let (mut sum, mut count) = (vec![0.0f64; n], vec![0usize; n]);
     let mut face_points = FacePoints::default();

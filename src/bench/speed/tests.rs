@@ -137,14 +137,14 @@ fn agreement_counts_signs_and_largest_difference() {
 
 #[test]
 fn kept_points_pair_with_their_inputs() {
-    let face = crate::core::geometry::Face {
-        origin: [0.0, 0.0, 0.0],
-        u_axis: [1.0, 0.0, 0.0],
-        v_axis: [0.0, 0.0, 1.0],
-        normal: [0.0, -1.0, 0.0],
-        width: 2.0,
-        height: 1.0,
-    };
+    let face = crate::core::geometry::Face::planar(
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.0, -1.0, 0.0],
+        2.0,
+        1.0,
+    );
     let points = [[0.1f32, -0.01, 0.2], [5.0, 0.0, 0.0], [0.3, 0.02, 0.4], [0.5, -0.5, 0.6]];
     let kept = c2m::FacePoints { u: vec![0.1, 0.3], v: vec![0.2, 0.4], d: vec![0.01, -0.02], edge: Vec::new() };
     assert_eq!(references::pair_kept(&points, &face, &kept, 1e-5), [(0, 0.01), (2, -0.02)]);

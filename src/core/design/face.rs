@@ -112,7 +112,7 @@ pub fn frame(mesh: &CleanMesh, face: &PlanarFace) -> Option<Face> {
         }
     }
     let origin = [0, 1, 2].map(|k| face.centroid[k] + lo[0] * u_axis[k] + lo[1] * v_axis[k]);
-    Some(Face { origin, u_axis, v_axis, normal: n, width: hi[0] - lo[0], height: hi[1] - lo[1] })
+    Some(Face::planar(origin, u_axis, v_axis, n, hi[0] - lo[0], hi[1] - lo[1]))
 }
 
 /// The near-vertical face whose outward side is seen largest from the scanner (area times the
@@ -134,10 +134,9 @@ pub fn matching<'a>(faces: &'a [PlanarFace], face: &Face) -> Option<&'a PlanarFa
     faces
         .iter()
         .filter(|f| {
-            let d = sub(f.centroid, face.origin);
-            let (u, v) = (dot(d, face.u_axis), dot(d, face.v_axis));
-            dot(f.normal, face.normal) >= COPLANAR_COS
-                && dot(d, face.normal).abs() <= tol
+            let [u, v, w] = face.to_face(&f.centroid.into());
+            dot(f.normal, face.normal_at(u)) >= COPLANAR_COS
+                && w.abs() <= tol
                 && (-tol..=face.width + tol).contains(&u)
                 && (-tol..=face.height + tol).contains(&v)
         })

@@ -95,26 +95,6 @@ pub fn face_points(
     Ok((out, stats))
 }
 
-/// Face coordinates as one affine map from the scanner frame: `u = a_u . p + b_u` and so on.
-struct FaceMap {
-    a: [Vector3<f64>; 3],
-    b: [f64; 3],
-}
-
-impl FaceMap {
-    fn new(pose: &Pose, face: &Face) -> Self {
-        let r = pose.rotation.to_rotation_matrix();
-        let t = pose.translation.vector - Vector3::from(face.origin);
-        let axes = [face.u_axis, face.v_axis, face.normal].map(Vector3::from);
-        Self { a: axes.map(|x| r.matrix().transpose() * x), b: axes.map(|x| x.dot(&t)) }
-    }
-
-    #[inline]
-    fn apply(&self, p: &Vector3<f64>) -> [f64; 3] {
-        [0, 1, 2].map(|k| self.a[k].dot(p) + self.b[k])
-    }
-}
-
 /// The whole stage without the final checks; an empty `clearance` makes every candidate take
 /// the exact mesh query (the reference the fast path is tested against).
 fn classify(
@@ -125,7 +105,7 @@ fn classify(
     max_distance: f64,
     clearance: &FaceClearance,
 ) -> (FacePoints, C2mStats) {
-    let map = FaceMap::new(pose, face);
+    let map = face.map_from(pose);
     let parts: Vec<(FacePoints, C2mStats)> = points
         .par_chunks(CHUNK)
         .map(|chunk| {
@@ -244,7 +224,7 @@ mod tests {
             for j in 0..160 {
                 let (u, v) = (0.005 + i as f64 * 0.0105, 0.005 + j as f64 * 0.0105);
                 let w = 0.015 * (u * 20.0).sin() * (v * 7.0).cos();
-                points.push(to_scanner(&pose, face.to_design(u, v) + Vector3::from(face.normal) * w));
+                points.push(to_scanner(&pose, face.point(u, v, w)));
                 // Behind the plane, a side, the top, the bed or the back may be nearer.
                 let others = u.min(WALL[0] - u).min(v).min(WALL[2] - v).min(WALL[1] + w);
                 if w >= 0.0 || -w <= others {
@@ -255,7 +235,7 @@ mod tests {
         let grid = points.len();
         let on_face = expected.len();
         assert!(grid - on_face > 5, "the grid should reach past some edges");
-        let at = |u: f64, v: f64, w: f64| to_scanner(&pose, face.to_design(u, v) + Vector3::from(face.normal) * w);
+        let at = |u: f64, v: f64, w: f64| to_scanner(&pose, face.point(u, v, w));
         points.extend([[f32::NAN, 0.0, 0.0], [0.0, f32::INFINITY, 1.0]]); // non-finite
         points.extend([at(-0.01, 0.5, 0.0), at(0.2, 1.8, 0.0), at(0.2, -0.2, 0.01)]); // off the rectangle
         points.extend([at(0.2, 0.5, -0.04), at(0.2, 1.68, -0.02)]); // nearer the back, the top
@@ -276,7 +256,7 @@ mod tests {
         let design = wall();
         let pose = pose();
         let face = design.scanned_face(pose.translation.vector.into()).expect("face");
-        let at = |u: f64, v: f64, w: f64| to_scanner(&pose, face.to_design(u, v) + Vector3::from(face.normal) * w);
+        let at = |u: f64, v: f64, w: f64| to_scanner(&pose, face.point(u, v, w));
         let mut points: Vec<[f32; 3]> =
             (0..2000).map(|i| at(0.01 + 0.0002 * i as f64, 0.2 + 0.0007 * i as f64, 0.001)).collect();
         points.extend((0..50).map(|i| at(0.1 + 0.004 * i as f64, WALL[2] - 0.005, -0.015)));
@@ -309,7 +289,7 @@ mod tests {
         let points: Vec<[f32; 3]> = (0..20_000)
             .map(|_| {
                 let (u, v, w) = (rng.random_range(-0.1..3.1), rng.random_range(-0.1..1.6), rng.random_range(-0.1..0.1));
-                to_scanner(&pose, face.to_design(u, v) + Vector3::from(face.normal) * w)
+                to_scanner(&pose, face.point(u, v, w))
             })
             .collect();
         let fast = classify(&points, &pose, &design, &face, 0.05, &clearance);
@@ -335,7 +315,7 @@ mod tests {
         let design_points: Vec<[f64; 3]> = (0..1_000_000)
             .map(|_| {
                 let (u, v, w) = (rng.random_range(0.0..3.0), rng.random_range(0.0..1.5), rng.random_range(-0.02..0.02));
-                (face.to_design(u, v) + Vector3::from(face.normal) * w).into()
+                (face.point(u, v, w)).into()
             })
             .collect();
         let start = std::time::Instant::now();
@@ -356,7 +336,7 @@ mod tests {
             grid.coverage(),
             start.elapsed()
         );
-        let map = FaceMap::new(&pose, &face);
+        let map = face.map_from(&pose);
         let exact_share = scan
             .iter()
             .filter(|p| {
@@ -404,7 +384,7 @@ mod tests {
         let sparse: Vec<[f32; 3]> = (0..40)
             .map(|i| {
                 let (u, v) = (0.05 + 0.3 * (i % 8) as f64 / 8.0, 0.1 + 1.5 * (i / 8) as f64 / 5.0);
-                to_scanner(&pose, face.to_design(u, v) + Vector3::from(face.normal) * 0.002)
+                to_scanner(&pose, face.point(u, v, 0.002))
             })
             .collect();
         match run(&sparse).expect_err("sparse") {

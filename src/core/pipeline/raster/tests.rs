@@ -4,7 +4,7 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::HashMap;
 
 fn face(width: f64, height: f64) -> Face {
-    Face { origin: [0.0; 3], u_axis: [1.0, 0.0, 0.0], v_axis: [0.0, 0.0, 1.0], normal: [0.0, -1.0, 0.0], width, height }
+    Face::planar([0.0; 3], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0], width, height)
 }
 
 fn config(px: f64, max_fill: f64) -> RasterConfig {
