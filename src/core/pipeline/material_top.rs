@@ -5,6 +5,9 @@
 use crate::core::pipeline::noise;
 use crate::core::pipeline::raster::DeviationMap;
 
+mod scatter;
+use scatter::{top_scatter, TopScatter};
+
 /// Top-of-material polylines are medians over bins of this width.
 const TOP_STEP: f64 = 0.005;
 
@@ -37,6 +40,13 @@ impl TopView {
             0.0
         }
     }
+}
+
+/// How far on either side of a bin's centre its highest samples are looked for: at least one
+/// point spacing, so that the window holds a sample of every scan row (narrower, it may miss the
+/// highest row and fall a whole spacing short), and at least half a bin.
+fn half_window(spacing: f64) -> f64 {
+    (0.5 * TOP_STEP).max(spacing)
 }
 
 /// Expected maximum of `n` independent standard normal samples (Tippett 1925): the integral of
@@ -96,7 +106,7 @@ pub fn polyline(map: &DeviationMap, material_top: f64, width: f64, view: &TopVie
     let columns = map.column_highest.len();
     let per_bin = ((TOP_STEP / map.pixel_size).round() as usize).max(1);
     let spacing = if map.sampling.mean_spacing.is_finite() { map.sampling.mean_spacing } else { 0.0 };
-    let half_window = (0.5 * TOP_STEP).max(spacing);
+    let half_window = half_window(spacing);
     // Rows of a descending beam that land on the top's upper surface within the crop, per
     // column, in the middle of the wall.
     let rows_on_top =
@@ -116,10 +126,16 @@ pub fn polyline(map: &DeviationMap, material_top: f64, width: f64, view: &TopVie
     // Never closer than the face's: where the noise was underestimated, samples of one row
     // would pass for two.
     let row_spacing = last_rows_spacing(&bins, view, scatter, spacing).map_or(spacing, |s| s.max(spacing));
+    let mut highest: Vec<Option<f64>> =
+        bins.iter().map(|(_, samples)| samples.iter().copied().reduce(f64::max)).collect();
+    // Rows told apart from the noise (as for their spacing): a whole row off is no noise.
+    if 3.0 * scatter <= 0.5 * spacing {
+        replace_rows_off(&mut highest, row_spacing);
+    }
     let mut polyline = Vec::new();
     let mut sigma = Vec::new();
-    for (u, highest) in bins {
-        let (v, s) = match highest.iter().copied().reduce(f64::max) {
+    for ((u, samples), h) in bins.into_iter().zip(highest) {
+        let (v, s) = match h {
             None => (material_top, TOP_STEP),
             Some(h) => {
                 let tan_e = view.descent(u, h);
@@ -128,7 +144,8 @@ pub fn polyline(map: &DeviationMap, material_top: f64, width: f64, view: &TopVie
                 let seen_on_top = if spacing > 0.0 { (view.crop_depth * tan_e / spacing).clamp(0.0, 1.0) } else { 1.0 };
                 let gap = (1.0 - seen_on_top) * 0.5 * spacing;
                 let gap_variance = ((1.0 - seen_on_top) * spacing * spacing / 3.0 - gap * gap).max(0.0);
-                let competing = highest.iter().filter(|&&v| v > h - reach).count();
+                // About h: a bin whose own highest was replaced may hold samples above it.
+                let competing = samples.iter().filter(|&&v| v > h - reach && v <= h + reach).count();
                 let lift = scatter * expected_max_of_normals(competing);
                 (h + gap - lift, (gap_variance + scatter * scatter).sqrt())
             }
@@ -148,12 +165,44 @@ pub fn polyline(map: &DeviationMap, material_top: f64, width: f64, view: &TopVie
     (polyline, sigma)
 }
 
+/// Bins whose highest sample lies a whole row (more than half of `row_spacing`) from the
+/// median of the bins within `ROWS_OFF_REACH` on either side take that median instead. The
+/// top of the material does not rise or fall by a row within that reach, so such a bin lost
+/// its last row (a dropout, or a mixed return at the edge blended into the background and
+/// cropped: on our simulator a third of the top rows, a sixth of the bins) or holds a sample
+/// that is not of the material (a mixed return of a beam passing over the edge, blended
+/// towards the wall, lies above it). A median keeps the steps where the top crosses a row,
+/// which a lost row would otherwise pass for. Runs of more than `ROWS_OFF_REACH` such bins (a
+/// dropout patch) are left as they are.
+fn replace_rows_off(highest: &mut [Option<f64>], row_spacing: f64) {
+    let reach = (ROWS_OFF_REACH / TOP_STEP).round() as usize;
+    let original = highest.to_vec();
+    for (b, h) in highest.iter_mut().enumerate() {
+        let Some(own) = *h else { continue };
+        let mut around: Vec<f64> =
+            original[b.saturating_sub(reach)..(b + reach + 1).min(original.len())].iter().flatten().copied().collect();
+        if let Some(median) = noise::upper_median(&mut around) {
+            if (own - median).abs() > 0.5 * row_spacing {
+                *h = Some(median);
+            }
+        }
+    }
+}
+
+/// How far along u on either side a bin's highest is compared with its neighbours': two bins,
+/// a median of five. A stray or lost sample spoils the bins whose windows hold it, those
+/// within a spacing of it: two, at most three on the sparse scans that lose rows. Chosen on
+/// tuning seeds 1-30 of noisy_sparse (top within 2 sigma 98.4 %; 15 to 40 mm 98.5-98.7 %)
+/// because wider reaches cost sagging tops up to six points on seeds 1-8: a sag's curvature
+/// over the reach passes for a row.
+const ROWS_OFF_REACH: f64 = 0.01;
+
 /// How far apart the last scan rows under the top lie, where a rising beam sees them: the
 /// median over bins of the drop from a bin's highest sample to the highest of the next row
-/// below (the first sample more than three noises lower; samples of one row scatter by the
-/// noise). Not the face's mean spacing: a top that rounds off away from the face spreads the
-/// rows that hit it (a beam with slope k across a surface receding with slope p: by k / (k -
-/// p)), and the edge's gap grows with them. None where the rows cannot be told apart (three
+/// below (the first sample more than three noises lower, samples of one row scatter by the
+/// noise, and within `MAX_TOP_REACH` spacings). Not the face's mean spacing: a top that
+/// rounds off away from the face spreads the rows that hit it (a beam with slope k across a
+/// surface receding with slope p: by k / (k - p)), and the edge's gap grows with them. None where the rows cannot be told apart (three
 /// noises past half a spacing) or fewer than `MIN_ROW_BINS` bins show two rows.
 fn last_rows_spacing(bins: &[(f64, Vec<f64>)], view: &TopView, scatter: f64, spacing: f64) -> Option<f64> {
     let apart = 3.0 * scatter;
@@ -167,7 +216,9 @@ fn last_rows_spacing(bins: &[(f64, Vec<f64>)], view: &TopView, scatter: f64, spa
             if view.descent(*u, h) >= 0.0 {
                 return None;
             }
-            let next = samples.iter().copied().filter(|&v| v < h - apart).reduce(f64::max)?;
+            // Within the raster's reach: further down lie other beams' samples, not the next row.
+            let below = |v: f64| v < h - apart && v >= h - MAX_TOP_REACH * spacing;
+            let next = samples.iter().copied().filter(|&v| below(v)).reduce(f64::max)?;
             Some(h - next)
         })
         .collect();
@@ -181,74 +232,6 @@ fn last_rows_spacing(bins: &[(f64, Vec<f64>)], view: &TopView, scatter: f64, spa
 /// fewer is one dropout away from a whole row.
 const MIN_ROW_BINS: usize = 8;
 
-/// How far single samples near the top scatter in v, and how far below a highest sample the
-/// others of its surface reach.
-struct TopScatter {
-    sigma: f64,
-    reach: f64,
-}
-
-/// The noise of the very samples whose maximum is the top, whatever moves them (range noise
-/// along a beam that descends or rises, pointing noise, a rough top). Two estimates, for the
-/// two ways a top is seen:
-///
-/// - Where columns hold three or more samples near their highest (a descending beam's rows on
-///   the top's upper surface, all at its height), their scatter about each column's mean,
-///   pooled. "Near" is half a spacing; where `rows_on_top` (a column's rows landing on the top
-///   surface) are many, it widens to reach three sigmas of the last estimate below the
-///   samples' middle, at most four spacings: a noisy top's samples spread further than half a
-///   spacing, and a window that cut them off would see only their upper tail. (With few rows
-///   on top, a wider window would take in the face's rows below the edge as often as the
-///   top's own, and read their gap as noise.)
-/// - Otherwise each column's highest is one sample of the last row: the robust scale of the
-///   differences between neighbouring columns' highest samples (at most a spacing, or a
-///   pixel, apart), over sqrt(2), counting only differences below half a spacing (two samples
-///   of the same scan row; the rows lie a spacing apart).
-///
-/// (A range noise from the C2M scatter on the face would need the beam's angle on top, and on
-/// our simulator it came out at about half the simulated range noise on walls seen from
-/// above.) Sigma zero where there are too few samples to tell.
-fn top_scatter(map: &DeviationMap, spacing: f64, rows_on_top: f64) -> TopScatter {
-    let mut reach = 0.5 * spacing;
-    let mut found = None;
-    let rounds = if rows_on_top >= MANY_ROWS_ON_TOP { TOP_REACH_ROUNDS } else { 1 };
-    for _ in 0..rounds {
-        let Some((sigma, per_column)) = within_columns(map, reach) else { break };
-        found = Some(TopScatter { sigma, reach });
-        // A column's highest of m samples stands E[max of m] sigmas above their middle; the
-        // window reaches three sigmas below that.
-        let wider = ((expected_max_of_normals(per_column) + 3.0) * sigma).clamp(0.5 * spacing, MAX_TOP_REACH * spacing);
-        if wider <= reach {
-            break;
-        }
-        reach = wider;
-    }
-    if let Some(found) = found {
-        return found;
-    }
-    let sampled =
-        map.column_highest.iter().enumerate().filter_map(|(x, h)| h.first().map(|&h| (x as f64 * map.pixel_size, h)));
-    // Neighbouring columns are a pixel apart however dense the scan: where the pixel is wider
-    // than the spacing, adjacent columns are the nearest pairs there are (half a pixel of slack
-    // for the rounding of u).
-    let pair_reach = spacing.max(1.5 * map.pixel_size);
-    let mut previous: Option<(f64, f64)> = None;
-    let mut differences = Vec::new();
-    for (u, h) in sampled {
-        if let Some((up, hp)) = previous {
-            if u - up <= pair_reach && (h - hp).abs() < 0.5 * spacing {
-                differences.push(h - hp);
-            }
-        }
-        previous = Some((u, h));
-    }
-    let sigma = noise::robust_variance(differences.into_iter()).map_or(0.0, |v| (0.5 * v).sqrt());
-    TopScatter { sigma, reach: 0.5 * spacing }
-}
-
-/// Rounds of widening the window of a top's own samples (each round at most triples it).
-const TOP_REACH_ROUNDS: usize = 4;
-
 /// How far below a column's highest the window of its top's samples may reach, in spacings
 /// (the raster keeps that many). A cap, not a scale of the surface: the face's rows below the
 /// edge lie a spacing apart, so it lets at most four of them per column into a window that
@@ -256,40 +239,6 @@ const TOP_REACH_ROUNDS: usize = 4;
 /// noise 0.6 × the spacing (29 rows per column, `a_steep_view_onto_the_top_sees_many_rows_per_column`)
 /// still came out 1.5 noises (0.9 mm) high: its samples spread over about five noises.
 pub const MAX_TOP_REACH: f64 = 4.0;
-
-/// Rows on the top per column from which its window may widen: then at most one in six of the
-/// near samples is the face's last row, which a median-based scale shrugs off.
-const MANY_ROWS_ON_TOP: f64 = 5.0;
-
-/// The pooled scatter of the samples within `reach` of their column's highest about the
-/// column's mean, from columns with three or more such samples (two could be the top's first
-/// row and the face's last one, a gap apart rather than a noise), and how many such samples a
-/// column holds on average; None from too few.
-fn within_columns(map: &DeviationMap, reach: f64) -> Option<(f64, usize)> {
-    let mut deviations = Vec::new();
-    let mut columns = 0usize;
-    for column in &map.column_highest {
-        let Some(&h) = column.first() else { continue };
-        let near: Vec<f64> = column.iter().copied().filter(|&v| v > h - reach).collect();
-        if near.len() < 3 {
-            continue;
-        }
-        columns += 1;
-        let mean = near.iter().sum::<f64>() / near.len() as f64;
-        // Deviations from a mean of m samples are sqrt((m - 1) / m) of the samples' own scatter.
-        let scale = (near.len() as f64 / (near.len() - 1) as f64).sqrt();
-        deviations.extend(near.iter().map(|v| (v - mean) * scale));
-    }
-    if deviations.len() < MIN_TOP_DEVIATIONS {
-        return None;
-    }
-    let per_column = deviations.len() / columns;
-    noise::robust_variance(deviations.into_iter()).map(|v| (v.sqrt(), per_column))
-}
-
-/// Samples about their columns' means that make the within-column scatter the estimate (a
-/// robust scale from fewer is itself uncertain by more than a quarter).
-const MIN_TOP_DEVIATIONS: usize = 32;
 
 #[cfg(test)]
 mod tests {
@@ -444,6 +393,63 @@ mod tests {
         assert!(within > 0.85, "within 2 sigma {within}");
         let highest = map.column_highest.iter().map(|c| c[0]).sum::<f64>() / 400.0;
         assert!(highest - 0.06 > 2.0 * noise, "the columns' maxima stand {} above", highest - 0.06);
+    }
+
+    #[test]
+    fn a_sparse_scan_leaning_across_the_columns_still_measures_the_noise() {
+        // Scan columns every 4 mm that lean across the 1 mm pixel columns: the column holding
+        // a scan column's last row under the top (0.3 mm of noise in v) is flanked by columns
+        // whose highest samples lie 50, 100 and 150 mm down the face, so no two adjacent columns' highest
+        // samples are of one row. The noise must still come out, and the sigma cover the top.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+        let (s, noise) = (0.004, 0.0003);
+        let truth = |u: f64| 0.1 + s * u / 0.4;
+        let highest: Vec<Option<f64>> = (0..400)
+            .map(|x| {
+                let u = (x as f64 + 0.5) * 0.001;
+                let last = (truth(u) / s).floor() * s + noise * rng.sample::<f64, _>(rand_distr::StandardNormal);
+                Some(last - 0.05 * (x % 4) as f64)
+            })
+            .collect();
+        let adjacent = highest.windows(2).filter(|p| (p[1].unwrap() - p[0].unwrap()).abs() < 0.5 * s).count();
+        assert_eq!(adjacent, 0);
+        let map = top_map(highest, s);
+        let found = top_scatter(&map, s, 0.0).sigma;
+        assert!((found / noise - 1.0).abs() < 0.3, "noise {found}");
+        let (top, sigma) = polyline(&map, 0.1, 0.4, &TopView::from_front(3.0, 0.0, 0.05));
+        let (bias, within) = errors(&top, &sigma, truth);
+        assert!(bias.abs() < 4e-4, "bias {bias}");
+        assert!(within > 0.9, "within 2 sigma {within}");
+        let gap_only = s / 12f64.sqrt();
+        assert!(sigma.iter().all(|p| p[1] > gap_only * 1.001), "{sigma:?}");
+    }
+
+    #[test]
+    fn a_bin_that_lost_its_last_row_takes_its_neighbours() {
+        // The rising beam's scan of `a_rising_beam_leaves_the_top_half_a_spacing_above_the_highest_row`,
+        // but two neighbouring scan columns in every fifteen lost their last row (a dropout,
+        // a mixed return cropped), so the bins that see only them stand a whole spacing low,
+        // and one scan column in forty holds a stray return 3 mm above the top.
+        let s = 0.004;
+        let truth = |u: f64| 0.06 + s * u / 0.4;
+        let highest = (0..400)
+            .map(|x| {
+                let u = (x as f64 + 0.5) * 0.001;
+                let last = (truth(u) / s).floor() * s;
+                match (x % 4 == 0, (x / 4) % 15, (x / 4) % 40) {
+                    (false, ..) => None,
+                    (true, _, 20) => Some(truth(u) + 0.003),
+                    (true, 7 | 8, _) => Some(last - s),
+                    (true, ..) => Some(last),
+                }
+            })
+            .collect();
+        let map = top_map(highest, s);
+        let (top, sigma) = polyline(&map, 0.06, 0.4, &TopView::from_front(3.0, 0.0, 0.05));
+        let (bias, within) = errors(&top, &sigma, truth);
+        assert!(bias.abs() < 3e-4, "bias {bias}");
+        assert!(within > 0.95, "within 2 sigma {within}");
     }
 
     #[test]
