@@ -270,12 +270,11 @@ impl<'a> Stream<'a> {
         let body = &records[at + RECORD_PREFIX..];
         let parsed =
             lengths::check(op::MESSAGE, body).and_then(|()| parse_record(op::MESSAGE, body).map_err(|e| e.to_string()));
-        let header = match parsed {
+        let (header, len) = match parsed {
             Ok(Record::Message { header, data }) => (header, data.len()),
             Ok(_) => return,
             Err(e) => return tracing::warn!("chunk at byte {pos}: {e}"),
         };
-        let (header, len) = header;
         let mut data = records;
         // The message's data ends the record, which ends the chunk.
         data.drain(..data.len() - len);
@@ -375,7 +374,8 @@ fn last_large_message(records: &[u8]) -> Option<usize> {
     }
 }
 
-/// A chunk's records, decompressed, with nothing allocated beyond what the data yields.
+/// A chunk's records, decompressed, with nothing allocated beyond what the data plausibly
+/// yields (see [`PLAUSIBLE_RATIO`]).
 fn decompress(header: &ChunkHeader, data: &[u8]) -> Result<Vec<u8>, String> {
     let want = header.uncompressed_size;
     if want > MAX_CHUNK_BYTES {
@@ -469,10 +469,8 @@ mod tests {
         // Not last, not most of the chunk, not a message, or framing that does not end at the
         // chunk's end: the records are taken one by one, copied.
         assert_eq!(last_large_message(&chunk(&[&big, &small])), None);
-        assert_eq!(
-            last_large_message(&chunk(&[&big, &small, &small, &small, &small, &small, &small, &small, &small, &small])),
-            None
-        );
+        let many_small = [&small; 9];
+        assert_eq!(last_large_message(&chunk(&[&many_small[..], &[&big]].concat())), None);
         assert_eq!(last_large_message(&chunk(&[&small, &record(op::SCHEMA, 100)])), None);
         let mut cut = chunk(&[&small, &big]);
         cut.pop();
