@@ -113,14 +113,17 @@ fn row_rng(seed: u64, row: usize, purpose: u64) -> ChaCha8Rng {
 }
 
 /// Offsets (in units of the spot's sigma, a quarter of its 1/e² diameter) and weights of the
-/// rays that sample one laser spot: its centre and two rings of six, weighted as a Gaussian
-/// beam's intensity there, the outer ring turned by 30 degrees to fill the gaps.
+/// rays that sample one laser spot: its centre and two rings of six, the outer ring turned by
+/// 30 degrees to fill the gaps. Each ray stands for the beam's power in its annulus (radii
+/// 0-0.5, 0.5-1.5 and beyond 1.5 sigma: 1 - e^(-r²/2) between them), so the pattern spreads as
+/// the Gaussian does (second moment 1.86 sigma² against 2), not as its peak-weighted samples.
 fn spot_pattern() -> [([f64; 2], f64); 13] {
-    let mut out = [([0.0, 0.0], 1.0); 13];
+    let below = |r: f64| 1.0 - (-0.5 * r * r).exp();
+    let mut out = [([0.0, 0.0], below(0.5)); 13];
     for k in 0..6 {
-        for (ring, radius) in [(0usize, 1.0f64), (1, 2.0)] {
+        for (ring, radius, power) in [(0usize, 1.0f64, below(1.5) - below(0.5)), (1, 2.0, 1.0 - below(1.5))] {
             let a = (k as f64 + 0.5 * ring as f64) * std::f64::consts::FRAC_PI_3;
-            out[1 + ring * 6 + k] = ([radius * a.cos(), radius * a.sin()], (-0.5 * radius * radius).exp());
+            out[1 + ring * 6 + k] = ([radius * a.cos(), radius * a.sin()], power / 6.0);
         }
     }
     out
@@ -258,4 +261,21 @@ pub fn scan(
         })
         .collect();
     rows.concat()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_spot_pattern_holds_the_beams_power_and_spread() {
+        let pattern = spot_pattern();
+        let total: f64 = pattern.iter().map(|p| p.1).sum();
+        assert!((total - 1.0).abs() < 1e-12, "{total}");
+        // Centred, and per axis about the Gaussian's sigma (1.86 of 2 in the second moment).
+        let moment = |f: fn([f64; 2]) -> f64| pattern.iter().map(|(o, w)| w * f(*o)).sum::<f64>();
+        assert!(moment(|o| o[0]).abs() < 1e-12 && moment(|o| o[1]).abs() < 1e-12);
+        let (xx, yy) = (moment(|o| o[0] * o[0]), moment(|o| o[1] * o[1]));
+        assert!((xx - yy).abs() < 1e-12 && (xx - 0.93).abs() < 0.01, "{xx} {yy}");
+    }
 }
