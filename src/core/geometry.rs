@@ -136,7 +136,8 @@ mod tests {
     #[test]
     fn scanner_points_map_to_the_face_coordinates_of_their_design_points() {
         let face = face();
-        let pose = pose_from_tf([0.3, -2.0, 0.8], [0.1, -0.05, 0.3, 0.95f64].map(|x| x / 1.0062f64.sqrt()));
+        // pose_from_tf normalises the quaternion.
+        let pose = pose_from_tf([0.3, -2.0, 0.8], [0.1, -0.05, 0.3, 0.95]);
         let map = face.map_from(&pose);
         for p in [Point3::new(0.0, 0.0, 0.0), Point3::new(0.5, 3.0, -0.2), Point3::new(-1.0, 2.5, 0.7)] {
             let want = face.to_face(&(pose * p));

@@ -315,7 +315,7 @@ mod tests {
         let design_points: Vec<[f64; 3]> = (0..1_000_000)
             .map(|_| {
                 let (u, v, w) = (rng.random_range(0.0..3.0), rng.random_range(0.0..1.5), rng.random_range(-0.02..0.02));
-                (face.point(u, v, w)).into()
+                face.point(u, v, w).into()
             })
             .collect();
         let start = std::time::Instant::now();
