@@ -2,7 +2,9 @@
 //! randomised suite's tuning seeds (a small seeded set; the report seeds are for the bench):
 //! - where the path's z sits on a layer does not move the interlayers (auto reference);
 //! - a wall without layered relief yields no confident filament, and says why;
-//! - the per-point sigmas are calibrated: most boundary columns lie within 2 sigma.
+//! - the per-point sigmas are calibrated: most boundary columns lie within 2 sigma;
+//! - lopsided grooves, whose deepest points one by one are too noisy to place, are placed by
+//!   the wall's grooves together.
 
 use filament_qc::bench::accuracy::{prepare, score_scan};
 use filament_qc::core::config::Config;
@@ -103,6 +105,26 @@ fn boundary_sigmas_are_calibrated_on_a_small_seeded_set() {
     let sigma = calibration.median_sigma_mm().expect("samples");
     assert!((0.85..=0.98).contains(&within), "within 2 sigma: {:.1} %", within * 100.0);
     assert!(sigma <= 3.0, "median sigma {sigma:.2} mm");
+}
+
+#[test]
+fn lopsided_grooves_are_placed_by_the_whole_wall() {
+    // Tuning walls where each groove's deepest point stands less than two of its own sigmas
+    // from its flank midpoint: judged one by one, most interlayers stayed at the flank
+    // midpoint, 1.65 and 2.36 mm off (median), with 60 and 41 % of columns within 2 sigma;
+    // together, 0.31 mm and 95 and 94 %.
+    let config = Config::default();
+    for seed in [7, 8] {
+        let case = sim::simulate(&WallSpec::randomised(Phenomenon::SkewedGroove, seed), seed).expect("simulate");
+        let prepared = prepare(&case, &config).expect("prepare");
+        let score = score_scan(&case, &case.scans[0], &prepared, &config).expect("score");
+        let mut errors = score.boundary_mm.clone();
+        errors.sort_by(f64::total_cmp);
+        let median = errors[errors.len() / 2];
+        assert!(median <= 0.6, "seed {seed}: boundary error median {median:.2} mm");
+        let within = score.calibration.fraction_within(2.0).expect("samples");
+        assert!(within >= 0.85, "seed {seed}: within 2 sigma {:.1} %", within * 100.0);
+    }
 }
 
 #[test]

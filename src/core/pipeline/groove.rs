@@ -20,6 +20,16 @@ pub struct Template {
     pub coverage: Vec<f64>,
 }
 
+/// A groove's deepest point relative to its flank midpoint ([`Template::deepest_offset`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DeepestPoint {
+    /// Metres along v, from the centre (the flank midpoint at half depth).
+    pub offset: f64,
+    /// 1-sigma of the offset as measured: the larger of the halves' scatter, the vertex's
+    /// under the values' noise and a flat run's spread (any of its rows could be the lowest).
+    pub noise: f64,
+}
+
 /// Samples the whitening filter needs below each window (it looks two rows back).
 pub const WHITEN_LAG: usize = 2;
 
@@ -76,7 +86,7 @@ impl Template {
     /// texture), which is already in the track's sigma. So an offset counts only where it
     /// stands out of its own noise (`noise`, 1-sigma per definition, [`definition_noise`]), and
     /// then by how much it exceeds it, as `E[d²] = offset² + noise²`. Where the deepest point
-    /// can be measured, [`Template::lopsided_shift`] moves the interlayer there instead.
+    /// can be measured, [`crate::core::pipeline::lopsided`] moves the interlayer there instead.
     pub fn shape_sigma(&self, noise: [f64; 3]) -> f64 {
         let (mut lo, mut hi) = (0.0f64, 0.0f64);
         for (x, n) in self.definitions().into_iter().zip(noise) {
@@ -88,46 +98,46 @@ impl Template {
         ((lo * lo + lo * hi + hi * hi) / 3.0).sqrt()
     }
 
-    /// Where the deepest point (where two beads touch) puts the interlayer, relative to the
-    /// centre, and that shift's 1-sigma, when it can be trusted: it stands two of its own
-    /// sigmas out of the centre (its noise the larger of `noise`, the halves' scatter, and
-    /// the vertex's or flat bottom's scatter under the values' noise `value_noise`), and every row between
-    /// the two, and one beyond, was measured in at least nine bands in ten. A steep view
-    /// shadows the bottom of one flank, and a template whose bottom comes only from the bands
-    /// that could see it is shaped by the view, not the groove. Debiased like the shape sigma.
-    /// Elsewhere the flank midpoint stays the interlayer, the noisier deepest point widening
-    /// its sigma.
-    pub fn lopsided_shift(&self, noise: f64, value_noise: f64) -> Option<(f64, f64)> {
-        let d = self.definitions()[2]?;
-        let noise = noise.max(self.deepest_noise(value_noise)?);
-        if d.abs() <= SIGNIFICANT * noise {
+    /// The deepest point (where two beads touch) relative to the centre, with its noise
+    /// ([`DeepestPoint`]), when the bottom was seen: every row between the two,
+    /// and one beyond, was measured in at least nine bands in ten. A steep view shadows the
+    /// bottom of one flank, and a template whose bottom comes only from the bands that could
+    /// see it is shaped by the view, not the groove. Whether the offset means anything is the
+    /// wall's question ([`crate::core::pipeline::lopsided`]): one groove's bottom is often too
+    /// flat to say, and the grooves of one wall are printed alike. `noise` is the offset's
+    /// scatter between the halves of the bands, `value_noise` the template values' noise.
+    pub fn deepest_offset(&self, noise: f64, value_noise: f64) -> Option<DeepestPoint> {
+        let offset = self.definitions()[2]?;
+        let (vertex, run) = self.deepest_noise(value_noise)?;
+        // Any row of a flat run could be the lowest.
+        let noise = noise.max(vertex).max(run as f64 * self.pixel_size / 12f64.sqrt());
+        if !noise.is_finite() {
             return None;
         }
         let centre = self.centre()?;
         let row = |tau: f64| tau / self.pixel_size + self.below as f64;
-        let (a, b) = (row(centre.min(centre + d)).floor() - 1.0, row(centre.max(centre + d)).ceil() + 1.0);
+        let (a, b) = (row(centre.min(centre + offset)).floor() - 1.0, row(centre.max(centre + offset)).ceil() + 1.0);
         let (a, b) = (a.max(0.0) as usize, (b as usize).min(self.len() - 1));
         if self.coverage[a..=b].iter().any(|&c| c < FULL_COVERAGE) {
             return None;
         }
-        Some((d.signum() * (d * d - noise * noise).sqrt(), noise))
+        Some(DeepestPoint { offset, noise })
     }
 
-    /// The deepest point's own noise from the template's values' noise: the parabola vertex's
-    /// scatter, or, where the bottom is flat within two noises of the lowest sample, the
-    /// spread of that flat run (any of its rows could be the lowest).
-    fn deepest_noise(&self, value_noise: f64) -> Option<f64> {
+    /// The deepest point's scatter from the template's values' noise: the parabola vertex's,
+    /// and the rows of the run within two noises of the lowest sample (1 where the bottom is
+    /// sharp; any row of a flat run could be the lowest).
+    fn deepest_noise(&self, value_noise: f64) -> Option<(f64, usize)> {
         let (m, curvature, offset) = self.bottom()?;
         if curvature <= 0.0 {
-            return Some(f64::INFINITY);
+            return Some((f64::INFINITY, 1));
         }
         let (v, low) = (&self.values, self.values[m]);
         let vertex = self.pixel_size * value_noise / curvature * (0.5 + 6.0 * offset * offset).sqrt();
         let level = low + 2.0 * value_noise;
         let left = (0..m).rev().take_while(|&j| v[j] <= level).count();
         let right = (m + 1..v.len()).take_while(|&j| v[j] <= level).count();
-        let flat = (left + right + 1) as f64 * self.pixel_size / 12f64.sqrt();
-        Some(vertex.max(flat))
+        Some((vertex, left + right + 1))
     }
 
     /// The other definitions of the interlayer, relative to the centre: the flank midpoints at
@@ -250,7 +260,7 @@ pub fn definition_noise(splits: &[[f64; 4]]) -> [f64; 3] {
 /// How many of its own sigmas a definition must lie from the centre to say the groove is
 /// not a mirror image: two, so that about one symmetric groove in twenty widens its sigma
 /// for nothing.
-const SIGNIFICANT: f64 = 2.0;
+pub const SIGNIFICANT: f64 = 2.0;
 
 /// Coverage of a groove's bottom rows under which the view shaped its template: a tenth of
 /// the bands missing a row is where a shadow, not the texture's gaps, starts to decide it.
@@ -637,21 +647,24 @@ mod tests {
         };
         let mut t = template_of(stretched, 20, 20);
         let centre = t.centre().expect("centre");
-        let (shift, sigma) = t.lopsided_shift(0.0, 0.02e-3).expect("a measurable cusp");
+        let alone = |o: Option<DeepestPoint>| crate::core::pipeline::lopsided::interlayer_shifts(&[o])[0];
+        let deepest = t.deepest_offset(0.0, 0.02e-3).expect("a seen cusp");
+        let sigma = deepest.noise;
+        let (shift, _) = alone(Some(deepest)).expect("significant on its own");
         assert!((centre + shift - cusp).abs() < 0.2e-3, "{}", centre + shift);
         // Its sigma is one pixel's uniform spread: the lowest sample alone is below two noises.
         assert!((sigma - 1e-3 / 12f64.sqrt()).abs() < 1e-9, "{sigma}");
         // Halves that disagree by more than the offset: not significant.
-        assert!(t.lopsided_shift(0.6e-3, 0.02e-3).is_none());
+        assert!(alone(t.deepest_offset(0.6e-3, 0.02e-3)).is_none());
         // Half the bands missed the bottom rows (a view shadowing one flank).
         for c in &mut t.coverage[19..=21] {
             *c = 0.5;
         }
-        assert!(t.lopsided_shift(0.0, 0.02e-3).is_none());
+        assert!(t.deepest_offset(0.0, 0.02e-3).is_none());
         // A flat bottom 8 mm wide with a wobble smaller than the noise: its lowest sample
         // could be any of its rows.
         let flat = |tau: f64| (tau.abs() - 0.004).clamp(0.0, 0.004) + 0.01e-3 * (tau * 1e3 + 3.0).abs();
-        assert!(template_of(flat, 20, 20).lopsided_shift(0.0, 0.05e-3).is_none());
+        assert!(alone(template_of(flat, 20, 20).deepest_offset(0.0, 0.05e-3)).is_none());
     }
 
     #[test]

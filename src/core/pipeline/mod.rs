@@ -9,6 +9,7 @@ pub mod edges;
 pub mod filaments;
 pub mod groove;
 pub mod lines;
+pub mod lopsided;
 pub mod material_top;
 pub mod model;
 pub mod msac;

@@ -11,6 +11,7 @@
 
 use crate::core::pipeline::bands::Bands;
 use crate::core::pipeline::groove::{self, StateGrid, Template, WHITEN_LAG};
+use crate::core::pipeline::lopsided;
 use crate::core::pipeline::noise;
 use crate::core::pipeline::track::{self, TrackModel};
 use rayon::prelude::*;
@@ -146,6 +147,12 @@ pub fn refine(
             .collect();
         model.step_sigma = choose_step(&prepared, &evidence, band_width);
         model.weight = weight;
+        // Where the deepest points, judged over the wall, can be trusted they are the
+        // interlayers, known to their noise; elsewhere the flank midpoint, as uncertain as the
+        // definitions' spread.
+        let deepest: Vec<Option<groove::DeepestPoint>> =
+            prepared.iter().map(|p| p.as_ref()?.template.deepest_offset(shape_noise[2], value_noise)).collect();
+        let shifts = lopsided::interlayer_shifts(&deepest);
         result = prepared
             .par_iter()
             .zip(&evidence)
@@ -154,13 +161,7 @@ pub fn refine(
                 (Some(p), Some(e)) => {
                     let t = track::track_evidence(e, &p.grid, model.step_sigma);
                     let seen = visible(bands, &p.template, &t.median, model.bands_per_texture, fade_fraction);
-                    // Where the deepest point can be trusted it is the interlayer, known to
-                    // its own noise; elsewhere the flank midpoint, as uncertain as the
-                    // definitions' spread.
-                    let (shift, shape) = match p.template.lopsided_shift(shape_noise[2], value_noise) {
-                        Some(shift) => shift,
-                        None => (0.0, p.template.shape_sigma(shape_noise)),
-                    };
+                    let (shift, shape) = shifts[k].unwrap_or_else(|| (0.0, p.template.shape_sigma(shape_noise)));
                     RefinedGroove {
                         v: t.median.iter().map(|v| v + shift).collect(),
                         sigma: t.sigma.iter().map(|s| s.hypot(shape)).collect(),
