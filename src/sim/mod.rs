@@ -18,7 +18,9 @@ mod wall;
 
 pub use labels::{label_us, LABEL_STEP};
 pub use randomised::Phenomenon;
-pub use spec::{BedPlate, BoundarySpec, FadedGroove, PathReference, ScannerSpec, SceneSpec, SurfaceSpec, WallSpec};
+pub use spec::{
+    BedPlate, BoundarySpec, FadedGroove, Occluder, PathReference, ScannerSpec, SceneSpec, SurfaceSpec, WallSpec,
+};
 
 use crate::core::geometry::Pose;
 use crate::core::plan::PrintPlan;
@@ -114,6 +116,8 @@ fn simulate_with_model(spec: &WallSpec, seed: u64) -> Result<(SimCase, WallModel
             b.min[2] = floor_z;
         }
     }
+    // Occluders stand where the spec puts them (a post on a plate stands on the plate).
+    clutter.extend(spec.scene.occluders.iter().map(|o| Aabb { min: o.min, max: o.max }));
     let background_y =
         (spec.scene.background_distance > 0.0).then_some(spec.thickness + spec.scene.background_distance);
 

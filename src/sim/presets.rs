@@ -44,7 +44,7 @@ impl WallSpec {
                 lean: 0.002,
             },
             faded_grooves: Vec::new(),
-            scene: SceneSpec { floor: true, background_distance: 3.0, clutter_boxes: 2 },
+            scene: SceneSpec { floor: true, background_distance: 3.0, clutter_boxes: 2, occluders: Vec::new() },
             scanner: ScannerSpec {
                 distance: 3.0,
                 lateral_offset: 0.15,

@@ -11,7 +11,9 @@
 //! The ranges are physical guesses, not measurements: they are meant to hold the world's walls
 //! with room to spare, so a detector tuned on some seeds is scored on others it has not seen.
 
-use super::spec::{BedPlate, BoundarySpec, FadedGroove, PathReference, ScannerSpec, SceneSpec, SurfaceSpec, WallSpec};
+use super::spec::{
+    BedPlate, BoundarySpec, FadedGroove, Occluder, PathReference, ScannerSpec, SceneSpec, SurfaceSpec, WallSpec,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -50,12 +52,16 @@ pub enum Phenomenon {
     /// A laser spot 2-10 mm wide, averaging the surface under it. Only here (the other rows
     /// see ideal points).
     Footprint,
+    /// One to three things between the scanner and the face: posts or the robot's arm
+    /// standing 0.15 m to 60 % of the way to the scanner, hiding a strip of layers; and in some
+    /// walls a hose or bar lying 15-45 mm in front of the face, inside the C2M crop. Only here.
+    Occluded,
 }
 
 impl Phenomenon {
-    /// Footprint last: a phenomenon's seeds depend on its place here, and the rows before it
+    /// New rows last: a phenomenon's seeds depend on its place here, and the rows before it
     /// keep theirs.
-    pub const ALL: [Phenomenon; 15] = [
+    pub const ALL: [Phenomenon; 16] = [
         Phenomenon::Baseline,
         Phenomenon::FlatGroove,
         Phenomenon::Texture,
@@ -71,6 +77,7 @@ impl Phenomenon {
         Phenomenon::NoRelief,
         Phenomenon::Undersampled,
         Phenomenon::Footprint,
+        Phenomenon::Occluded,
     ];
 
     pub fn name(self) -> &'static str {
@@ -90,6 +97,7 @@ impl Phenomenon {
             Phenomenon::NoRelief => "no_relief",
             Phenomenon::Undersampled => "undersampled",
             Phenomenon::Footprint => "footprint",
+            Phenomenon::Occluded => "occluded",
         }
     }
 
@@ -204,6 +212,20 @@ pub mod ranges {
     pub const MISREGISTRATION_OFFSET: [f64; 2] = [0.0, 0.005];
     pub const SCANS: [usize; 2] = [2, 4];
     pub const CLUTTER_BOXES: [usize; 2] = [0, 4];
+    /// Occluders per wall (`occluded` only).
+    pub const OCCLUDERS: [usize; 2] = [1, 3];
+    /// Posts, arms: 40-200 mm across, standing 0.15 m from the face up to 60 % of the way to
+    /// the scanner, from the floor to 30-120 % of the wall's height.
+    pub const POST_WIDTH: [f64; 2] = [0.04, 0.2];
+    pub const POST_NEAREST: f64 = 0.15;
+    pub const POST_FARTHEST_SHARE: f64 = 0.6;
+    pub const POST_HEIGHT: [f64; 2] = [0.3, 1.2];
+    /// One occluder in three is a hose or bar 15-50 mm thick lying 15-45 mm in front of the
+    /// face (inside the 50 mm C2M crop), across 20-60 % of the wall.
+    pub const NEAR_OCCLUDER_SHARE: f64 = 1.0 / 3.0;
+    pub const NEAR_OCCLUDER_THICKNESS: [f64; 2] = [0.015, 0.05];
+    pub const NEAR_OCCLUDER_GAP: [f64; 2] = [0.015, 0.045];
+    pub const NEAR_OCCLUDER_SPAN: [f64; 2] = [0.2, 0.6];
     pub const BACKGROUND_DISTANCE: [f64; 2] = [1.5, 5.0];
 }
 
@@ -241,8 +263,35 @@ impl WallSpec {
         if phenomenon == Phenomenon::Footprint {
             s.scanner.beam_diameter = uniform(&mut rng, r::BEAM_DIAMETER);
         }
+        if phenomenon == Phenomenon::Occluded {
+            s.scene.occluders = occluders(&s, &mut rng);
+        }
         s
     }
+}
+
+/// Posts (or an arm) standing between the scanner and the face, and sometimes a hose or bar
+/// lying just in front of it, across part of the wall at one height.
+fn occluders(s: &WallSpec, rng: &mut ChaCha8Rng) -> Vec<Occluder> {
+    let height = s.layer_height * s.layers as f64;
+    (0..count(rng, r::OCCLUDERS))
+        .map(|_| {
+            if rng.random_bool(r::NEAR_OCCLUDER_SHARE) {
+                let thick = uniform(rng, r::NEAR_OCCLUDER_THICKNESS);
+                let back = -uniform(rng, r::NEAR_OCCLUDER_GAP);
+                let span = uniform(rng, r::NEAR_OCCLUDER_SPAN) * s.length;
+                let x0 = uniform(rng, [-0.1 * s.length, s.length - 0.9 * span]);
+                let z0 = uniform(rng, [0.1 * height, 0.9 * height]);
+                Occluder { min: [x0, back - thick, z0], max: [x0 + span, back, z0 + thick] }
+            } else {
+                let (width, depth) = (uniform(rng, r::POST_WIDTH), uniform(rng, r::POST_WIDTH));
+                let back = -uniform(rng, [r::POST_NEAREST, r::POST_FARTHEST_SHARE * s.scanner.distance]);
+                let x = uniform(rng, [0.1 * s.length, 0.9 * s.length]);
+                let top = height * uniform(rng, r::POST_HEIGHT);
+                Occluder { min: [x - 0.5 * width, back - depth, -0.1], max: [x + 0.5 * width, back, top] }
+            }
+        })
+        .collect()
 }
 
 /// The base draw. Every knob is drawn in a fixed order whatever the phenomenon, so rows differ
@@ -296,6 +345,7 @@ fn base(rng: &mut ChaCha8Rng, phenomenon: Phenomenon) -> WallSpec {
         floor: true,
         background_distance: if rng.random_bool(0.5) { background } else { 0.0 },
         clutter_boxes: count(rng, r::CLUTTER_BOXES),
+        occluders: Vec::new(),
     };
     let scanner = ScannerSpec {
         distance: uniform(rng, r::SCANNER_DISTANCE),
@@ -346,7 +396,11 @@ fn groove_depth(rng: &mut ChaCha8Rng, texture: f64, bulge: f64) -> f64 {
 /// Pushes the phenomenon's aspect to its own range.
 fn stress(s: &mut WallSpec, rng: &mut ChaCha8Rng, phenomenon: Phenomenon) {
     match phenomenon {
-        Phenomenon::Baseline | Phenomenon::LargeWall | Phenomenon::SkewedGroove | Phenomenon::Footprint => {}
+        Phenomenon::Baseline
+        | Phenomenon::LargeWall
+        | Phenomenon::SkewedGroove
+        | Phenomenon::Footprint
+        | Phenomenon::Occluded => {}
         Phenomenon::FlatGroove => {
             s.surface.groove_flat = uniform(rng, r::WIDE_GROOVE_FLAT);
             s.surface.groove_half_width = uniform(rng, r::WIDE_GROOVE_HALF_WIDTH);

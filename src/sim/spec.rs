@@ -148,6 +148,18 @@ pub struct SceneSpec {
     pub background_distance: f64,
     /// Clutter boxes around the wall (placed so they never hide the scanned face).
     pub clutter_boxes: usize,
+    /// Things between the scanner and the face, which hide part of it.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub occluders: Vec<Occluder>,
+}
+
+/// Something between the scanner and the face: a post, the robot's arm, a hose or a bar
+/// close to the wall. An axis-aligned box in the wall frame (metres; the face plane at y = 0,
+/// the scanner at y < 0).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Occluder {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
 }
 
 /// The terrestrial laser scanner: where it stands, how it samples, and its errors.
@@ -239,6 +251,17 @@ impl WallSpec {
         )?;
         for &n in &self.scans {
             check(n >= 1 && n <= self.layers, "scans", n, "printed layer counts must be in [1, layers]")?;
+        }
+        for o in &self.scene.occluders {
+            let ordered = (0..3).all(|i| o.min[i] < o.max[i]);
+            check(ordered, "scene.occluders", format!("{o:?}"), "need min < max on every axis")?;
+            let between = o.max[1] < 0.0 && o.min[1] > -self.scanner.distance;
+            check(
+                between,
+                "scene.occluders",
+                format!("{o:?}"),
+                "must lie between the scanner and the face (y in (-distance, 0))",
+            )?;
         }
         let b = &self.boundaries;
         for (v, name) in [

@@ -266,6 +266,42 @@ fn bed_plate_lifts_the_wall_off_the_floor() {
 }
 
 #[test]
+fn an_occluder_hides_the_face_behind_it_and_shows_itself() {
+    let mut spec = quick(4, vec![]);
+    spec.scanner.spacing = 0.004;
+    spec.scanner.range_noise = 1e-4;
+    spec.scene.clutter_boxes = 0;
+    // A bar 20 mm thick lying 30 mm in front of the face, across the middle fifth, at 10 cm.
+    let x = [0.4 * spec.length, 0.6 * spec.length];
+    let bar = Occluder { min: [x[0], -0.05, 0.1], max: [x[1], -0.03, 0.12] };
+    spec.scene.occluders = vec![bar];
+    let case = simulate(&spec, 3).expect("simulates");
+    let (mut on_bar, mut behind) = (0, 0);
+    let eye = case.true_scanner_pose.translation.vector;
+    for p in wall_points(&case, &case.scans[0]) {
+        let on_front = p.x > x[0] + 0.01 && p.x < x[1] - 0.01 && p.z > 0.102 && p.z < 0.118;
+        if on_front && (p.y + 0.05).abs() < 0.002 {
+            on_bar += 1;
+        }
+        // A face point whose ray from the scanner crosses the bar's middle plane inside it.
+        if p.y > -0.01 {
+            let t = (-0.04 - eye.y) / (p.y - eye.y);
+            let q = eye + t * (p.coords - eye);
+            if q.x > x[0] + 0.002 && q.x < x[1] - 0.002 && q.z > 0.102 && q.z < 0.118 {
+                behind += 1;
+            }
+        }
+    }
+    assert!(on_bar > 10 && behind == 0, "on the bar {on_bar}, on the face behind it {behind}");
+    // The labels are the wall's, whatever hides it.
+    spec.scene.occluders.clear();
+    assert_eq!(simulate(&spec, 3).expect("simulates").scans[0].labels, case.scans[0].labels);
+    // An occluder must stand between the scanner and the face.
+    spec.scene.occluders = vec![Occluder { min: [0.0, -0.01, 0.0], max: [0.1, 0.01, 0.1] }];
+    assert!(simulate(&spec, 3).is_err());
+}
+
+#[test]
 fn hidden_layers_are_labelled_with_zero_confidence() {
     let mut spec = quick(4, vec![]);
     spec.scanner.spacing = 0.01;

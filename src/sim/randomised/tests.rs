@@ -102,6 +102,7 @@ fn base_draw_spans_its_ranges() {
     assert!(all.iter().all(|s| s.bed_plate.is_none()));
     assert!(all.iter().all(|s| s.surface.groove_skew == 1.0), "skew only in its own row");
     assert!(all.iter().all(|s| s.scanner.beam_diameter == 0.0), "a laser spot only in its own row");
+    assert!(all.iter().all(|s| s.scene.occluders.is_empty()), "occluders only in their own row");
 }
 
 #[test]
@@ -118,6 +119,25 @@ fn each_phenomenon_spans_its_own_range() {
 
     let spot = specs(Phenomenon::Footprint);
     spans(&field(&spot, |s| s.scanner.beam_diameter), r::BEAM_DIAMETER, "beam diameter");
+
+    let occluded = specs(Phenomenon::Occluded);
+    spans_counts(&occluded.iter().map(|s| s.scene.occluders.len()).collect::<Vec<_>>(), r::OCCLUDERS, "occluders");
+    let (mut near, mut posts) = (Vec::new(), Vec::new());
+    for s in &occluded {
+        for o in &s.scene.occluders {
+            // Between the scanner and the face, never touching either.
+            assert!(o.max[1] < 0.0 && o.min[1] > -s.scanner.distance, "{}: {o:?}", s.name);
+            if o.max[1] > -r::POST_NEAREST {
+                near.push(-o.max[1]);
+            } else {
+                posts.push(-o.max[1] / s.scanner.distance);
+            }
+        }
+    }
+    spans(&near, r::NEAR_OCCLUDER_GAP, "gap of a near occluder");
+    let share = near.len() as f64 / (near.len() + posts.len()) as f64;
+    assert!((share - r::NEAR_OCCLUDER_SHARE).abs() < 0.06, "near occluders {share}");
+    assert!(posts.iter().all(|&f| f <= r::POST_FARTHEST_SHARE + 1e-12), "a post beyond its share of the way");
 
     let texture = specs(Phenomenon::Texture);
     spans(&field(&texture, |s| s.surface.texture_amplitude), r::STRONG_TEXTURE_RMS, "strong texture");
