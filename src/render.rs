@@ -171,6 +171,7 @@ mod tests {
             material_top: Some(h as f64 * 0.001),
             column_top: vec![Some(h as f64 * 0.001); w as usize],
             column_highest: vec![vec![h as f64 * 0.001]; w as usize],
+            foreign: Default::default(),
         }
     }
 

@@ -4,7 +4,8 @@
 //! - a wall without layered relief yields no confident filament, and says why;
 //! - the per-point sigmas are calibrated: most boundary columns lie within 2 sigma;
 //! - lopsided grooves, whose deepest points one by one are too noisy to place, are placed by
-//!   the wall's grooves together.
+//!   the wall's grooves together;
+//! - a hose lying in front of the face, inside the C2M crop, is masked, not measured.
 
 use filament_qc::bench::accuracy::{prepare, score_scan};
 use filament_qc::core::config::Config;
@@ -125,6 +126,31 @@ fn lopsided_grooves_are_placed_by_the_whole_wall() {
         let within = score.calibration.fraction_within(2.0).expect("samples");
         assert!(within >= 0.85, "seed {seed}: within 2 sigma {:.1} %", within * 100.0);
     }
+}
+
+#[test]
+fn a_hose_in_front_of_the_face_is_masked_not_measured() {
+    // Tuning wall occluded #2: a bar 34 mm thick lying 16 mm in front of the face across
+    // interlayers 11 and 12, and a post. Taken for material, it moved those interlayers by 8.0
+    // and 5.4 mm (median) and the wall's p95 was 8.3 mm.
+    let config = Config::default();
+    let case = sim::simulate(&WallSpec::randomised(Phenomenon::Occluded, 2), 2).expect("simulate");
+    let prepared = prepare(&case, &config).expect("prepare");
+    let score = score_scan(&case, &case.scans[0], &prepared, &config).expect("score");
+    let mut errors = score.boundary_mm.clone();
+    errors.sort_by(f64::total_cmp);
+    let p95 = errors[errors.len() * 95 / 100];
+    assert!(p95 <= 3.0, "boundary error p95 {p95:.2} mm");
+    assert!(
+        score.warnings.iter().any(|w| w.contains("1 object(s) in front of the face") && w.contains("36 mm proud")),
+        "{:?}",
+        score.warnings
+    );
+    // A clean wall says nothing of the kind.
+    let case = sim::simulate(&WallSpec::randomised(Phenomenon::Baseline, 1), 1).expect("simulate");
+    let prepared = prepare(&case, &config).expect("prepare");
+    let score = score_scan(&case, &case.scans[0], &prepared, &config).expect("score");
+    assert!(!score.warnings.iter().any(|w| w.contains("in front of the face")), "{:?}", score.warnings);
 }
 
 #[test]

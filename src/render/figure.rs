@@ -189,6 +189,7 @@ fn colour_bar(root: &Area<'_>, range: f64, at: (i32, i32), height: u32, text: bo
         material_top: None,
         column_top: Vec::new(),
         column_highest: Vec::new(),
+        foreign: Default::default(),
     };
     let colours = render_deviation(&pixel, range);
     for y in 0..steps {
@@ -245,6 +246,7 @@ mod tests {
             material_top: Some(h as f64 * 0.001),
             column_top: vec![Some(h as f64 * 0.001); w as usize],
             column_highest: vec![vec![h as f64 * 0.001]; w as usize],
+            foreign: Default::default(),
         }
     }
 

@@ -132,6 +132,18 @@ pub fn process_scan(
     if !map.sampling.sufficient {
         warnings.push(map.sampling.describe());
     }
+    if let Some(largest) = map.foreign.objects.iter().max_by_key(|o| o.pixels) {
+        let count = map.foreign.objects.len();
+        let pixels: usize = map.foreign.objects.iter().map(|o| o.pixels).sum();
+        warnings.push(format!(
+            "{count} object(s) in front of the face, set apart from the wall by a step in range (a hose, a bar, a tool): {pixels} pixels masked and bridged, not measured as material; the largest {:.0} mm proud at u {:.0}-{:.0} mm, v {:.0}-{:.0} mm",
+            largest.proud * 1e3,
+            largest.u[0] * 1e3,
+            largest.u[1] * 1e3,
+            largest.v[0] * 1e3,
+            largest.v[1] * 1e3,
+        ));
+    }
     let material_top = map.material_top.ok_or(PipelineError::NoMaterial)?;
     lap("raster", &mut timings);
 

@@ -9,6 +9,7 @@ use image::{ImageBuffer, Luma};
 
 mod bin;
 mod fill;
+pub mod foreign;
 
 /// Maps larger than this are refused: a wrong pixel size or face would otherwise exhaust memory.
 pub const MAX_PIXELS: f64 = 50.0e6;
@@ -41,6 +42,9 @@ pub struct DeviationMap {
     /// the top's height), one where a rising beam's last row is the highest; empty where no
     /// sample fell in the column (a filled pixel is no sample).
     pub column_highest: Vec<Vec<f64>>,
+    /// Objects standing proud of the wall behind a step (a hose, a bar, a tool), masked out of
+    /// the map before it was filled ([`foreign`]).
+    pub foreign: foreign::Foreign,
 }
 
 impl DeviationMap {
@@ -61,6 +65,7 @@ impl DeviationMap {
             material_top: Some(h as f64 * pixel_size),
             column_top: vec![Some(h as f64 * pixel_size); w as usize],
             column_highest: vec![vec![h as f64 * pixel_size]; w as usize],
+            foreign: Default::default(),
             image,
             pixel_size,
         }
@@ -112,7 +117,8 @@ impl Sampling {
 pub fn rasterize(points: &FacePoints, face: &Face, config: &RasterConfig) -> Result<DeviationMap, PipelineError> {
     let px = config.pixel_size;
     let (width, height) = image_size(face, px)?;
-    let bin::Binned { mut values, measured, row_points } = bin::bin_points(points, px, width, height);
+    let bin::Binned { mut values, mut measured, row_points } = bin::bin_points(points, px, width, height);
+    let foreign = foreign::mask(&mut values, &mut measured, width, px);
 
     // Where the material is: measured pixels and the pixels of edge points (a top that recedes
     // from the face plane), for the top of the material only. Edge points may lie above the
@@ -148,7 +154,7 @@ pub fn rasterize(points: &FacePoints, face: &Face, config: &RasterConfig) -> Res
     let column_highest = column_highest(points, px, width, reach);
     let image = to_image(width, height, values, f32::NAN);
     let measured = to_image(width, height, measured, 0u8);
-    Ok(DeviationMap { image, measured, pixel_size: px, sampling, material_top, column_top, column_highest })
+    Ok(DeviationMap { image, measured, pixel_size: px, sampling, material_top, column_top, column_highest, foreign })
 }
 
 /// Per column of `width` pixels of size `px`, the v of the highest face or edge point in it
