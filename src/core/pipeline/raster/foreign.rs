@@ -65,10 +65,16 @@ pub fn mask(values: &mut [f32], measured: &mut [u8], width: usize, px: f64) -> F
         return Foreign::default();
     }
     let mut found = Foreign::default();
-    for c in (0..sizes.len()).filter(|&c| c != wall && sizes[c] >= MIN_OBJECT_BLOCKS) {
-        let blocks: Vec<usize> = (0..labels.len()).filter(|&i| labels[i] == c as u32).collect();
+    // Each candidate piece's blocks, gathered in one pass.
+    let mut pieces: Vec<Vec<usize>> = vec![Vec::new(); sizes.len()];
+    for (i, &l) in labels.iter().enumerate() {
+        if l != u32::MAX && l as usize != wall && sizes[l as usize] >= MIN_OBJECT_BLOCKS {
+            pieces[l as usize].push(i);
+        }
+    }
+    for blocks in pieces.into_iter().filter(|p| !p.is_empty()) {
         let Some(border) = grid.border(&blocks, &labels, wall as u32) else { continue };
-        let own = median(blocks.iter().map(|&i| grid.median[i]).collect());
+        let own = median(&mut blocks.iter().map(|&i| grid.median[i]).collect::<Vec<_>>());
         if own - border <= step {
             continue;
         }
@@ -129,7 +135,7 @@ impl Blocks {
                         if (samples.len() as f64) < 0.5 * BLOCK_SAMPLES {
                             f32::NAN
                         } else {
-                            median(std::mem::take(&mut samples))
+                            median(&mut samples)
                         }
                     })
                     .collect::<Vec<f32>>()
@@ -152,7 +158,7 @@ impl Blocks {
         if d.is_empty() {
             return MIN_STEP;
         }
-        let sigma = median(d) / 0.6745;
+        let sigma = median(&mut d) / 0.6745;
         MIN_STEP.max(NOISE_STEPS * sigma)
     }
 
@@ -236,7 +242,7 @@ impl Blocks {
                 }
             }
         }
-        (!seen.is_empty()).then(|| median(seen.into_iter().map(|j| self.median[j]).collect()))
+        (!seen.is_empty()).then(|| median(&mut seen.into_iter().map(|j| self.median[j]).collect::<Vec<_>>()))
     }
 
     /// Masks the piece's pixels, and in the blocks around it those above `level` (its edges'
@@ -282,6 +288,7 @@ impl Blocks {
     fn clear_strays(&self, labels: &[u32], wall: u32, step: f32, values: &mut [f32], measured: &mut [u8]) -> usize {
         let height = values.len() / self.width;
         let level: Vec<f32> = (0..self.median.len())
+            .into_par_iter()
             .map(|i| {
                 let (x, y) = (i % self.bw, i / self.bw);
                 let mut around = Vec::with_capacity(9);
@@ -293,31 +300,41 @@ impl Blocks {
                         }
                     }
                 }
-                median(around)
+                median(&mut around)
             })
             .collect();
         let block = |k: usize| (k / self.width / self.size) * self.bw + (k % self.width) / self.size;
+        // The pixels' scatter about their blocks, from every seventh pixel: a median of a few
+        // hundred thousand is as good as one of millions.
         let mut spread: Vec<f32> = (0..values.len())
+            .step_by(7)
             .filter(|&k| measured[k] != 0)
             .map(|k| (values[k] - self.median[block(k)]).abs())
             .filter(|d| d.is_finite())
             .collect();
-        let pixel_step =
-            if spread.is_empty() { step } else { step.max(NOISE_STEPS * median(std::mem::take(&mut spread)) / 0.6745) };
-        let mut masked = 0;
-        for k in 0..self.width * height {
-            let l = level[block(k)];
-            if values[k].is_finite() && l.is_finite() && values[k] - l > pixel_step {
-                values[k] = f32::NAN;
-                measured[k] = 0;
-                masked += 1;
-            }
-        }
-        masked
+        let pixel_step = if spread.is_empty() { step } else { step.max(NOISE_STEPS * median(&mut spread) / 0.6745) };
+        let width = self.width;
+        values[..width * height]
+            .par_chunks_mut(width)
+            .zip(measured[..width * height].par_chunks_mut(width))
+            .enumerate()
+            .map(|(y, (row, seen))| {
+                let mut masked = 0;
+                for (x, (value, seen)) in row.iter_mut().zip(seen.iter_mut()).enumerate() {
+                    let l = level[(y / self.size) * self.bw + x / self.size];
+                    if value.is_finite() && l.is_finite() && *value - l > pixel_step {
+                        *value = f32::NAN;
+                        *seen = 0;
+                        masked += 1;
+                    }
+                }
+                masked
+            })
+            .sum()
     }
 }
 
-fn median(mut v: Vec<f32>) -> f32 {
+fn median(v: &mut [f32]) -> f32 {
     if v.is_empty() {
         return f32::NAN;
     }
