@@ -79,6 +79,10 @@ pub fn mask(values: &mut [f32], measured: &mut [u8], width: usize, px: f64) -> F
             continue;
         }
         let (pixels, extent) = grid.clear(&blocks, border + 0.5 * step, values, measured);
+        // All of it already masked with a neighbouring object's edge.
+        if pixels == 0 {
+            continue;
+        }
         let height = values.len() / width;
         // The floor or a bed plate in front of the wall's foot: masked as well, but no object.
         if extent[2] + 2 * grid.size >= height {
@@ -418,6 +422,19 @@ mod tests {
         let found = mask(&mut values, &mut measured, w, 0.001);
         assert!(found.objects.is_empty() && (195..=200).contains(&found.stray_pixels), "{found:?}");
         assert_eq!(values.iter().filter(|v| v.is_nan()).count(), found.stray_pixels);
+    }
+
+    #[test]
+    fn degenerate_maps_mask_nothing_and_do_not_panic() {
+        for (w, h) in [(0, 0), (1, 1), (2, 7), (7, 2), (5, 5)] {
+            for fill in [f32::NAN, 0.0, 0.04] {
+                let mut values = vec![fill; w * h];
+                let mut measured = vec![if fill.is_nan() { 0 } else { 255 }; w * h];
+                assert_eq!(mask(&mut values, &mut measured, w, 0.001), Foreign::default(), "{w} x {h}, {fill}");
+            }
+        }
+        // Width 0 with data the caller cannot have: still nothing.
+        assert_eq!(mask(&mut [0.0; 4], &mut [255; 4], 0, 0.001), Foreign::default());
     }
 
     #[test]
