@@ -70,7 +70,9 @@ impl Wall {
         let spread_var = ((q - (measured.len() - 1) as f64) / (sw - sw2 / sw)).max(0.0);
         let w: Vec<f64> = measured.iter().map(|(_, s)| 1.0 / (s * s + spread_var)).collect();
         let (mean, sum) = weighted_mean(&w);
-        Some(Self { mean, mean_var: 1.0 / sum, spread_var })
+        // Noises so unequal that the moments cancel: no wall estimate, each groove alone.
+        let wall = Self { mean, mean_var: 1.0 / sum, spread_var };
+        [wall.mean, wall.mean_var, wall.spread_var].iter().all(|x| x.is_finite()).then_some(wall)
     }
 
     /// A groove's offset given its own measurement `d ± s` and the wall's: the precision-weighted
@@ -111,6 +113,14 @@ mod tests {
         assert!(mean_error < 0.6e-3, "{mean_error}");
         // One groove alone says nothing.
         assert_eq!(interlayer_shifts(&offsets[..1]), vec![None]);
+    }
+
+    #[test]
+    fn noises_too_unequal_to_pool_leave_each_groove_alone() {
+        let offsets = [measured(1e-3, 1e-3), measured(-1e-3, 1e-3), measured(5e-3, 1e-12)];
+        let alone: Vec<Option<(f64, f64)>> = offsets.iter().map(|o| interlayer_shifts(&[*o])[0]).collect();
+        assert_eq!(interlayer_shifts(&offsets), alone);
+        assert!(alone[2].is_some());
     }
 
     #[test]
