@@ -229,24 +229,28 @@ impl Blocks {
     /// The median of the wall's blocks within [`BORDER_REACH`] of the piece; None where the
     /// piece has no wall around it.
     fn border(&self, blocks: &[usize], labels: &[u32], wall: u32) -> Option<f32> {
-        let mut seen = std::collections::HashSet::new();
-        let r = BORDER_REACH as isize;
+        let mut wall: Vec<f32> = self
+            .around(blocks, BORDER_REACH)
+            .into_iter()
+            .filter(|&j| labels[j] == wall)
+            .map(|j| self.median[j])
+            .collect();
+        (!wall.is_empty()).then(|| median(&mut wall))
+    }
+
+    /// The blocks within `reach` (in both directions, diagonals included) of any of `blocks`,
+    /// themselves included.
+    fn around(&self, blocks: &[usize], reach: usize) -> std::collections::HashSet<usize> {
+        let mut near = std::collections::HashSet::new();
         for &i in blocks {
-            let (x, y) = ((i % self.bw) as isize, (i / self.bw) as isize);
-            for dy in -r..=r {
-                for dx in -r..=r {
-                    let (nx, ny) = (x + dx, y + dy);
-                    if nx < 0 || ny < 0 || nx >= self.bw as isize || ny >= self.bh as isize {
-                        continue;
-                    }
-                    let j = ny as usize * self.bw + nx as usize;
-                    if labels[j] == wall {
-                        seen.insert(j);
-                    }
+            let (x, y) = (i % self.bw, i / self.bw);
+            for ny in y.saturating_sub(reach)..(y + reach + 1).min(self.bh) {
+                for nx in x.saturating_sub(reach)..(x + reach + 1).min(self.bw) {
+                    near.insert(ny * self.bw + nx);
                 }
             }
         }
-        (!seen.is_empty()).then(|| median(&mut seen.into_iter().map(|j| self.median[j]).collect::<Vec<_>>()))
+        near
     }
 
     /// Masks the piece's pixels, and in the blocks around it those above `level` (its edges'
@@ -255,20 +259,8 @@ impl Blocks {
     fn clear(&self, blocks: &[usize], level: f32, values: &mut [f32], measured: &mut [u8]) -> (usize, [usize; 4]) {
         let inside: std::collections::HashSet<usize> = blocks.iter().copied().collect();
         let height = values.len() / self.width;
-        let mut around = std::collections::HashSet::new();
-        for &i in blocks {
-            let (x, y) = ((i % self.bw) as isize, (i / self.bw) as isize);
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    let (nx, ny) = (x + dx, y + dy);
-                    if nx >= 0 && ny >= 0 && nx < self.bw as isize && ny < self.bh as isize {
-                        around.insert(ny as usize * self.bw + nx as usize);
-                    }
-                }
-            }
-        }
         let (mut masked, mut extent) = (0, [usize::MAX, 0, usize::MAX, 0]);
-        for b in around {
+        for b in self.around(blocks, 1) {
             let (bx, by) = (b % self.bw, b / self.bw);
             let all = inside.contains(&b);
             for y in by * self.size..((by + 1) * self.size).min(height) {
