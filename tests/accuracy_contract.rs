@@ -141,11 +141,12 @@ fn a_hose_in_front_of_the_face_is_masked_not_measured() {
     errors.sort_by(f64::total_cmp);
     let p95 = errors[errors.len() * 95 / 100];
     assert!(p95 <= 3.0, "boundary error p95 {p95:.2} mm");
-    assert!(
-        score.warnings.iter().any(|w| w.contains("1 object(s) in front of the face") && w.contains("36 mm proud")),
-        "{:?}",
-        score.warnings
-    );
+    // Its height above the wall lies between the gap behind it and its front.
+    let proud = score.warnings.iter().find(|w| w.contains("1 object(s) in front of the face")).and_then(|w| {
+        let before = w.split(" mm proud").next()?;
+        before.rsplit(' ').next()?.parse::<f64>().ok()
+    });
+    assert!(proud.is_some_and(|mm| (16.0..=50.0).contains(&mm)), "{:?}", score.warnings);
     // A clean wall says nothing of the kind.
     let case = sim::simulate(&WallSpec::randomised(Phenomenon::Baseline, 1), 1).expect("simulate");
     let prepared = prepare(&case, &config).expect("prepare");

@@ -60,8 +60,10 @@ pub fn mask(values: &mut [f32], measured: &mut [u8], width: usize, px: f64) -> F
     let (labels, sizes) = grid.components(step);
     let Some(wall) = (0..sizes.len()).max_by_key(|&c| sizes[c]) else { return Foreign::default() };
     let usable = labels.iter().filter(|&&l| l != u32::MAX).count();
-    // Without one piece that is most of the map there is no wall to stand proud of.
-    if sizes[wall] * 2 < usable {
+    // Without one piece that holds a good part of the map (noise has shattered it, or most of
+    // the face is hidden) there is no wall to stand proud of. Not half: an object across the
+    // whole face cuts the wall in two, and the larger half may be just short of it.
+    if sizes[wall] * 4 < usable {
         return Foreign::default();
     }
     let mut found = Foreign::default();
@@ -186,13 +188,19 @@ impl Blocks {
     }
 
     /// Whether the block lies inside a step: its two neighbours on one axis differ by more than
-    /// `step`. An object's edge seen at a slant (its top or side face, a mixed pixel) gives
-    /// blocks between the two levels, each a smaller step from both; no printed relief rises by
-    /// a step over two blocks.
+    /// `step` and it lies within a step of both. An object's edge seen at a slant (its top or
+    /// side face, a mixed pixel) gives such blocks, which would otherwise bridge object and
+    /// wall; no printed relief rises by a step over two blocks. A block a step from one of its
+    /// neighbours is cut from it anyway, and stays in its piece: the wall's blocks beside an
+    /// object, and an object only two blocks thick, must still form pieces.
     fn in_step(&self, i: usize, step: f32) -> bool {
         let (x, y, bw) = (i % self.bw, i / self.bw, self.bw);
-        let across = |a: usize, b: usize| (self.median[a] - self.median[b]).abs() > step;
-        (x > 0 && x + 1 < bw && across(i - 1, i + 1)) || (y > 0 && y + 1 < self.bh && across(i - bw, i + bw))
+        let m = self.median[i];
+        let between = |a: usize, b: usize| {
+            let (a, b) = (self.median[a], self.median[b]);
+            (a - b).abs() > step && (m - a).abs() <= step && (m - b).abs() <= step
+        };
+        (x > 0 && x + 1 < bw && between(i - 1, i + 1)) || (y > 0 && y + 1 < self.bh && between(i - bw, i + bw))
     }
 
     /// Pieces of blocks joined where neighbours differ by at most `step`, blocks inside a step
@@ -226,16 +234,17 @@ impl Blocks {
         (labels, sizes)
     }
 
-    /// The median of the wall's blocks within [`BORDER_REACH`] of the piece; None where the
-    /// piece has no wall around it.
+    /// The median of the wall's blocks within [`BORDER_REACH`] of the piece or, where none of
+    /// the wall is that near, of the other pieces' blocks there (an object across the whole
+    /// face has the wall's far half beyond it, a piece of its own); None where nothing is.
     fn border(&self, blocks: &[usize], labels: &[u32], wall: u32) -> Option<f32> {
-        let mut wall: Vec<f32> = self
-            .around(blocks, BORDER_REACH)
-            .into_iter()
-            .filter(|&j| labels[j] == wall)
-            .map(|j| self.median[j])
-            .collect();
-        (!wall.is_empty()).then(|| median(&mut wall))
+        let own = labels[blocks[0]];
+        let near = self.around(blocks, BORDER_REACH);
+        let level = |keep: &dyn Fn(u32) -> bool| {
+            let mut v: Vec<f32> = near.iter().filter(|&&j| keep(labels[j])).map(|&j| self.median[j]).collect();
+            (!v.is_empty()).then(|| median(&mut v))
+        };
+        level(&|l| l == wall).or_else(|| level(&|l| l != own && l != u32::MAX))
     }
 
     /// The blocks within `reach` (in both directions, diagonals included) of any of `blocks`,
@@ -414,6 +423,47 @@ mod tests {
         let found = mask(&mut values, &mut measured, w, 0.001);
         assert!(found.objects.is_empty() && (195..=200).contains(&found.stray_pixels), "{found:?}");
         assert_eq!(values.iter().filter(|v| v.is_nan()).count(), found.stray_pixels);
+    }
+
+    /// Puts a bar 30 mm proud over `rows` x `cols` of `wall()`, masks, and returns the bar's
+    /// pixels kept and the wall's pixels masked.
+    fn bar(rows: std::ops::Range<usize>, cols: std::ops::Range<usize>) -> (usize, usize, Foreign) {
+        let (mut values, mut measured, w) = wall();
+        let on = |k: usize| rows.contains(&(k / w)) && cols.contains(&(k % w));
+        for (k, v) in values.iter_mut().enumerate() {
+            if on(k) {
+                *v = 0.030;
+            }
+        }
+        let found = mask(&mut values, &mut measured, w, 0.001);
+        let kept = (0..values.len()).filter(|&k| on(k) && values[k].is_finite()).count();
+        let lost = (0..values.len()).filter(|&k| !on(k) && values[k].is_nan()).count();
+        (kept, lost, found)
+    }
+
+    #[test]
+    fn a_bar_across_the_whole_face_is_masked() {
+        // It cuts the wall in two pieces, the larger just short of half the map.
+        let (kept, lost, found) = bar(100..120, 0..300);
+        assert_eq!(kept, 0, "{found:?}");
+        assert!(lost <= 2 * 300 * 3, "{lost} wall pixels masked");
+        assert_eq!(found.objects.len(), 1, "{found:?}");
+        // A map one pixel wide, the bar across it.
+        let mut values: Vec<f32> = (0..500).map(|y| if (300..400).contains(&y) { 0.030 } else { 0.0 }).collect();
+        let mut measured = vec![255; 500];
+        let found = mask(&mut values, &mut measured, 1, 0.001);
+        assert!(values[300..400].iter().all(|v| v.is_nan()), "{found:?}");
+        assert!(values[..297].iter().chain(&values[403..]).all(|v| v.is_finite()), "{found:?}");
+    }
+
+    #[test]
+    fn a_bar_two_blocks_thick_is_masked_wherever_it_lies() {
+        // Blocks of 3 pixels here: these bars fill two or three rows of blocks, each lying
+        // a step from a neighbour and none between two levels.
+        for rows in [100..104, 99..106, 101..109, 100..106] {
+            let (kept, lost, found) = bar(rows.clone(), 80..200);
+            assert!(kept == 0 && lost <= 2 * (120 + 8) * 3, "rows {rows:?}: {kept} kept, {lost} lost, {found:?}");
+        }
     }
 
     #[test]
