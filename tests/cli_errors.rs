@@ -53,7 +53,7 @@ fn demo_without(dir: &Path, keep_tf: bool, keep_path: bool) -> PathBuf {
     }
     for scan in scans(&bytes, &topics) {
         let scan = scan.expect("scan");
-        w.write_cloud(&topics.scan, scan.log_time, &scan.cloud).expect("scan");
+        w.write_cloud(&topics.scan, scan.log_time, &scan.clone().into_cloud()).expect("scan");
     }
     let path = dir.join("partial.mcap");
     std::fs::write(&path, w.finish().expect("finish").into_inner()).expect("write");

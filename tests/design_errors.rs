@@ -136,7 +136,7 @@ fn a_model_whose_faces_the_scanner_does_not_see_stops_the_replay_at_start_up() {
     w.write_path(&topics.path, 2, summary.path.as_ref().expect("path")).expect("path");
     for scan in scans(&bytes, &topics) {
         let scan = scan.expect("scan");
-        w.write_cloud(&topics.scan, scan.log_time, &scan.cloud).expect("scan");
+        w.write_cloud(&topics.scan, scan.log_time, &scan.clone().into_cloud()).expect("scan");
     }
     let recording = dir.path().join("above.mcap");
     std::fs::write(&recording, w.finish().expect("finish").into_inner()).expect("write");

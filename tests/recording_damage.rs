@@ -38,7 +38,7 @@ fn demo() -> (RecordingSummary, PointCloud2, u64) {
     let topics = TopicsConfig::default();
     let summary = summarize(&bytes, &topics).expect("summary");
     let scan = scans(&bytes, &topics).next().expect("a scan").expect("decodes");
-    (summary, scan.cloud, scan.log_time)
+    (summary, scan.clone().into_cloud(), scan.log_time)
 }
 
 /// The demo scan, `k` seconds later.

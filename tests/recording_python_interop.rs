@@ -310,7 +310,7 @@ fn python_reads_what_we_write_and_we_read_what_python_rewrites() {
     assert_eq!(rb.len(), written.clouds.len());
     for ((ma, mb), (log_time, cloud)) in ra.iter().zip(&rb).zip(&written.clouds) {
         assert_eq!((mb.log_time, mb.publish_time), (*log_time, *log_time));
-        assert_eq!(&mb.cloud, cloud);
+        assert_eq!(&mb.clone().into_cloud(), cloud);
         assert_eq!(ma, mb);
     }
     // Python's encoding of our messages decodes to what we wrote (NaN compared as JSON null).

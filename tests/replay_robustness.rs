@@ -39,20 +39,20 @@ fn troubled_recording() -> (Vec<u8>, Vec<u8>, i64) {
     writer.write_path("/printing_path", 2, summary.path.as_ref().expect("path")).expect("path");
     let scans: Vec<_> =
         filament_qc::recording::read::scans(&bytes, &TopicsConfig::default()).map(|s| s.expect("scan")).collect();
-    writer.write_cloud("/scan", scans[0].log_time, &scans[0].cloud).expect("scan 1");
+    writer.write_cloud("/scan", scans[0].log_time, &scans[0].clone().into_cloud()).expect("scan 1");
     writer
         .write_raw("/scan", SCAN_SCHEMA, scans[0].log_time + 1, scans[0].log_time + 1, &[0, 1, 0, 0, 7, 7, 7])
         .expect("garbage");
-    let mut no_z: PointCloud2 = scans[0].cloud.clone();
+    let mut no_z: PointCloud2 = scans[0].clone().into_cloud();
     no_z.fields.retain(|f| f.name != "z");
     writer.write_cloud("/scan", scans[0].log_time + 2, &no_z).expect("no z");
     let far: Vec<[f32; 4]> = (0..5000).map(|i| [50.0 + i as f32 * 0.001, 0.0, 0.0, 1.0]).collect();
     let header = Header { stamp: Time::from_ns(good.stamp_ns + 3), frame_id: "scanner".into() };
     writer.write_cloud("/scan", scans[0].log_time + 3, &encode_xyzi(&far, header)).expect("far");
-    writer.write_cloud("/scan", scans[1].log_time, &scans[1].cloud).expect("scan 2");
+    writer.write_cloud("/scan", scans[1].log_time, &scans[1].clone().into_cloud()).expect("scan 2");
     let recording = writer.finish().expect("finish").into_inner();
     let (v, t) = case.design_mesh();
-    (recording, to_binary_stl(&v, &t), scans[1].cloud.header.stamp.to_ns())
+    (recording, to_binary_stl(&v, &t), scans[1].shell.header.stamp.to_ns())
 }
 
 fn replay_bytes(dir: &Path, recording: &[u8], design: &[u8]) -> common::Replayed {

@@ -45,7 +45,7 @@ fn two_scan_recording(dir: &Path) -> (PathBuf, Vec<(i64, u64)>) {
     w.write_path(&topics.path, scan.log_time - SEC, summary.path.as_ref().expect("path")).expect("path");
     let mut expected = Vec::new();
     for k in 0..2u64 {
-        let mut cloud = scan.cloud.clone();
+        let mut cloud = scan.clone().into_cloud();
         let stamp = cloud.header.stamp.to_ns() + (40 * SEC * k) as i64;
         cloud.header.stamp = Time::from_ns(stamp);
         let log_time = scan.log_time + 40 * SEC * k;
@@ -117,6 +117,14 @@ fn results_mcap_decodes_independently_and_agrees_with_filaments_json() {
     let doc: FilamentsDocument =
         serde_json::from_str(&std::fs::read_to_string(out.join("filaments.json")).expect("json")).expect("parse");
     assert_eq!(doc.scans.len(), 2);
+    // The input scans are stored as they came: the same bytes at the same times.
+    let topics = TopicsConfig::default();
+    let read = |path: &Path| -> Vec<(u64, u64, Vec<u8>)> {
+        let bytes = std::fs::read(path).expect("read");
+        scans(&bytes, &topics).map(|s| s.expect("scan")).map(|s| (s.log_time, s.publish_time, s.payload)).collect()
+    };
+    let (input, stored) = (read(&dir.path().join("two.mcap")), read(&results));
+    assert!(input.len() == 2 && input == stored, "{} input scans, {} stored", input.len(), stored.len());
 
     let Some(python) = python() else { return };
     let decoded: Value = serde_json::from_str(&run(&python, "check_results.py", &[&results])).expect("json");

@@ -146,7 +146,7 @@ fn three_scan_recording(dir: &Path) -> std::path::PathBuf {
     w.write_tf(&topics.tf_static, t0 - 2, &TFMessage { transforms: summary.transforms.clone() }).expect("tf");
     w.write_path(&topics.path, t0 - 1, summary.path.as_ref().expect("path")).expect("path");
     for i in 0..3u64 {
-        let mut cloud = scan.cloud.clone();
+        let mut cloud = scan.clone().into_cloud();
         cloud.header.stamp =
             filament_qc::msgs::builtin_interfaces::Time::from_ns(cloud.header.stamp.to_ns() + i as i64 * 1_000_000_000);
         w.write_cloud(&topics.scan, t0 + i * 1_000_000_000, &cloud).expect("scan");

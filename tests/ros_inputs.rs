@@ -71,10 +71,10 @@ fn wrong_parent_recording(dir: &Path, parent: &str) -> (PathBuf, String) {
     let mut w = RecordingWriter::for_topics(std::io::Cursor::new(Vec::new()), &topics).expect("writer");
     w.write_tf(&topics.tf_static, 1, &TFMessage { transforms: transforms.clone() }).expect("tf");
     w.write_path(&topics.path, 2, summary.path.as_ref().expect("path")).expect("path");
-    w.write_cloud(&topics.scan, scan.log_time, &scan.cloud).expect("scan");
+    w.write_cloud(&topics.scan, scan.log_time, &scan.clone().into_cloud()).expect("scan");
     let rec = dir.join("wrong_parent.mcap");
     std::fs::write(&rec, w.finish().expect("finish").into_inner()).expect("write");
-    assert_eq!(scan.cloud.header.frame_id, transforms[0].child_frame_id);
+    assert_eq!(scan.shell.header.frame_id, transforms[0].child_frame_id);
     (rec, transforms[0].child_frame_id.clone())
 }
 
@@ -164,7 +164,7 @@ fn path_problems_on_the_wire_are_logged_once_and_the_newest_valid_path_wins() {
     let bytes = std::fs::read(&demo_rec).expect("demo");
     let topics = TopicsConfig::default();
     let path = recording::summarize(&bytes, &topics).expect("summary").path.expect("path");
-    let scan = recording::scans(&bytes, &topics).next().expect("a scan").expect("decodes").cloud;
+    let scan = recording::scans(&bytes, &topics).next().expect("a scan").expect("decodes").into_cloud();
     let config = shipped_config();
     let paths = problem_paths(&path);
     let scans: Vec<PointCloud2> = (0..paths.len())

@@ -90,7 +90,7 @@ fn write_bag(dir: &Path) -> PathBuf {
             w.write_tf(&topics.tf_static, 1, &TFMessage { transforms: summary.transforms.clone() }).expect("tf");
             w.write_path(&topics.path, 2, summary.path.as_ref().expect("path")).expect("path");
         } else {
-            let mut cloud = scan.cloud.clone();
+            let mut cloud = scan.clone().into_cloud();
             cloud.header.stamp = Time::from_ns(cloud.header.stamp.to_ns() + (k - 1) * SEC);
             w.write_cloud(&topics.scan, scan.log_time + (k - 1) as u64 * SEC as u64, &cloud).expect("scan");
         }

@@ -124,7 +124,7 @@ impl Fixture {
             .filter_map(Result::ok)
             .last()
             .ok_or("the simulated recording has no scan")?
-            .cloud;
+            .into_cloud();
         let points = decode_cloud(&cloud).map(|c| c.points.len()).unwrap_or(0);
         Ok(Self { dir, design, tf: TFMessage { transforms: summary.transforms }, path, cloud, points })
     }

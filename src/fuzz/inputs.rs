@@ -34,7 +34,7 @@ pub fn mcap_recording(input: &[u8]) {
     let topics = TopicsConfig::default();
     let _ = recording::summarize(input, &topics);
     for scan in recording::scans(input, &topics).flatten() {
-        let _ = decode_cloud(&scan.cloud);
+        let _ = decode_cloud(&scan.into_cloud());
     }
 }
 

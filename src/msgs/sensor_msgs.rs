@@ -70,14 +70,25 @@ impl PointCloud2 {
     /// point data stays in the payload's buffer, moved to its front, instead of being copied
     /// into a new one (tens of MB, and as many fresh pages, per scan).
     pub fn decode_owned(payload: Vec<u8>) -> Result<Self, crate::msgs::error::CdrError> {
-        let shell: PointCloud2Shell = crate::msgs::cdr::decode_borrowed(&payload)?;
+        let (mut cloud, points) = Self::decode_in_place(&payload)?;
+        let mut data = payload;
+        data.truncate(points.end);
+        data.drain(..points.start);
+        cloud.data = data;
+        Ok(cloud)
+    }
+
+    /// Decodes a CDR message without its point data: the cloud with `data` empty, and where in
+    /// `payload` the point data lies. The message can then be stored or sent on as it came
+    /// while its points are read where they are.
+    pub fn decode_in_place(payload: &[u8]) -> Result<(Self, std::ops::Range<usize>), crate::msgs::error::CdrError> {
+        let shell: PointCloud2Shell = crate::msgs::cdr::decode_borrowed(payload)?;
         let (at, len) = (shell.data.as_ptr() as usize - payload.as_ptr() as usize, shell.data.len());
         let PointCloud2Shell { header, height, width, fields, is_bigendian, point_step, row_step, is_dense, .. } =
             shell;
-        let mut data = payload;
-        data.truncate(at + len);
-        data.drain(..at);
-        Ok(Self { header, height, width, fields, is_bigendian, point_step, row_step, data, is_dense })
+        let cloud =
+            Self { header, height, width, fields, is_bigendian, point_step, row_step, data: Vec::new(), is_dense };
+        Ok((cloud, at..at + len))
     }
 
     /// The CDR message (encapsulation header included) of this cloud with `len` bytes of point

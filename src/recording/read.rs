@@ -53,12 +53,35 @@ impl fmt::Display for SkippedMessage {
     }
 }
 
-/// One scan as recorded.
+/// One scan as recorded: the message's own bytes, and the cloud they hold. The point data is
+/// read where it lies in the message (tens of MB per scan): neither copied out of it for
+/// decoding nor copied back in when the message is stored again.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScanMessage {
     pub log_time: u64,
     pub publish_time: u64,
-    pub cloud: PointCloud2,
+    /// The cloud without its point data (`data` empty): header, size, fields, steps. The
+    /// points are [`Self::data`]; [`Self::into_cloud`] gives the whole cloud.
+    pub shell: PointCloud2,
+    /// The message as recorded: CDR, encapsulation header included.
+    pub payload: Vec<u8>,
+    /// Where the point data lies in `payload`.
+    pub points: std::ops::Range<usize>,
+}
+
+impl ScanMessage {
+    /// The point data.
+    pub fn data(&self) -> &[u8] {
+        &self.payload[self.points.clone()]
+    }
+
+    /// The whole cloud, its point data moved to the front of the message's buffer.
+    pub fn into_cloud(self) -> PointCloud2 {
+        let mut data = self.payload;
+        data.truncate(self.points.end);
+        data.drain(..self.points.start);
+        PointCloud2 { data, ..self.shell }
+    }
 }
 
 /// Reads everything but the scans' point data: transforms, the path, counts, problems.
@@ -254,11 +277,11 @@ impl Iterator for Scans<'_> {
                 continue;
             }
             let (log_time, publish_time) = (msg.log_time, msg.publish_time);
-            return Some(
-                cloud(msg)
-                    .map(|cloud| ScanMessage { log_time, publish_time, cloud })
-                    .map_err(|reason| SkippedMessage { topic: self.topic.clone(), log_time, reason }),
-            );
+            return Some(scan(msg, log_time, publish_time).map_err(|reason| SkippedMessage {
+                topic: self.topic.clone(),
+                log_time,
+                reason,
+            }));
         }
     }
 }
@@ -290,14 +313,16 @@ fn check_type(msg: &Message<'_>, schema_name: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// A scan message as a cloud; an owned message keeps its buffer (see
-/// [`PointCloud2::decode_owned`]).
-fn cloud(msg: Message<'static>) -> Result<PointCloud2, String> {
+/// A scan message, decoded in place; an owned message (one that ends its chunk) keeps its
+/// buffer, a borrowed one is copied once.
+fn scan(msg: Message<'static>, log_time: u64, publish_time: u64) -> Result<ScanMessage, String> {
     check_type(&msg, POINT_CLOUD2)?;
-    match msg.data {
-        Cow::Owned(data) => PointCloud2::decode_owned(data).map_err(|e| e.to_string()),
-        Cow::Borrowed(data) => cdr::decode_borrowed(data).map_err(|e| e.to_string()),
-    }
+    let (shell, points) = PointCloud2::decode_in_place(&msg.data).map_err(|e| e.to_string())?;
+    let payload = match msg.data {
+        Cow::Owned(data) => data,
+        Cow::Borrowed(data) => data.to_vec(),
+    };
+    Ok(ScanMessage { log_time, publish_time, shell, payload, points })
 }
 
 /// The message stream of a recording after checking its magic: a file cut inside the magic is

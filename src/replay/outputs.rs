@@ -180,8 +180,8 @@ impl ScanOutputs {
     }
 
     /// The input scan into results.mcap, its point data given apart from the message.
-    pub fn input_scan(&mut self, scan: &ScanMessage, data: &[u8]) -> Result<(), ReplayError> {
-        self.results.input(scan, data)
+    pub fn input_scan(&mut self, scan: &ScanMessage, payload: &[u8]) -> Result<(), ReplayError> {
+        self.results.input(scan, payload)
     }
 
     /// Writes the scan's filaments, PNGs, messages in results.mcap and report section.
@@ -278,7 +278,7 @@ impl ScanOutputs {
         self.counts.scans_failed += 1;
         self.results.failed(scan, error, self.counts)?;
         let report_path = self.out.join("report.html");
-        self.report.failed(index, scan.cloud.header.stamp.to_ns(), &error.to_string()).map_err(write_err(&report_path))
+        self.report.failed(index, scan.shell.header.stamp.to_ns(), &error.to_string()).map_err(write_err(&report_path))
     }
 
     /// Closes results.mcap and filaments.json and writes report.html; returns every file

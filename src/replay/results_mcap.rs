@@ -109,14 +109,14 @@ impl ResultsWriter {
         Ok(())
     }
 
-    /// The input scan, as read, with its point data given apart (the message's own `data` is not
-    /// used): written while the scan is decoded and processed, so that its point data is dropped
-    /// once both are done with it.
-    pub fn input(&mut self, scan: &ScanMessage, data: &[u8]) -> Result<(), ReplayError> {
+    /// The input scan, its message's bytes as recorded given apart (the scan's own `payload`
+    /// is not used): written while the scan is decoded and processed, so that the message is
+    /// dropped once both are done with it.
+    pub fn input(&mut self, scan: &ScanMessage, payload: &[u8]) -> Result<(), ReplayError> {
         let path = self.path.clone();
-        let result = self
-            .write_context(scan.log_time)
-            .and_then(|()| self.inner.write_cloud_data(&self.scan_topic, scan.log_time, &scan.cloud, data));
+        let result = self.write_context(scan.log_time).and_then(|()| {
+            self.inner.write_raw(&self.scan_topic, POINT_CLOUD2, scan.log_time, scan.publish_time, payload)
+        });
         result.map_err(|e| recording_error(&path, e))
     }
 
@@ -129,7 +129,7 @@ impl ResultsWriter {
     fn write_scan(&mut self, r: &ScanRecord<'_>, counts: Counts) -> Result<(), RecordingError> {
         let t = r.scan.log_time;
         self.write_context(t)?;
-        let header = Header::new(r.scan.cloud.header.stamp, self.design_frame.clone());
+        let header = Header::new(r.scan.shell.header.stamp, self.design_frame.clone());
         let outcome = ScanOutcome::from(r.result);
         let (w, h) = r.view.dimensions();
         let view = outputs::rgb8_image(w, h, r.view.as_raw().clone(), &header);
@@ -159,7 +159,7 @@ impl ResultsWriter {
         let path = self.path.clone();
         let result = (|| {
             self.write_context(scan.log_time)?;
-            let header = Header::new(scan.cloud.header.stamp, "");
+            let header = Header::new(scan.shell.header.stamp, "");
             let status = DiagnosticStatus {
                 level: DiagnosticStatus::ERROR,
                 name: STATUS_NAME.into(),

@@ -110,7 +110,7 @@ fn check_scanned_face(
     config: &Config,
     tf_topics: &str,
 ) -> Result<(), ReplayError> {
-    let (frame, stamp) = (&first.cloud.header.frame_id, first.cloud.header.stamp.to_ns());
+    let (frame, stamp) = (&first.shell.header.frame_id, first.shell.header.stamp.to_ns());
     let Ok(pose) = scan::scanner_pose(tf, &config.frames, frame, Some(stamp), tf_topics) else {
         return Ok(());
     };
@@ -234,15 +234,15 @@ pub fn run_full(
             };
             outputs.counts.scans_read = index;
             outputs.counts.messages_skipped = report.skipped.len();
-            let points_in = scan.cloud.width as usize * scan.cloud.height as usize;
+            let points_in = scan.shell.width as usize * scan.shell.height as usize;
             let started = Instant::now();
-            let stamp_ns = scan.cloud.header.stamp.to_ns();
-            let layout = scan.cloud.layout();
-            // The point data is shared by results.mcap's copy of the scan and the decoder, which
-            // run side by side (compressing the copy is mostly serial), and is freed as soon as
-            // both are done with it: holding it through the pipeline and the outputs would be a
-            // raw cloud's worth of peak memory.
-            let for_decoder = std::sync::Arc::new(std::mem::take(&mut scan.cloud.data));
+            let stamp_ns = scan.shell.header.stamp.to_ns();
+            let layout = scan.shell.layout();
+            // The message is shared by results.mcap, which stores it as it came, and the
+            // decoder, which reads its points where they lie; the two run side by side, and the
+            // message is freed as soon as both are done with it: holding it through the
+            // pipeline and the outputs would be a raw cloud's worth of peak memory.
+            let for_decoder = std::sync::Arc::new(std::mem::take(&mut scan.payload));
             let for_results = std::sync::Arc::clone(&for_decoder);
             let scan_ref = &scan;
             let (recorded, outcome) = rayon::join(
@@ -253,9 +253,9 @@ pub fn run_full(
                 },
                 || {
                     let raw = RawScan {
-                        data: &for_decoder,
+                        data: &for_decoder[scan_ref.points.clone()],
                         layout: &layout,
-                        frame_id: &scan_ref.cloud.header.frame_id,
+                        frame_id: &scan_ref.shell.header.frame_id,
                         stamp_ns,
                     };
                     let located = scan::locate(raw, &tf, &config.frames, Some(stamp_ns), &tf_topics);

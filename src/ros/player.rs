@@ -119,7 +119,7 @@ pub fn play(recording: &std::path::Path, options: &PlayOptions) -> Result<PlayRe
             if let Some(wait) = due.checked_sub(started.elapsed()) {
                 std::thread::sleep(wait);
             }
-            scan_pub.publish(Padded::new(scan.cloud)).map_err(RosError::dds(&topics.scan))?;
+            scan_pub.publish(Padded::new(scan.into_cloud())).map_err(RosError::dds(&topics.scan))?;
             report.scans += 1;
         }
     }

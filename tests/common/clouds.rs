@@ -18,7 +18,7 @@ pub fn root() -> PathBuf {
 /// The demo's first scan (x, y, z, intensity as FLOAT32, 16 bytes a point, one row).
 pub fn demo_scan() -> PointCloud2 {
     let bytes = std::fs::read(root().join("recordings/demo.mcap")).expect("demo");
-    let cloud = scans(&bytes, &TopicsConfig::default()).next().expect("scan").expect("decodes").cloud;
+    let cloud = scans(&bytes, &TopicsConfig::default()).next().expect("scan").expect("decodes").into_cloud();
     assert_eq!((cloud.height, cloud.point_step, cloud.is_bigendian), (1, 16, false));
     let offsets: Vec<(&str, u32, u8)> = cloud.fields.iter().map(|f| (f.name.as_str(), f.offset, f.datatype)).collect();
     assert_eq!(offsets, [("x", 0, 7), ("y", 4, 7), ("z", 8, 7), ("intensity", 12, 7)]);

@@ -210,14 +210,14 @@ pub fn measure(
 }
 
 /// The floor of a replay: the recording mapped as the replay maps it, its first scan message
-/// found, decompressed and copied out by the repo's reader (`recording::scans`), and dropped.
-/// Nothing of the scan is decoded.
+/// found and decompressed by the repo's reader (`recording::scans`, which copies the message
+/// out only where it does not end its chunk), and dropped. Nothing of the scan is decoded.
 pub fn floor(recording: &Path, topics: &TopicsConfig) -> Result<Duration, String> {
     let t0 = Instant::now();
     let bytes = replay::source::read(recording).map_err(|e| format!("floor: {e}"))?;
     let scan =
         recording::scans(&bytes, topics).next().ok_or("floor: no scan message")?.map_err(|e| format!("floor: {e}"))?;
-    std::hint::black_box(scan.cloud.data.len());
+    std::hint::black_box(scan.data().len());
     drop(scan);
     drop(bytes);
     Ok(t0.elapsed())
@@ -253,10 +253,7 @@ pub fn format_medians(m: &Measure) -> String {
         m.points_per_second().unwrap_or(0.0) / 1e6
     );
     if let (Some(floor), Some(ratio)) = (m.floor(), m.floor_ratio()) {
-        out += &format!(
-            "  floor        {}  (map the MCAP, decompress + copy out the scan message alone)\n",
-            floor.format_ms()
-        );
+        out += &format!("  floor        {}  (map the MCAP, decompress the scan message alone)\n", floor.format_ms());
         out += &format!("  end to end / floor  {ratio:.2}\n");
     }
     let stages: Vec<String> = m.stages().iter().map(|(n, s)| format!("{n} {}", s.format_ms())).collect();

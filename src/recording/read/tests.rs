@@ -94,7 +94,7 @@ fn written_recording_reads_back() {
     );
     let read: Vec<ScanMessage> = read_scans(&bytes).into_iter().map(|r| r.expect("scan")).collect();
     assert_eq!(read.iter().map(|m| m.log_time).collect::<Vec<_>>(), [10 * SEC, 11 * SEC, 12 * SEC]);
-    assert_eq!(read.into_iter().map(|m| m.cloud).collect::<Vec<_>>(), clouds);
+    assert_eq!(read.into_iter().map(|m| m.into_cloud()).collect::<Vec<_>>(), clouds);
 }
 
 #[test]
@@ -102,7 +102,7 @@ fn scans_filling_their_chunks_read_back() {
     // 40 000 points (640 kB) per scan in 256 kB chunks: each scan ends its chunk and takes the
     // chunk's buffer; the tf after it opens the next.
     let (bytes, clouds) = recording(3, 40_000, 256 << 10);
-    let read: Vec<PointCloud2> = read_scans(&bytes).into_iter().map(|r| r.expect("scan").cloud).collect();
+    let read: Vec<PointCloud2> = read_scans(&bytes).into_iter().map(|r| r.expect("scan").into_cloud()).collect();
     assert_eq!(read, clouds);
     let s = summarize(&bytes, &TopicsConfig::default()).expect("summary");
     assert_eq!((s.scan_count, s.dynamic_transforms.len()), (3, 3));
@@ -178,11 +178,11 @@ fn bad_scans_are_skipped_and_the_next_is_still_read() {
 
     let read = read_scans(&bytes);
     assert_eq!(read.len(), 4);
-    assert_eq!(read[0].as_ref().map(|m| m.cloud.clone()), Ok(cloud(0, 4)));
+    assert_eq!(read[0].as_ref().map(|m| m.clone().into_cloud()), Ok(cloud(0, 4)));
     assert!(matches!(&read[1], Err(k) if k.log_time == 20));
     assert!(matches!(&read[2], Err(k) if k.log_time == 25 && k.reason.contains("0x00 0x07")), "{:?}", read[2]);
     assert!(read[1].as_ref().err().is_some_and(|k| k.to_string().contains("/scan at log time 20")));
-    assert_eq!(read[3].as_ref().map(|m| m.cloud.clone()), Ok(cloud(2, 4)));
+    assert_eq!(read[3].as_ref().map(|m| m.clone().into_cloud()), Ok(cloud(2, 4)));
 }
 
 #[test]
@@ -210,7 +210,7 @@ fn truncated_recordings_yield_a_prefix() {
         let read = read_scans(part);
         assert!(read.len() <= clouds.len());
         for (r, c) in read.iter().zip(&clouds) {
-            assert_eq!(r.as_ref().map(|m| &m.cloud), Ok(c), "cut at {cut}");
+            assert_eq!(r.as_ref().map(|m| m.clone().into_cloud()), Ok(c.clone()), "cut at {cut}");
         }
         assert_eq!(s.scan_count, read.len(), "cut at {cut}");
         assert!(s.skipped.is_empty(), "cut at {cut}: {:?}", s.skipped);
