@@ -106,16 +106,21 @@ fn classify(
     clearance: &FaceClearance,
 ) -> (FacePoints, C2mStats) {
     let map = face.map_from(pose);
-    let parts: Vec<(FacePoints, C2mStats)> = points
+    // Each chunk writes its kept points at its own place in arrays as long as the input, which
+    // are then closed up in place: the face's points are held once, where gathering chunks'
+    // own vectors and joining them held them twice (the stage's peak memory). The arrays start
+    // zeroed, so pages no point was written to are never touched.
+    let n = points.len();
+    let (mut u, mut v, mut d) = (vec![0f32; n], vec![0f32; n], vec![0f32; n]);
+    let parts: Vec<(Vec<[f32; 2]>, C2mStats)> = points
         .par_chunks(CHUNK)
-        .map(|chunk| {
-            let mut out = FacePoints {
-                u: Vec::with_capacity(chunk.len()),
-                v: Vec::with_capacity(chunk.len()),
-                d: Vec::with_capacity(chunk.len()),
-                edge: Vec::new(),
-            };
+        .zip(u.par_chunks_mut(CHUNK))
+        .zip(v.par_chunks_mut(CHUNK))
+        .zip(d.par_chunks_mut(CHUNK))
+        .map(|(((chunk, u_out), v_out), d_out)| {
+            let mut edge = Vec::new();
             let mut stats = C2mStats { input: chunk.len(), ..Default::default() };
+            let mut kept = 0;
             for q in chunk {
                 if !q.iter().all(|c| c.is_finite()) {
                     stats.non_finite += 1;
@@ -136,7 +141,7 @@ fn classify(
                 if v > face.height {
                     // Above the design the face is never the nearest feature: an edge point.
                     stats.off_face += 1;
-                    out.edge.push([u as f32, v as f32]);
+                    edge.push([u as f32, v as f32]);
                     continue;
                 }
                 let d = if w.abs() < clearance.safe_depth(u, v) {
@@ -146,7 +151,7 @@ fn classify(
                     let d = design.signed_distance_f64(design_point) as f64;
                     if (d.abs() - w.abs()).abs() > FACE_TOL_M {
                         stats.off_face += 1;
-                        out.edge.push([u as f32, v as f32]);
+                        edge.push([u as f32, v as f32]);
                         continue;
                     }
                     if d.abs() > max_distance {
@@ -155,35 +160,32 @@ fn classify(
                     }
                     d
                 };
-                out.u.push(u as f32);
-                out.v.push(v as f32);
-                out.d.push(d as f32);
+                (u_out[kept], v_out[kept], d_out[kept]) = (u as f32, v as f32, d as f32);
+                kept += 1;
             }
-            stats.kept = out.d.len();
-            (out, stats)
+            stats.kept = kept;
+            (edge, stats)
         })
         .collect();
-    let kept = parts.iter().map(|(p, _)| p.len()).sum();
-    let edges = parts.iter().map(|(p, _)| p.edge.len()).sum();
-    let mut out = FacePoints {
-        u: Vec::with_capacity(kept),
-        v: Vec::with_capacity(kept),
-        d: Vec::with_capacity(kept),
-        edge: Vec::with_capacity(edges),
-    };
     let mut stats = C2mStats::default();
-    for (part, s) in parts {
-        out.u.extend_from_slice(&part.u);
-        out.v.extend_from_slice(&part.v);
-        out.d.extend_from_slice(&part.d);
-        out.edge.extend_from_slice(&part.edge);
+    let mut edge = Vec::with_capacity(parts.iter().map(|(e, _)| e.len()).sum());
+    for (i, (part_edge, s)) in parts.into_iter().enumerate() {
+        let from = i * CHUNK;
+        for column in [&mut u, &mut v, &mut d] {
+            column.copy_within(from..from + s.kept, stats.kept);
+        }
+        edge.extend_from_slice(&part_edge);
         stats.input += s.input;
         stats.non_finite += s.non_finite;
         stats.off_face += s.off_face;
         stats.too_far += s.too_far;
         stats.kept += s.kept;
     }
-    (out, stats)
+    for column in [&mut u, &mut v, &mut d] {
+        column.truncate(stats.kept);
+        column.shrink_to_fit();
+    }
+    (FacePoints { u, v, d, edge }, stats)
 }
 
 #[cfg(test)]
