@@ -22,6 +22,8 @@ pub struct ScanOutcome {
     pub lines: Vec<InterlayerLine>,
     pub filaments: Vec<Filament>,
     pub material_top: f64,
+    /// The deviation map, for `~/deviation_map`: moved out of an owned result; None from a
+    /// borrowed one, whose owner publishes it from the result.
     pub deviation: Option<DeviationImage>,
     pub timings: Vec<(&'static str, Duration)>,
     pub warnings: Vec<String>,
@@ -50,7 +52,8 @@ impl From<ScanResult> for ScanOutcome {
     }
 }
 
-/// A copy of what the messages need, for a shell that keeps the result (the replay draws it too).
+/// A copy of what the messages need, for a shell that keeps the result (the replay draws it
+/// too): all but the face points and the deviation map, which it publishes from the result.
 impl From<&ScanResult> for ScanOutcome {
     fn from(r: &ScanResult) -> Self {
         Self {
@@ -58,7 +61,9 @@ impl From<&ScanResult> for ScanOutcome {
             lines: r.lines.clone(),
             filaments: r.filaments.clone(),
             material_top: r.material_top,
-            deviation: Some(r.map.image.clone()),
+            // The map is its owner's to publish from where it is (a copy of millions of pixels
+            // for one message would be the outputs' peak memory).
+            deviation: None,
             timings: r.timings.clone(),
             warnings: r.warnings.clone(),
             points_kept: r.c2m.kept,

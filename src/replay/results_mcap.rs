@@ -134,9 +134,7 @@ impl ResultsWriter {
         let (w, h) = r.view.dimensions();
         let view = outputs::rgb8_image(w, h, r.view.as_raw().clone(), &header);
         self.inner.write_image(DEVIATION_VIEW, t, &view)?;
-        if let Some(map) = &outcome.deviation {
-            self.inner.write_image(DEVIATION_MAP, t, &outputs::deviation_image(map, &header))?;
-        }
+        self.inner.write_image(DEVIATION_MAP, t, &outputs::deviation_image(&r.result.map.image, &header))?;
         let (points, face, filaments) = (&r.result.points, &r.result.face, &r.result.filaments);
         let cloud = outputs::face_cloud_message(points, face, filaments, &header)
             .map_err(|e| RecordingError::Write(format!("{FACE_POINTS}: {e}")))?;
