@@ -48,7 +48,9 @@ const NOISE_STEPS: f32 = 6.0;
 const BLOCK_SAMPLES: f64 = 6.0;
 /// Blocks an object must cover: a single block is a stray return, the denoiser's business.
 const MIN_OBJECT_BLOCKS: usize = 2;
-/// Blocks around an object searched for the wall it stands before (its shadow may lie between).
+/// Blocks around an object searched for the wall it stands before (its shadow may lie between),
+/// and for its own edge's pixels above the wall (an edge seen at a slant spans up to two
+/// blocks: the blocks inside a step, and one a step from the wall).
 const BORDER_REACH: usize = 2;
 
 /// Masks (NaN value, not measured) every object standing proud of the wall behind a step, and
@@ -269,7 +271,7 @@ impl Blocks {
         let inside: std::collections::HashSet<usize> = blocks.iter().copied().collect();
         let height = values.len() / self.width;
         let (mut masked, mut extent) = (0, [usize::MAX, 0, usize::MAX, 0]);
-        for b in self.around(blocks, 1) {
+        for b in self.around(blocks, BORDER_REACH) {
             let (bx, by) = (b % self.bw, b / self.bw);
             let all = inside.contains(&b);
             for y in by * self.size..((by + 1) * self.size).min(height) {
@@ -464,6 +466,25 @@ mod tests {
             let (kept, lost, found) = bar(rows.clone(), 80..200);
             assert!(kept == 0 && lost <= 2 * (120 + 8) * 3, "rows {rows:?}: {kept} kept, {lost} lost, {found:?}");
         }
+    }
+
+    #[test]
+    fn an_edge_seen_at_a_slant_is_counted_with_its_object() {
+        // A bar 30 mm proud over rows 100..120 whose top face, seen from below, rises over the
+        // six rows above it (two blocks, both inside the step).
+        let (mut values, mut measured, w) = wall();
+        for y in 94..120 {
+            for x in 80..200 {
+                values[y * w + x] = if y < 100 { 0.030 * (y - 93) as f32 / 7.0 } else { 0.030 };
+            }
+        }
+        let found = mask(&mut values, &mut measured, w, 0.001);
+        assert_eq!(found.objects.len(), 1, "{found:?}");
+        let o = &found.objects[0];
+        // Every pixel of the slant a quarter of the way up or more (rows 95..) is the object's;
+        // none is left, none counted as a stray.
+        assert!((95..100).all(|y| (80..200).all(|x| values[y * w + x].is_nan())), "{found:?}");
+        assert!(o.v[1] >= 0.105 - 1e-9 && o.pixels >= 120 * 25 && found.stray_pixels == 0, "{found:?}");
     }
 
     #[test]
