@@ -42,6 +42,7 @@ impl WallSpec {
                 texture_aspect: 2.0,
                 end_bulk: 0.004,
                 lean: 0.002,
+                layer_offset_blend: 1.0,
             },
             faded_grooves: Vec::new(),
             scene: SceneSpec { floor: true, background_distance: 3.0, clutter_boxes: 2, occluders: Vec::new() },

@@ -56,12 +56,16 @@ pub enum Phenomenon {
     /// standing 0.15 m to 60 % of the way to the scanner, hiding a strip of layers; and in some
     /// walls a hose or bar lying 15-45 mm in front of the face, inside the C2M crop. Only here.
     Occluded,
+    /// Beads standing at their own offsets from the face (2-6 mm std), each up to its groove:
+    /// a step at every interlayer, where the other rows blend offsets of 0-2 mm over the whole
+    /// layer. Only here.
+    SteppedLayers,
 }
 
 impl Phenomenon {
     /// New rows last: a phenomenon's seeds depend on its place here, and the rows before it
     /// keep theirs.
-    pub const ALL: [Phenomenon; 16] = [
+    pub const ALL: [Phenomenon; 17] = [
         Phenomenon::Baseline,
         Phenomenon::FlatGroove,
         Phenomenon::Texture,
@@ -78,6 +82,7 @@ impl Phenomenon {
         Phenomenon::Undersampled,
         Phenomenon::Footprint,
         Phenomenon::Occluded,
+        Phenomenon::SteppedLayers,
     ];
 
     pub fn name(self) -> &'static str {
@@ -98,6 +103,7 @@ impl Phenomenon {
             Phenomenon::Undersampled => "undersampled",
             Phenomenon::Footprint => "footprint",
             Phenomenon::Occluded => "occluded",
+            Phenomenon::SteppedLayers => "stepped_layers",
         }
     }
 
@@ -146,6 +152,11 @@ pub mod ranges {
     pub const WAVINESS_INHERITANCE: [f64; 2] = [0.3, 0.8];
     pub const OFFSET: [f64; 2] = [-0.003, 0.008];
     pub const LAYER_OFFSET_NOISE: [f64; 2] = [0.0, 0.002];
+    /// Std of the beads' own offsets in `stepped_layers` (a sprayed bead's width varies with
+    /// the nozzle's distance and the mix), and over what share of each half layer from the
+    /// interlayer they blend: 0.1-0.5 puts the step within a groove's width of it.
+    pub const STEP_OFFSET_NOISE: [f64; 2] = [0.002, 0.006];
+    pub const STEP_BLEND: [f64; 2] = [0.1, 0.5];
     pub const BULGE: [f64; 2] = [0.001, 0.005];
     pub const GROOVE_DEPTH: [f64; 2] = [0.002, 0.007];
     /// A groove must stand out of the texture: its contrast (depth + bulge) is at least this
@@ -266,6 +277,10 @@ impl WallSpec {
         if phenomenon == Phenomenon::Occluded {
             s.scene.occluders = occluders(&s, &mut rng);
         }
+        if phenomenon == Phenomenon::SteppedLayers {
+            s.surface.layer_offset_noise = uniform(&mut rng, r::STEP_OFFSET_NOISE);
+            s.surface.layer_offset_blend = uniform(&mut rng, r::STEP_BLEND);
+        }
         s
     }
 }
@@ -334,6 +349,7 @@ fn base(rng: &mut ChaCha8Rng, phenomenon: Phenomenon) -> WallSpec {
         texture_aspect: log_uniform(rng, r::TEXTURE_ASPECT),
         end_bulk: uniform(rng, r::END_BULK),
         lean: uniform(rng, r::LEAN),
+        layer_offset_blend: 1.0,
     };
     let path_reference = match rng.random_range(0..3) {
         0 => PathReference::Top,
@@ -400,7 +416,8 @@ fn stress(s: &mut WallSpec, rng: &mut ChaCha8Rng, phenomenon: Phenomenon) {
         | Phenomenon::LargeWall
         | Phenomenon::SkewedGroove
         | Phenomenon::Footprint
-        | Phenomenon::Occluded => {}
+        | Phenomenon::Occluded
+        | Phenomenon::SteppedLayers => {}
         Phenomenon::FlatGroove => {
             s.surface.groove_flat = uniform(rng, r::WIDE_GROOVE_FLAT);
             s.surface.groove_half_width = uniform(rng, r::WIDE_GROOVE_HALF_WIDTH);

@@ -126,6 +126,12 @@ pub struct SurfaceSpec {
     pub end_bulk: f64,
     /// Lean of the wall: change of protrusion per metre of height (a dimensionless slope).
     pub lean: f64,
+    /// Over what share of each half layer a layer's offset (`layer_offset_noise`) blends into
+    /// its neighbour's, from the interlayer: 1 = gently over the whole half layer; small = a
+    /// step at the interlayer, each bead standing at its own offset up to the groove (a bead
+    /// sprayed wider or narrower than the one below).
+    #[serde(default = "unit")]
+    pub layer_offset_blend: f64,
 }
 
 /// One faded interlayer: between layers `interlayer` and `interlayer + 1` (1-based), over

@@ -129,7 +129,7 @@ impl WallModel {
         let profile = s.groove_depth / half_width * FRAC_PI_2 * flank
             + 4.0 * s.bulge / thinnest
             + s.top_drop / top_round * FRAC_PI_2
-            + 1.5 * 2.0 * spread / thinnest;
+            + 1.5 * 2.0 * spread / (thinnest * s.layer_offset_blend.clamp(0.01, 1.0));
         let end = if self.end_zone > 0.0 { 2.0 * s.end_bulk / self.end_zone } else { 0.0 };
         let fade = self.fades.iter().flatten().fold(0.0_f64, |m, f| m.max(1.5 / f.ramp));
         let fade = fade * (s.groove_depth + s.bulge);
@@ -180,17 +180,19 @@ impl WallModel {
     }
 
     /// Layer offset of layer k, blended halfway towards its neighbours at its boundaries so the
-    /// face stays continuous; the bed and the top layer blend with nothing.
+    /// face stays continuous, over `layer_offset_blend` of each half layer next to them; the
+    /// bed and the top layer blend with nothing.
     fn blended_offset(&self, k: usize, tau: f64, printed: usize) -> f64 {
         let own = self.layer_offsets[k - 1];
+        let blend = self.surface.layer_offset_blend.clamp(0.01, 1.0);
         if tau < 0.5 {
             let below = if k > 1 { self.layer_offsets[k - 2] } else { own };
             let edge = 0.5 * (own + below);
-            edge + (own - edge) * smoothstep(2.0 * tau)
+            edge + (own - edge) * smoothstep((2.0 * tau / blend).min(1.0))
         } else {
             let above = if k < printed { self.layer_offsets[k] } else { own };
             let edge = 0.5 * (own + above);
-            own + (edge - own) * smoothstep(2.0 * tau - 1.0)
+            own + (edge - own) * smoothstep((1.0 - (2.0 - 2.0 * tau) / blend).max(0.0))
         }
     }
 
@@ -340,12 +342,37 @@ mod tests {
     }
 
     #[test]
+    fn stepped_layers_stand_at_their_own_offsets_up_to_the_interlayer() {
+        let mut spec = presets::nominal();
+        spec.surface.texture_amplitude = 0.0;
+        spec.surface.layer_offset_noise = 0.005;
+        spec.surface.layer_offset_blend = 0.2;
+        let m = model(&spec);
+        let x = 0.5 * spec.length;
+        for k in 2..spec.layers {
+            let (lower, upper) = (m.boundaries.at(k - 1, x), m.boundaries.at(k, x));
+            let own = m.layer_offsets[k - 1];
+            // Beyond a fifth of each half layer from its interlayers the layer keeps its own
+            // offset; at an interlayer it is halfway to its neighbour's.
+            for tau in [0.15, 0.3, 0.5, 0.7, 0.85] {
+                assert!((m.blended_offset(k, tau, spec.layers) - own).abs() < 1e-12, "layer {k} at {tau}");
+            }
+            let edge = 0.5 * (own + m.layer_offsets[k - 2]);
+            assert!((m.blended_offset(k, 0.0, spec.layers) - edge).abs() < 1e-12);
+            assert!(upper > lower);
+        }
+    }
+
+    #[test]
     fn slope_and_value_bounds_hold() {
         let mut flat = presets::planned_variation();
         flat.surface.groove_flat = 0.8;
         flat.surface.groove_cusp = 2.5;
         flat.surface.groove_half_width = 0.015;
-        for spec in [presets::nominal(), presets::sag_and_bulking(), presets::faded(), flat] {
+        let mut stepped = presets::nominal();
+        stepped.surface.layer_offset_noise = 0.006;
+        stepped.surface.layer_offset_blend = 0.1;
+        for spec in [presets::nominal(), presets::sag_and_bulking(), presets::faded(), flat, stepped] {
             let m = model(&spec);
             let n = spec.layers;
             let h = 1e-5;

@@ -103,6 +103,7 @@ fn base_draw_spans_its_ranges() {
     assert!(all.iter().all(|s| s.surface.groove_skew == 1.0), "skew only in its own row");
     assert!(all.iter().all(|s| s.scanner.beam_diameter == 0.0), "a laser spot only in its own row");
     assert!(all.iter().all(|s| s.scene.occluders.is_empty()), "occluders only in their own row");
+    assert!(all.iter().all(|s| s.surface.layer_offset_blend == 1.0), "steps only in their own row");
 }
 
 #[test]
@@ -138,6 +139,10 @@ fn each_phenomenon_spans_its_own_range() {
     let share = near.len() as f64 / (near.len() + posts.len()) as f64;
     assert!((share - r::NEAR_OCCLUDER_SHARE).abs() < 0.06, "near occluders {share}");
     assert!(posts.iter().all(|&f| f <= r::POST_FARTHEST_SHARE + 1e-12), "a post beyond its share of the way");
+
+    let stepped = specs(Phenomenon::SteppedLayers);
+    spans(&field(&stepped, |s| s.surface.layer_offset_noise), r::STEP_OFFSET_NOISE, "step offset noise");
+    spans(&field(&stepped, |s| s.surface.layer_offset_blend), r::STEP_BLEND, "step blend");
 
     let texture = specs(Phenomenon::Texture);
     spans(&field(&texture, |s| s.surface.texture_amplitude), r::STRONG_TEXTURE_RMS, "strong texture");
