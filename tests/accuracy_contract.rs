@@ -155,6 +155,23 @@ fn a_hose_in_front_of_the_face_is_masked_not_measured() {
 }
 
 #[test]
+fn a_step_between_beads_leaves_the_interlayer_in_its_groove() {
+    // Tuning wall stepped_layers #9: beads standing 5 mm apart (std) with the step within a
+    // groove's width of each interlayer. Where a step was more than its groove was deep, the
+    // groove's centre landed on the lower bead at the step's foot: interlayers 14/15 and 18/19
+    // 17 mm off with a 0.2 mm sigma, the wall's p95 16.8 mm.
+    let config = Config::default();
+    let case = sim::simulate(&WallSpec::randomised(Phenomenon::SteppedLayers, 9), 9).expect("simulate");
+    let prepared = prepare(&case, &config).expect("prepare");
+    let score = score_scan(&case, &case.scans[0], &prepared, &config).expect("score");
+    let mut errors = score.boundary_mm.clone();
+    errors.sort_by(f64::total_cmp);
+    let (p95, max) = (errors[errors.len() * 95 / 100], errors[errors.len() - 1]);
+    // Now 0.87 and 1.92 mm.
+    assert!(p95 <= 2.0 && max <= 5.0, "boundary error p95 {p95:.2} mm, max {max:.2} mm");
+}
+
+#[test]
 fn a_registered_cloud_gives_the_same_interlayers_once_told_its_viewpoint() {
     // The scan's points already in the design frame, as a registered or merged cloud is
     // published: its frame's origin is not where the scanner stood.

@@ -45,23 +45,58 @@ impl Template {
     }
 
     /// Contrast of the groove: the lower of the two rims (highest point on each side) above the
-    /// lowest point near the centre.
+    /// lowest point near the centre, in the relief ([`Self::relief`]).
     pub fn depth(&self) -> f64 {
-        let Some((m, low)) = self.lowest_near_centre() else { return 0.0 };
-        let left = self.values[..=m].iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let right = self.values[m..].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        self.depth_of(&self.relief())
+    }
+
+    /// The profile the groove's shape is read from. Two beads standing at different offsets
+    /// from the face put a step at their interlayer. Where the step (between the middles of
+    /// the layers below and above) is more than the groove is deep, the groove's bottom lies
+    /// above the lower bead's face: no level below the lower rim crosses both flanks, and the
+    /// lowest point is the foot of the step, not the groove. There alone the line through the
+    /// window's two ends is taken off, so that the groove is its lowest point again. Elsewhere
+    /// the profile is read as it is: one level for both flanks, so that texture on the layers'
+    /// middles does not tilt it. Each end's level is the mean of its outer eighth.
+    pub fn relief(&self) -> Vec<f64> {
+        let v = &self.values;
+        let n = (v.len() / 8).max(1);
+        let end = |range: std::ops::Range<usize>| {
+            let (sum, count) =
+                range.clone().filter(|&j| v[j].is_finite()).fold((0.0, 0usize), |(s, c), j| (s + v[j], c + 1));
+            (count > 0).then(|| (sum / count as f64, 0.5 * (range.start + range.end - 1) as f64))
+        };
+        let (Some((a, ja)), Some((b, jb))) = (end(0..n.min(v.len())), end(v.len().saturating_sub(n)..v.len())) else {
+            return v.clone();
+        };
+        let raw = self.depth_of(v);
+        if jb <= ja || (b - a).abs() <= raw {
+            return v.clone();
+        }
+        let slope = (b - a) / (jb - ja);
+        let levelled: Vec<f64> = v.iter().enumerate().map(|(j, x)| x - (a + slope * (j as f64 - ja))).collect();
+        // A ramp without a groove stays a ramp (a micrometre: far below any scan's resolution).
+        if self.depth_of(&levelled) > raw + 1e-6 {
+            levelled
+        } else {
+            v.clone()
+        }
+    }
+
+    /// The lower of the two rims above the lowest point near the centre, in `v`.
+    fn depth_of(&self, v: &[f64]) -> f64 {
+        let Some((m, low)) = self.lowest_near_centre(v) else { return 0.0 };
+        let left = v[..=m].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let right = v[m..].iter().copied().fold(f64::NEG_INFINITY, f64::max);
         (left.min(right) - low).max(0.0)
     }
 
-    /// Lowest sample within the inner half of the window on each side.
-    fn lowest_near_centre(&self) -> Option<(usize, f64)> {
+    /// Lowest sample of the relief `v` within the inner half of the window on each side.
+    fn lowest_near_centre(&self, v: &[f64]) -> Option<(usize, f64)> {
         let above = self.len().checked_sub(self.below + 1)?;
         let lo = self.below - self.below / 2;
         let hi = self.below + above / 2;
-        (lo..=hi)
-            .filter(|&j| self.values[j].is_finite())
-            .map(|j| (j, self.values[j]))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
+        (lo..=hi).filter(|&j| v[j].is_finite()).map(|j| (j, v[j])).min_by(|a, b| a.1.total_cmp(&b.1))
     }
 
     /// The groove's centre relative to the window's: the midpoint of its two flanks where they
@@ -128,11 +163,12 @@ impl Template {
     /// and the rows of the run within two noises of the lowest sample (1 where the bottom is
     /// sharp; any row of a flat run could be the lowest).
     fn deepest_noise(&self, value_noise: f64) -> Option<(f64, usize)> {
-        let (m, curvature, offset) = self.bottom()?;
+        let v = self.relief();
+        let (m, curvature, offset) = self.bottom(&v)?;
         if curvature <= 0.0 {
             return Some((f64::INFINITY, 1));
         }
-        let (v, low) = (&self.values, self.values[m]);
+        let low = v[m];
         let vertex = self.pixel_size * value_noise / curvature * (0.5 + 6.0 * offset * offset).sqrt();
         let level = low + 2.0 * value_noise;
         let left = (0..m).rev().take_while(|&j| v[j] <= level).count();
@@ -150,7 +186,7 @@ impl Template {
     /// The deepest point: the vertex of the parabola through the lowest sample near the centre
     /// and its two neighbours (that sample itself where the three are not convex).
     fn deepest(&self) -> Option<f64> {
-        let (m, curvature, offset) = self.bottom()?;
+        let (m, curvature, offset) = self.bottom(&self.relief())?;
         let offset = if curvature > 0.0 { offset } else { 0.0 };
         Some(self.tau(m) + offset * self.pixel_size)
     }
@@ -158,17 +194,17 @@ impl Template {
     /// The lowest sample near the centre, the curvature of the parabola through it and its two
     /// neighbours (second difference, values' units), and the vertex's offset from it in samples
     /// (meaningful where the curvature is positive).
-    fn bottom(&self) -> Option<(usize, f64, f64)> {
-        let (m, low) = self.lowest_near_centre()?;
-        let (before, after) = (*self.values.get(m.checked_sub(1)?)?, *self.values.get(m + 1)?);
+    fn bottom(&self, v: &[f64]) -> Option<(usize, f64, f64)> {
+        let (m, low) = self.lowest_near_centre(v)?;
+        let (before, after) = (*v.get(m.checked_sub(1)?)?, *v.get(m + 1)?);
         let curvature = before - 2.0 * low + after;
         Some((m, curvature, 0.5 * (before - after) / curvature))
     }
 
     /// The midpoint of the two flanks where they cross `fraction` of the depth above the bottom.
     fn centre_at(&self, fraction: f64) -> Option<f64> {
-        let (m, low) = self.lowest_near_centre()?;
-        let v = &self.values;
+        let v = &self.relief();
+        let (m, low) = self.lowest_near_centre(v)?;
         let left_rim = v[..=m].iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let right_rim = v[m..].iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let y = low + fraction * (left_rim.min(right_rim) - low);
@@ -186,8 +222,8 @@ impl Template {
 
     /// Half the distance between the half-depth crossings: the groove's own half-width.
     pub fn half_width(&self) -> Option<f64> {
-        let (m, low) = self.lowest_near_centre()?;
-        let v = &self.values;
+        let v = &self.relief();
+        let (m, low) = self.lowest_near_centre(v)?;
         let rim = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let y = 0.5 * (low + rim);
         let left = (0..m).rev().find(|&j| v[j] >= y).unwrap_or(0);
@@ -596,6 +632,32 @@ mod tests {
         // Half depth of the higher rim (3 mm) is crossed 8.75 mm either side of the centre.
         let hw = t.half_width().expect("half width");
         assert!((hw - 0.00875).abs() <= 0.001, "{hw}");
+    }
+
+    #[test]
+    fn a_groove_on_a_step_deeper_than_itself_is_found_in_the_step() {
+        // The bead above stands 10 mm prouder than the one below, rising smoothly over 20 mm
+        // either side of their interlayer at +2 mm, where a V groove 4 mm deep and 7 mm wide
+        // lies: its bottom is 1 mm above the lower bead's face. (A step much sharper than the
+        // window leaves the line's chord below the step's foot, and a bias: not handled yet.)
+        let c = 0.002;
+        let smooth = |t: f64| {
+            let t = t.clamp(0.0, 1.0);
+            t * t * (3.0 - 2.0 * t)
+        };
+        let t = template_of(
+            |tau: f64| {
+                let step = 0.010 * smooth((tau - c + 0.020) / 0.040);
+                let groove = 0.004 * (1.0 - (tau - c).abs() / 0.007).max(0.0);
+                step - groove
+            },
+            28,
+            28,
+        );
+        let got = t.centre().expect("centre");
+        assert!((got - c).abs() < 1.5e-3, "{got}");
+        // Both flanks of the groove itself, not the foot of the step, bound it.
+        assert!(t.depth() > 0.003, "{}", t.depth());
     }
 
     #[test]
