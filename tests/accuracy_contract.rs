@@ -7,12 +7,26 @@
 //!   the wall's grooves together;
 //! - a hose lying in front of the face, inside the C2M crop, is masked, not measured.
 
-use filament_qc::bench::accuracy::{prepare, score_scan};
+use filament_qc::bench::accuracy::{prepare, score_scan, ScanScore};
 use filament_qc::core::config::Config;
 use filament_qc::core::pipeline::{process_scan, InterlayerLine, ScanInput};
 use filament_qc::core::plan::PrintPlan;
 use filament_qc::eval::Calibration;
 use filament_qc::sim::{self, Phenomenon, WallSpec};
+
+/// The first scan of a wall of the randomised suite, through `config`, scored.
+fn first_scan(phenomenon: Phenomenon, seed: u64, config: &Config) -> ScanScore {
+    let case = sim::simulate(&WallSpec::randomised(phenomenon, seed), seed).expect("simulate");
+    let prepared = prepare(&case, config).expect("prepare");
+    score_scan(&case, &case.scans[0], &prepared, config).expect("score")
+}
+
+/// Boundary errors, mm, sorted.
+fn sorted_errors(score: &ScanScore) -> Vec<f64> {
+    let mut errors = score.boundary_mm.clone();
+    errors.sort_by(f64::total_cmp);
+    errors
+}
 
 fn lines_with_plan(case: &sim::SimCase, plan: &PrintPlan, config: &Config) -> Vec<InterlayerLine> {
     let prepared = prepare(case, config).expect("prepare");
@@ -58,9 +72,7 @@ fn a_wall_without_relief_gives_no_confident_filament() {
     let config = Config::default();
     let mut processed = 0;
     for seed in 1..=3 {
-        let case = sim::simulate(&WallSpec::randomised(Phenomenon::NoRelief, seed), seed).expect("simulate");
-        let prepared = prepare(&case, &config).expect("prepare");
-        let score = score_scan(&case, &case.scans[0], &prepared, &config).expect("score");
+        let score = first_scan(Phenomenon::NoRelief, seed, &config);
         if score.failed {
             continue;
         }
@@ -75,18 +87,14 @@ fn a_wall_without_relief_gives_no_confident_filament() {
     }
     assert!(processed >= 2, "only {processed} of 3 flat walls were processed at all");
     // A scan far below the sampling limit is refused, and says it is too sparse.
-    let case = sim::simulate(&WallSpec::randomised(Phenomenon::Undersampled, 1), 1).expect("simulate");
-    let prepared = prepare(&case, &config).expect("prepare");
-    let score = score_scan(&case, &case.scans[0], &prepared, &config).expect("score");
+    let score = first_scan(Phenomenon::Undersampled, 1, &config);
     assert!(
         score.failed && score.warnings.iter().any(|w| w.contains("too sparse to resolve layers")),
         "{:?}",
         score.warnings
     );
     // ... while on a printed wall the confidences stay high.
-    let case = sim::simulate(&WallSpec::randomised(Phenomenon::Baseline, 1), 1).expect("simulate");
-    let prepared = prepare(&case, &config).expect("prepare");
-    let mut c = score_scan(&case, &case.scans[0], &prepared, &config).expect("score").confidences;
+    let mut c = first_scan(Phenomenon::Baseline, 1, &config).confidences;
     c.sort_by(f64::total_cmp);
     assert!(c[c.len() / 2] >= 0.8, "{c:?}");
 }
@@ -116,11 +124,8 @@ fn lopsided_grooves_are_placed_by_the_whole_wall() {
     // together, 0.31 mm and 95 and 94 %.
     let config = Config::default();
     for seed in [7, 8] {
-        let case = sim::simulate(&WallSpec::randomised(Phenomenon::SkewedGroove, seed), seed).expect("simulate");
-        let prepared = prepare(&case, &config).expect("prepare");
-        let score = score_scan(&case, &case.scans[0], &prepared, &config).expect("score");
-        let mut errors = score.boundary_mm.clone();
-        errors.sort_by(f64::total_cmp);
+        let score = first_scan(Phenomenon::SkewedGroove, seed, &config);
+        let errors = sorted_errors(&score);
         let median = errors[errors.len() / 2];
         assert!(median <= 0.6, "seed {seed}: boundary error median {median:.2} mm");
         let within = score.calibration.fraction_within(2.0).expect("samples");
@@ -134,11 +139,8 @@ fn a_hose_in_front_of_the_face_is_masked_not_measured() {
     // interlayers 11 and 12, and a post. Taken for material, it moved those interlayers by 8.0
     // and 5.4 mm (median) and the wall's p95 was 8.3 mm.
     let config = Config::default();
-    let case = sim::simulate(&WallSpec::randomised(Phenomenon::Occluded, 2), 2).expect("simulate");
-    let prepared = prepare(&case, &config).expect("prepare");
-    let score = score_scan(&case, &case.scans[0], &prepared, &config).expect("score");
-    let mut errors = score.boundary_mm.clone();
-    errors.sort_by(f64::total_cmp);
+    let score = first_scan(Phenomenon::Occluded, 2, &config);
+    let errors = sorted_errors(&score);
     let p95 = errors[errors.len() * 95 / 100];
     assert!(p95 <= 3.0, "boundary error p95 {p95:.2} mm");
     // Its height above the wall lies between the gap behind it and its front.
@@ -148,9 +150,7 @@ fn a_hose_in_front_of_the_face_is_masked_not_measured() {
     });
     assert!(proud.is_some_and(|mm| (16.0..=50.0).contains(&mm)), "{:?}", score.warnings);
     // A clean wall says nothing of the kind.
-    let case = sim::simulate(&WallSpec::randomised(Phenomenon::Baseline, 1), 1).expect("simulate");
-    let prepared = prepare(&case, &config).expect("prepare");
-    let score = score_scan(&case, &case.scans[0], &prepared, &config).expect("score");
+    let score = first_scan(Phenomenon::Baseline, 1, &config);
     assert!(!score.warnings.iter().any(|w| w.contains("in front of the face")), "{:?}", score.warnings);
 }
 
@@ -161,11 +161,8 @@ fn a_step_between_beads_leaves_the_interlayer_in_its_groove() {
     // groove's centre landed on the lower bead at the step's foot: interlayers 14/15 and 18/19
     // 17 mm off with a 0.2 mm sigma, the wall's p95 16.8 mm.
     let config = Config::default();
-    let case = sim::simulate(&WallSpec::randomised(Phenomenon::SteppedLayers, 9), 9).expect("simulate");
-    let prepared = prepare(&case, &config).expect("prepare");
-    let score = score_scan(&case, &case.scans[0], &prepared, &config).expect("score");
-    let mut errors = score.boundary_mm.clone();
-    errors.sort_by(f64::total_cmp);
+    let score = first_scan(Phenomenon::SteppedLayers, 9, &config);
+    let errors = sorted_errors(&score);
     let (p95, max) = (errors[errors.len() * 95 / 100], errors[errors.len() - 1]);
     // Now 0.87 and 1.92 mm.
     assert!(p95 <= 2.0 && max <= 5.0, "boundary error p95 {p95:.2} mm, max {max:.2} mm");
