@@ -144,16 +144,19 @@ mod tests {
         cdr_encoding::to_writer::<_, BigEndian, _>(&mut be, &cloud).expect("encode BE");
         for bytes in [le, be] {
             let buffer = bytes.as_ptr();
-            let owned = PointCloud2::decode_owned(bytes.clone()).expect("owned");
-            assert_eq!(owned, cloud);
-            assert_eq!(owned, decode::<PointCloud2>(&bytes).expect("borrowed"));
+            let owned = |bytes: Vec<u8>| {
+                let (shell, points) = PointCloud2::decode_in_place(&bytes).expect("in place");
+                shell.with_points_of(bytes, points)
+            };
+            assert_eq!(owned(bytes.clone()), cloud);
+            assert_eq!(owned(bytes.clone()), decode::<PointCloud2>(&bytes).expect("borrowed"));
             // The point data was moved within the payload's allocation, not copied out of it.
-            let moved = PointCloud2::decode_owned(bytes).expect("owned");
+            let moved = owned(bytes);
             assert!(std::ptr::eq(moved.data.as_ptr(), buffer));
         }
         let bytes = encode(&cloud).expect("encode");
         for cut in 0..bytes.len() - 1 {
-            assert!(PointCloud2::decode_owned(bytes[..cut].to_vec()).is_err(), "cut at {cut} decoded");
+            assert!(PointCloud2::decode_in_place(&bytes[..cut]).is_err(), "cut at {cut} decoded");
         }
     }
 

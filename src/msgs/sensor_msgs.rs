@@ -66,16 +66,14 @@ struct PointCloud2Shell<'a> {
 }
 
 impl PointCloud2 {
-    /// Decodes a CDR message that is already owned (a scan taken out of its recording): the
-    /// point data stays in the payload's buffer, moved to its front, instead of being copied
-    /// into a new one (tens of MB, and as many fresh pages, per scan).
-    pub fn decode_owned(payload: Vec<u8>) -> Result<Self, crate::msgs::error::CdrError> {
-        let (mut cloud, points) = Self::decode_in_place(&payload)?;
+    /// This cloud (its `data` empty, as [`Self::decode_in_place`] gives it) with its point data
+    /// `payload[points]`, moved to the front of the payload's buffer instead of copied into a
+    /// new one (tens of MB, and as many fresh pages, per scan).
+    pub fn with_points_of(self, payload: Vec<u8>, points: std::ops::Range<usize>) -> Self {
         let mut data = payload;
         data.truncate(points.end);
         data.drain(..points.start);
-        cloud.data = data;
-        Ok(cloud)
+        Self { data, ..self }
     }
 
     /// Decodes a CDR message without its point data: the cloud with `data` empty, and where in

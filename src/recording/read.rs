@@ -77,10 +77,7 @@ impl ScanMessage {
 
     /// The whole cloud, its point data moved to the front of the message's buffer.
     pub fn into_cloud(self) -> PointCloud2 {
-        let mut data = self.payload;
-        data.truncate(self.points.end);
-        data.drain(..self.points.start);
-        PointCloud2 { data, ..self.shell }
+        self.shell.with_points_of(self.payload, self.points)
     }
 }
 

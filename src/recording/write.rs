@@ -104,19 +104,7 @@ impl<W: Write + Seek> RecordingWriter<W> {
     }
 
     pub fn write_cloud(&mut self, topic: &str, log_time: u64, msg: &PointCloud2) -> Result<(), RecordingError> {
-        self.write_cloud_data(topic, log_time, msg, &msg.data)
-    }
-
-    /// Like [`write_cloud`](Self::write_cloud), with the point data given apart from the message
-    /// (whose own `data` is not used): for a caller that shares the bytes with a decoder.
-    pub fn write_cloud_data(
-        &mut self,
-        topic: &str,
-        log_time: u64,
-        msg: &PointCloud2,
-        data: &[u8],
-    ) -> Result<(), RecordingError> {
-        let payload = msg.encode_with_data(data.len(), |out| out.copy_from_slice(data)).map_err(write_err)?;
+        let payload = msg.encode_with_data(msg.data.len(), |out| out.copy_from_slice(&msg.data)).map_err(write_err)?;
         self.write_raw(topic, POINT_CLOUD2, log_time, log_time, &payload)
     }
 
