@@ -62,7 +62,11 @@ fn demo_recording_over_dds_matches_replay() {
         );
     }
     for (i, s) in run.doc["scans"].as_array().expect("scans").iter().enumerate() {
-        println!("demo scan {i}: publish-to-result latency {:.3} s", s["latency_s"].as_f64().unwrap_or(f64::NAN));
+        println!(
+            "demo scan {i}: publish-to-result latency {:.3} s, of which in the node {:.3} s",
+            s["latency_s"].as_f64().unwrap_or(f64::NAN),
+            diagnostic_value(&s["diagnostics"], "time_total_ms") * 1e-3
+        );
     }
 }
 
@@ -82,9 +86,34 @@ fn million_point_scan_over_dds() {
     let scan = &run.doc["scans"][0];
     let bytes = scan["points_bytes"].as_u64().unwrap_or(0);
     assert!(bytes > 12_000_000, "paper scan is only {bytes} bytes");
+    let latency = scan["latency_s"].as_f64().unwrap_or(f64::NAN);
+    // The node's own part: from the scan's arrival (reassembled) to its results, as its
+    // /diagnostics report it; the rest of the latency is DDS transfer and delivery both ways.
+    let node_ms = diagnostic_value(&scan["diagnostics"], "time_total_ms");
+    assert!(node_ms > 0.0 && node_ms < latency * 1e3, "node time {node_ms} ms against latency {latency} s");
     println!(
-        "paper scan ({bytes} bytes): publish-to-result latency {:.3} s (write call {:.3} s)",
-        scan["latency_s"].as_f64().unwrap_or(f64::NAN),
-        scan["write_s"].as_f64().unwrap_or(f64::NAN)
+        "paper scan ({bytes} bytes): publish-to-result latency {:.3} s (write call {:.3} s); in the node, \
+         arrival to results {:.3} s; DDS transfer and delivery the other {:.3} s",
+        latency,
+        scan["write_s"].as_f64().unwrap_or(f64::NAN),
+        node_ms * 1e-3,
+        latency - node_ms * 1e-3
     );
+    let stages: Vec<String> = diagnostic_values(&scan["diagnostics"])
+        .filter(|(k, _)| k.starts_with("time_") && *k != "time_total_ms")
+        .map(|(k, v)| format!("{} {v}", &k[5..k.len() - 3]))
+        .collect();
+    println!("paper scan, node stages (ms): {}", stages.join(", "));
+}
+
+/// The key-values of a DiagnosticArray's first status.
+fn diagnostic_values(diagnostics: &serde_json::Value) -> impl Iterator<Item = (&str, &str)> {
+    let values = diagnostics["status"][0]["values"].as_array().into_iter().flatten();
+    values.filter_map(|kv| Some((kv["key"].as_str()?, kv["value"].as_str()?)))
+}
+
+/// A number among the values of a DiagnosticArray's first status (NaN where absent).
+fn diagnostic_value(diagnostics: &serde_json::Value, key: &str) -> f64 {
+    let found = diagnostic_values(diagnostics).find(|(k, _)| *k == key);
+    found.and_then(|(_, v)| v.parse().ok()).unwrap_or(f64::NAN)
 }
