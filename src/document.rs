@@ -44,7 +44,8 @@ pub struct FaceFrame {
 
 impl From<&Face> for FaceFrame {
     fn from(f: &Face) -> Self {
-        Self { origin: f.origin(), u_axis: f.u_axis(), v_axis: f.v_axis(), size: Some([f.width, f.height]) }
+        let frame = f.frame_at_start();
+        Self { origin: frame.origin, u_axis: frame.u_axis, v_axis: frame.v_axis, size: Some([f.width, f.height]) }
     }
 }
 

@@ -111,13 +111,14 @@ fn report_and_pictures_know_no_messages_or_recordings() {
 #[test]
 fn the_face_frame_is_read_only_where_it_is_published() {
     // Face coordinates go through `Face`'s mappings (to_face, point, map_from, v_of_height), so
-    // a face that follows a curved path changes that type alone. Its frame at u = 0 is read only
-    // by the outputs that publish it, and by tests of the face finder.
+    // a face that follows a curved path changes that type alone. Its frame at u = 0
+    // (`frame_at_start`, the one accessor of the face's axes, so no binding's name can hide a
+    // use) is read only by the outputs that publish it, and by tests of the face finder.
     let allowed = ["src/core/geometry.rs", "src/document.rs", "src/msgs/outputs.rs", "src/core/design/tests.rs"];
-    let found: Vec<String> = violations("src", &[".u_axis()", ".v_axis()", "face.origin()", "f.origin()"])
+    let found: Vec<String> = violations("src", &[".frame_at_start()"])
         .into_iter()
         .filter(|v| !allowed.iter().any(|a| v.starts_with(a)))
         .collect();
     assert!(found.is_empty(), "face coordinates come from Face's mappings (ARCHITECTURE.md):\n{}", found.join("\n"));
-    assert!(!violations("src/msgs", &[".u_axis()"]).is_empty(), "the rule must be able to fail");
+    assert!(!violations("src/msgs", &[".frame_at_start()"]).is_empty(), "the rule must be able to fail");
 }

@@ -34,6 +34,15 @@ pub struct Face {
     pub height: f64,
 }
 
+/// A face's frame at one place along it: the design-frame point at (u, 0) and the unit
+/// directions of growing u and v there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FaceFrame {
+    pub origin: [f64; 3],
+    pub u_axis: [f64; 3],
+    pub v_axis: [f64; 3],
+}
+
 impl Face {
     /// A planar face: `u_axis`, `v_axis` and the outward `normal` orthonormal and
     /// right-handed, spanning `width` along u and `height` along v from `origin`.
@@ -49,16 +58,11 @@ impl Face {
     }
 
     /// The face's frame at u = 0, as the outputs publish it (`FilamentArray.face_*`,
-    /// filaments.json's face): its origin and its u and v axes, which for a planar face hold
-    /// everywhere.
-    pub fn origin(&self) -> [f64; 3] {
-        self.origin
-    }
-    pub fn u_axis(&self) -> [f64; 3] {
-        self.u_axis
-    }
-    pub fn v_axis(&self) -> [f64; 3] {
-        self.v_axis
+    /// filaments.json's face), which for a planar face holds everywhere. Only those outputs
+    /// read it (tests/layering.rs): every other use of face coordinates goes through the
+    /// mappings below, which a curved face will redefine.
+    pub fn frame_at_start(&self) -> FaceFrame {
+        FaceFrame { origin: self.origin, u_axis: self.u_axis, v_axis: self.v_axis }
     }
 
     /// The outward unit normal at `u` (the same everywhere on a planar face).

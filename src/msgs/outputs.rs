@@ -88,11 +88,12 @@ fn vector(v: [f64; 3]) -> Vector3 {
 
 pub fn filament_array(o: &ScanOutcome, header: &Header) -> FilamentArray {
     let f = &o.face;
+    let frame = f.frame_at_start();
     FilamentArray {
         header: header.clone(),
-        face_origin: point_of(f.origin()),
-        face_u_axis: vector(f.u_axis()),
-        face_v_axis: vector(f.v_axis()),
+        face_origin: point_of(frame.origin),
+        face_u_axis: vector(frame.u_axis),
+        face_v_axis: vector(frame.v_axis),
         face_width: f.width,
         face_height: f.height,
         path_z_offset: o.quality.path_z_offset,

@@ -185,8 +185,13 @@ fn scanned_face_of_a_box_from_each_side() {
     ];
     for (scanner, origin, u, n, width) in cases {
         let f = m.scanned_face(scanner).expect("face");
-        assert!(close(f.origin(), origin) && close(f.u_axis(), u) && close(f.normal_at(0.0), n), "{scanner:?}: {f:?}");
-        assert!(close(f.v_axis(), [0.0, 0.0, 1.0]));
+        assert!(
+            close(f.frame_at_start().origin, origin)
+                && close(f.frame_at_start().u_axis, u)
+                && close(f.normal_at(0.0), n),
+            "{scanner:?}: {f:?}"
+        );
+        assert!(close(f.frame_at_start().v_axis, [0.0, 0.0, 1.0]));
         assert!((f.width - width).abs() < 1e-9 && (f.height - h).abs() < 1e-9, "{f:?}");
     }
     // Seen from straight above, no wall face looks at the scanner.
@@ -200,10 +205,14 @@ fn scanned_face_of_l_wall() {
     let m = DesignModel::from_triangles(v, t).expect("prism");
     assert_eq!(m.planar_faces().len(), 8);
     let f = m.scanned_face([1.0, -3.0, 1.0]).expect("front");
-    assert!(close(f.origin(), [0.0; 3]) && close(f.normal_at(0.0), [0.0, -1.0, 0.0]) && (f.width - 2.0).abs() < 1e-9);
+    assert!(
+        close(f.frame_at_start().origin, [0.0; 3])
+            && close(f.normal_at(0.0), [0.0, -1.0, 0.0])
+            && (f.width - 2.0).abs() < 1e-9
+    );
     // From inside the notch the long leg's inner face is seen largest.
     let f = m.scanned_face([1.0, 1.0, 1.0]).expect("notch");
-    assert!(close(f.origin(), [2.0, 0.2, 0.0]) && close(f.normal_at(0.0), [0.0, 1.0, 0.0]), "{f:?}");
+    assert!(close(f.frame_at_start().origin, [2.0, 0.2, 0.0]) && close(f.normal_at(0.0), [0.0, 1.0, 0.0]), "{f:?}");
     assert!((f.width - 1.8).abs() < 1e-9 && (f.height - L_H).abs() < 1e-9);
 }
 
@@ -218,8 +227,8 @@ fn scanned_face_of_rotated_wall() {
     let r = |x: V| -> V { (pose.rotation * Vector3::from(x)).into() };
     let origin: V = (pose * Point3::origin()).into();
     assert!(
-        close(f.origin(), origin)
-            && close(f.u_axis(), r([1.0, 0.0, 0.0]))
+        close(f.frame_at_start().origin, origin)
+            && close(f.frame_at_start().u_axis, r([1.0, 0.0, 0.0]))
             && close(f.normal_at(0.0), r([0.0, -1.0, 0.0]))
     );
     assert!((f.width - 3.0).abs() < 1e-9 && (f.height - 1.2).abs() < 1e-9);

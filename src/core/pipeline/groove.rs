@@ -57,7 +57,11 @@ impl Template {
     /// lowest point is the foot of the step, not the groove. There alone the line through the
     /// window's two ends is taken off, so that the groove is its lowest point again. Elsewhere
     /// the profile is read as it is: one level for both flanks, so that texture on the layers'
-    /// middles does not tilt it. Each end's level is the mean of its outer eighth.
+    /// middles does not tilt it. Each end's level is the mean of the window's outer eighth:
+    /// the window reaches halfway to the neighbouring interlayers, so its outer eighth is the
+    /// quarter of each half-layer nearest the layer's middle, where the bead's face is flattest
+    /// and farthest from both grooves' flanks; nearer the centre the flanks would lower the
+    /// levels, and a smaller share would leave them to a few rows of texture.
     pub fn relief(&self) -> Vec<f64> {
         let v = &self.values;
         let n = (v.len() / 8).max(1);
