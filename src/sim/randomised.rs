@@ -60,12 +60,16 @@ pub enum Phenomenon {
     /// a step at every interlayer, where the other rows blend offsets of 0-2 mm over the whole
     /// layer. Only here.
     SteppedLayers,
+    /// Several of the rows above at once, as a real wall has them: each of the visible
+    /// stressors (all but the two that hide the layers) joins with probability one in three,
+    /// and at least two do. Tests how they interact, which no single row does.
+    Combined,
 }
 
 impl Phenomenon {
     /// New rows last: a phenomenon's seeds depend on its place here, and the rows before it
     /// keep theirs.
-    pub const ALL: [Phenomenon; 17] = [
+    pub const ALL: [Phenomenon; 18] = [
         Phenomenon::Baseline,
         Phenomenon::FlatGroove,
         Phenomenon::Texture,
@@ -83,6 +87,26 @@ impl Phenomenon {
         Phenomenon::Footprint,
         Phenomenon::Occluded,
         Phenomenon::SteppedLayers,
+        Phenomenon::Combined,
+    ];
+
+    /// The stressors a combined wall draws from: every visible row but the baseline (and
+    /// large_wall, whose size is drawn in the base).
+    const COMBINABLE: [Phenomenon; 14] = [
+        Phenomenon::FlatGroove,
+        Phenomenon::Texture,
+        Phenomenon::LayerHeights,
+        Phenomenon::Fade,
+        Phenomenon::Sag,
+        Phenomenon::NoisySparse,
+        Phenomenon::Misregistration,
+        Phenomenon::InProgress,
+        Phenomenon::BedPlate,
+        Phenomenon::SkewedGroove,
+        Phenomenon::Footprint,
+        Phenomenon::Occluded,
+        Phenomenon::SteppedLayers,
+        Phenomenon::LargeWall,
     ];
 
     pub fn name(self) -> &'static str {
@@ -104,6 +128,7 @@ impl Phenomenon {
             Phenomenon::Footprint => "footprint",
             Phenomenon::Occluded => "occluded",
             Phenomenon::SteppedLayers => "stepped_layers",
+            Phenomenon::Combined => "combined",
         }
     }
 
@@ -262,26 +287,51 @@ impl WallSpec {
     /// A wall of the randomised suite: the same phenomenon and seed give the same spec.
     pub fn randomised(phenomenon: Phenomenon, seed: u64) -> WallSpec {
         let mut rng = ChaCha8Rng::seed_from_u64(super::sub_seed(seed, phenomenon.tag()));
-        let mut s = base(&mut rng, phenomenon);
+        let stressors = match phenomenon {
+            Phenomenon::Combined => combination(&mut rng),
+            p => vec![p],
+        };
+        let mut s = base(&mut rng, stressors.contains(&Phenomenon::LargeWall));
         s.name = format!("{}#{seed}", phenomenon.name());
-        stress(&mut s, &mut rng, phenomenon);
-        // Only in its own row, like the bed plate, and drawn last, so that adding it left every
-        // other knob of every wall as it was.
-        if phenomenon == Phenomenon::SkewedGroove {
-            let skew = log_uniform(&mut rng, r::GROOVE_SKEW);
-            s.surface.groove_skew = if rng.random_bool(0.5) { skew } else { 1.0 / skew };
+        for &p in &stressors {
+            stress(&mut s, &mut rng, p);
         }
-        if phenomenon == Phenomenon::Footprint {
-            s.scanner.beam_diameter = uniform(&mut rng, r::BEAM_DIAMETER);
-        }
-        if phenomenon == Phenomenon::Occluded {
-            s.scene.occluders = occluders(&s, &mut rng);
-        }
-        if phenomenon == Phenomenon::SteppedLayers {
-            s.surface.layer_offset_noise = uniform(&mut rng, r::STEP_OFFSET_NOISE);
-            s.surface.layer_offset_blend = uniform(&mut rng, r::STEP_BLEND);
+        // Only in their own rows (and the combined one), like the bed plate, and drawn last, so
+        // that adding them left every other knob of every wall as it was.
+        for p in stressors {
+            late_stress(&mut s, &mut rng, p);
         }
         s
+    }
+}
+
+/// The stressors of one combined wall: each of [`Phenomenon::COMBINABLE`] with probability
+/// one in three, at least two of them, in that list's order (texture before stepped layers,
+/// so a later one's groove depth redraw sees the final texture).
+fn combination(rng: &mut ChaCha8Rng) -> Vec<Phenomenon> {
+    loop {
+        let chosen: Vec<Phenomenon> =
+            Phenomenon::COMBINABLE.into_iter().filter(|_| rng.random_bool(1.0 / 3.0)).collect();
+        if chosen.len() >= 2 {
+            return chosen;
+        }
+    }
+}
+
+/// The stressors drawn after all others (see [`WallSpec::randomised`]).
+fn late_stress(s: &mut WallSpec, rng: &mut ChaCha8Rng, phenomenon: Phenomenon) {
+    match phenomenon {
+        Phenomenon::SkewedGroove => {
+            let skew = log_uniform(rng, r::GROOVE_SKEW);
+            s.surface.groove_skew = if rng.random_bool(0.5) { skew } else { 1.0 / skew };
+        }
+        Phenomenon::Footprint => s.scanner.beam_diameter = uniform(rng, r::BEAM_DIAMETER),
+        Phenomenon::Occluded => s.scene.occluders = occluders(s, rng),
+        Phenomenon::SteppedLayers => {
+            s.surface.layer_offset_noise = uniform(rng, r::STEP_OFFSET_NOISE);
+            s.surface.layer_offset_blend = uniform(rng, r::STEP_BLEND);
+        }
+        _ => {}
     }
 }
 
@@ -311,8 +361,7 @@ fn occluders(s: &WallSpec, rng: &mut ChaCha8Rng) -> Vec<Occluder> {
 
 /// The base draw. Every knob is drawn in a fixed order whatever the phenomenon, so rows differ
 /// only where their phenomenon acts.
-fn base(rng: &mut ChaCha8Rng, phenomenon: Phenomenon) -> WallSpec {
-    let large = phenomenon == Phenomenon::LargeWall;
+fn base(rng: &mut ChaCha8Rng, large: bool) -> WallSpec {
     let length = uniform(rng, if large { r::LARGE_LENGTH } else { r::LENGTH });
     let thickness = uniform(rng, r::THICKNESS);
     let layer_height = uniform(rng, r::LAYER_HEIGHT);
@@ -417,7 +466,8 @@ fn stress(s: &mut WallSpec, rng: &mut ChaCha8Rng, phenomenon: Phenomenon) {
         | Phenomenon::SkewedGroove
         | Phenomenon::Footprint
         | Phenomenon::Occluded
-        | Phenomenon::SteppedLayers => {}
+        | Phenomenon::SteppedLayers
+        | Phenomenon::Combined => {}
         Phenomenon::FlatGroove => {
             s.surface.groove_flat = uniform(rng, r::WIDE_GROOVE_FLAT);
             s.surface.groove_half_width = uniform(rng, r::WIDE_GROOVE_HALF_WIDTH);

@@ -116,9 +116,20 @@ struct Edge {
 /// ring, the level is followed until it steps (the edge of a bed plate or pallet, with the
 /// floor below it); the floor beyond does not carry the wall. Returns the points kept and the
 /// edge, if one was found.
+///
+/// The margin keeps the fit away from the wall's toe where the surface reaches beyond it.
+/// Where the surface ends inside the margin there is no such choice: its top between
+/// `INNER_ZONE` (beyond the toe's bulking) and the margin is what is fitted, so that a
+/// misregistered pose is still corrected on a plate narrower than the margin.
 fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64) -> (Vec<[f64; 3]>, Option<Edge>) {
     let (inner, candidates): (Vec<_>, Vec<_>) = candidates.into_iter().partition(|c| c.1 < margin);
     let inner_level = flat_level(inner.iter().map(|c| c.0[2]).collect());
+    // The inner points on the support's top (within a step of its level: the floor beyond an
+    // edge inside the margin lies lower by more).
+    let on_top = || -> Vec<[f64; 3]> {
+        let Some(level) = inner_level else { return Vec::new() };
+        inner.iter().filter(|c| (c.0[2] - level).abs() <= LEVEL_STEP).map(|c| c.0).collect()
+    };
     let ring_of = |d: f64| ((d - margin).max(0.0) / RING) as usize;
     let rings = candidates.iter().map(|c| ring_of(c.1) + 1).max().unwrap_or(0);
     let mut heights: Vec<Vec<f64>> = vec![Vec::new(); rings];
@@ -139,7 +150,7 @@ fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64) -> (Vec<[f64; 
         // stands on a plate narrower than the margin, and everything fitted would be floor.
         if previous.is_none() && inner_level.is_some_and(|l| l - level > LEVEL_STEP) {
             let step = level - inner_level.unwrap_or(level);
-            return (Vec::new(), Some(Edge { distance: margin, step }));
+            return (on_top(), Some(Edge { distance: margin, step }));
         }
         if let Some(p) = previous.filter(|p| (level - p).abs() > LEVEL_STEP) {
             edge = Some(Edge { distance: margin + i as f64 * RING, step: level - p });
@@ -208,7 +219,7 @@ pub fn refine_with_bed(
     let Some([a, b, c]) = plane.filter(|_| inliers.len() >= config.bed_min_points) else {
         fit.note = Some(match edge {
             Some(e) if fit.points == 0 => format!(
-                "the wall stands on a raised surface that ends within registration.bed_margin ({:.0} mm) of it, with the floor {:.1} mm lower beyond: only floor could be fitted, so the pose is left as given",
+                "the wall stands on a raised surface that ends within registration.bed_margin ({:.0} mm) of it, with the floor {:.1} mm lower beyond, and none of its top could be fitted: the pose is left as given",
                 e.distance * 1e3,
                 -e.step * 1e3
             ),
@@ -335,8 +346,8 @@ mod tests {
         assert!(fit.applied, "{fit:?}");
         assert!(fit.offset.abs() < 0.001, "fitted the floor: {fit:?}");
         assert!((refined.translation.vector.z).abs() < 0.001, "{refined:?}");
-        // Plates too narrow to fit on are said to be ones: a 10 mm ring of plate beyond the
-        // margin, and plates ending inside the margin (45 and 26 mm), where only floor is fitted.
+        // Plates with too few points on them are said to be ones: a 10 mm ring of plate beyond
+        // the margin, and plates ending inside the margin (45 and 26 mm) in this sparse scan.
         for (reach, why) in [(0.06, "ring"), (0.045, "inside the margin"), (0.026, "just beyond the toe")] {
             let narrow: Vec<[f32; 3]> = points
                 .iter()
@@ -353,5 +364,39 @@ mod tests {
             );
             assert_eq!(refined, Pose::identity(), "{why}");
         }
+    }
+
+    #[test]
+    fn a_plate_ending_inside_the_margin_is_fitted_on_its_top() {
+        // A 20 mm plate reaching 35 mm beyond the footprint (inside the 50 mm margin), the floor
+        // 20 mm below it, scanned densely near the wall; the reported pose is 4 mm high and
+        // tilted 0.2 degrees. The plate's top beyond the toe corrects it; the floor must not.
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let fp = footprint();
+        let truth =
+            Pose::from_parts(Translation3::new(0.2, -3.0, 1.0), UnitQuaternion::from_euler_angles(0.0, 0.0, 0.1));
+        let inv = truth.inverse();
+        let points: Vec<[f32; 3]> = (0..60_000)
+            .filter_map(|_| {
+                let (x, y) = (rng.random_range(-0.3..0.73), rng.random_range(-0.3..0.5));
+                let d = fp.distance(x, y);
+                (d > 0.0).then(|| {
+                    let z = if d <= 0.035 { 0.0 } else { -0.02 } + rng.random_range(-0.0005..0.0005);
+                    let p = inv * Point3::new(x, y, z);
+                    [p.x as f32, p.y as f32, p.z as f32]
+                })
+            })
+            .collect();
+        let error = Pose::from_parts(
+            Translation3::new(0.0, 0.0, 0.004),
+            UnitQuaternion::from_euler_angles(0.2f64.to_radians(), 0.0, 0.0),
+        );
+        let reported = error * truth;
+        let (refined, fit) = refine_with_bed(&points, &reported, &fp, &RegistrationConfig::default());
+        assert!(fit.applied, "{fit:?}");
+        let face_point = inv * Point3::new(0.2, 0.0, 1.0);
+        let (before, after) = ((reported * face_point).z - 1.0, (refined * face_point).z - 1.0);
+        assert!(before.abs() > 0.003, "{before}");
+        assert!(after.abs() < 0.0005, "before {before}, after {after}");
     }
 }

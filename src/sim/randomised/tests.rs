@@ -202,3 +202,36 @@ fn each_phenomenon_spans_its_own_range() {
     let log = r::UNDERSAMPLED_SPACING_LAYERS.map(f64::ln);
     spans(&field(&under, |s| (s.scanner.spacing / s.layer_height).ln()), log, "undersampling");
 }
+
+#[test]
+fn combined_walls_stack_several_stressors() {
+    let walls = specs(Phenomenon::Combined);
+    let stressed = |s: &WallSpec| {
+        [
+            s.surface.groove_flat > r::GROOVE_FLAT[1],
+            s.surface.texture_amplitude > r::TEXTURE_RMS[1],
+            s.planned_variation > r::PLANNED_VARIATION[1],
+            !s.faded_grooves.is_empty(),
+            s.boundaries.sag_top > r::SAG_LAYERS[1] * s.layer_height,
+            s.scanner.spacing > r::SPACING[1] && s.scanner.spacing <= r::SPARSE_SPACING[1],
+            s.scanner.misregistration_angle > 0.0,
+            !s.scans.is_empty(),
+            s.bed_plate.is_some(),
+            s.surface.groove_skew != 1.0,
+            s.scanner.beam_diameter > 0.0,
+            !s.scene.occluders.is_empty(),
+            s.surface.layer_offset_blend < 1.0,
+            s.length > r::LENGTH[1],
+        ]
+    };
+    let counts: Vec<usize> = walls.iter().map(|s| stressed(s).iter().filter(|&&b| b).count()).collect();
+    // Most stressors leave a mark above (a few draws, e.g. a wide flat's low end, can land in
+    // the base's range), so nearly every wall shows two or more, and some show many.
+    assert!(counts.iter().filter(|&&c| c >= 2).count() * 10 >= walls.len() * 9, "{counts:?}");
+    assert!(counts.iter().any(|&c| c >= 5), "{counts:?}");
+    // Every stressor appears in some wall, and none in all of them.
+    for i in 0..stressed(&walls[0]).len() {
+        let with = walls.iter().filter(|s| stressed(s)[i]).count();
+        assert!(with > 0 && with < walls.len(), "stressor {i} in {with} of {} walls", walls.len());
+    }
+}
