@@ -66,6 +66,43 @@ fn fit_plane(points: &[[f64; 3]]) -> Option<[f64; 3]> {
     Some([x[0], x[1], x[2]])
 }
 
+/// A plane `z = a + b x + c y` over a strip of points: sloped along the strip's length (the
+/// major axis of the points' horizontal spread) where that slope stands `SLOPE_SIGNIFICANCE`
+/// standard errors out of zero, level across it. Across a strip a few centimetres wide the
+/// slope is set by what is systematic there (the toe's spatter on one side, mixed returns at
+/// the plate's edge on the other) more than by the surface; along it, over the wall's length,
+/// it is the surface's.
+fn fit_along_strip(points: &[[f64; 3]]) -> Option<[f64; 3]> {
+    if points.len() < 3 {
+        return None;
+    }
+    let n = points.len() as f64;
+    let (mx, my, mz) = points.iter().fold((0.0, 0.0, 0.0), |(x, y, z), p| (x + p[0] / n, y + p[1] / n, z + p[2] / n));
+    let offset = |p: &[f64; 3]| nalgebra::Vector2::new(p[0] - mx, p[1] - my);
+    let spread = points.iter().fold(nalgebra::Matrix2::zeros(), |m, p| m + offset(p) * offset(p).transpose());
+    let axes = spread.symmetric_eigen();
+    let major = if axes.eigenvalues[0] >= axes.eigenvalues[1] { 0 } else { 1 };
+    let (axis, sxx) = (axes.eigenvectors.column(major).into_owned(), axes.eigenvalues[major]);
+    if sxx <= 0.0 {
+        return Some([mz, 0.0, 0.0]);
+    }
+    let slope = points.iter().map(|p| axis.dot(&offset(p)) * (p[2] - mz)).sum::<f64>() / sxx;
+    let dof = (points.len() - 2).max(1) as f64;
+    let sigma2 = points.iter().map(|p| (p[2] - mz - slope * axis.dot(&offset(p))).powi(2)).sum::<f64>() / dof;
+    let kept = if slope.abs() >= SLOPE_SIGNIFICANCE * (sigma2 / sxx).sqrt() { slope } else { 0.0 };
+    let (b, c) = (kept * axis.x, kept * axis.y);
+    // The level is the median, not the mean: returns mixed between the plate's edge and the
+    // floor below it lie on one side of the top only, and would pull a mean down.
+    let mut level: Vec<f64> = points.iter().map(|p| p[2] - b * p[0] - c * p[1]).collect();
+    let mid = level.len() / 2;
+    level.select_nth_unstable_by(mid, f64::total_cmp);
+    Some([level[mid], b, c])
+}
+
+/// Standard errors a slope must stand out of zero to be applied: three, the usual bar for
+/// telling a systematic effect from noise.
+const SLOPE_SIGNIFICANCE: f64 = 3.0;
+
 /// Floor points near the bed plane around the wall, in the design frame as `pose` places them,
 /// each with its horizontal distance from the footprint.
 fn bed_candidates(
@@ -200,13 +237,20 @@ pub fn refine_with_bed(
         return (*pose, fit);
     }
     let (mut inliers, edge) = support_surface(bed_candidates(points, pose, footprint, config), config.bed_margin);
+    // A surface ending inside the margin leaves a strip a few centimetres wide beyond the toe
+    // (often one side of the wall only, the others hidden behind it): its height is known to
+    // the noise over many points, and its tilt along the strip, but the tilt across it only to
+    // degrees, which would move the face's top by centimetres. There the height and the tilt
+    // along the strip are corrected, not the tilt across it.
+    let strip_only = edge.is_some_and(|e| e.distance <= config.bed_margin);
     let mut plane = None;
     // Robust refits: drop points beyond 3 robust sigmas (clutter, noise) each round.
     for _ in 0..4 {
         if inliers.len() < config.bed_min_points {
             break;
         }
-        let Some(p) = fit_plane(&inliers) else { break };
+        let fitted = if strip_only { fit_along_strip(&inliers) } else { fit_plane(&inliers) };
+        let Some(p) = fitted else { break };
         let residual = |q: &[f64; 3]| q[2] - (p[0] + p[1] * q[0] + p[2] * q[1]);
         let mut abs: Vec<f64> = inliers.iter().map(|q| residual(q).abs()).collect();
         let mid = abs.len() / 2;
@@ -370,7 +414,8 @@ mod tests {
     fn a_plate_ending_inside_the_margin_is_fitted_on_its_top() {
         // A 20 mm plate reaching 35 mm beyond the footprint (inside the 50 mm margin), the floor
         // 20 mm below it, scanned densely near the wall; the reported pose is 4 mm high and
-        // tilted 0.2 degrees. The plate's top beyond the toe corrects it; the floor must not.
+        // tilted 0.2 degrees about x (which moves the face point below by 3.5 mm along y, not
+        // in height). The plate's top beyond the toe corrects the height; the floor must not.
         let mut rng = ChaCha8Rng::seed_from_u64(8);
         let fp = footprint();
         let truth =
@@ -398,5 +443,29 @@ mod tests {
         let (before, after) = ((reported * face_point).z - 1.0, (refined * face_point).z - 1.0);
         assert!(before.abs() > 0.003, "{before}");
         assert!(after.abs() < 0.0005, "before {before}, after {after}");
+    }
+
+    #[test]
+    fn a_strip_is_sloped_along_its_length_only_and_levelled_by_its_median() {
+        // A strip 2 m long and 30 mm wide rising 1 mm per metre along x, with a fifth of its
+        // returns mixed with the floor below (up to 2 mm low) and a 1 mm/30 mm rise across it
+        // at its outer edge (spatter, an edge's returns).
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let points: Vec<[f64; 3]> = (0..20_000)
+            .map(|_| {
+                let (x, y) = (rng.random_range(0.0..2.0), rng.random_range(0.0..0.03));
+                let mut z = 0.001 * x + y / 30.0 + rng.random_range(-0.0003..0.0003);
+                if rng.random_bool(0.2) {
+                    z -= rng.random_range(0.0..0.002);
+                }
+                [x, y, z]
+            })
+            .collect();
+        let [a, b, c] = fit_along_strip(&points).expect("a fit");
+        assert!((b - 0.001).abs() < 1e-4, "slope along the strip {b}");
+        assert!(c.abs() < 1e-6, "no slope across it (there: 0.033): {c}");
+        // The median level of the strip at x = 0: 0.5 mm (the cross rise's middle) less a
+        // little of the mixed returns; their mean would take 0.2 mm more off.
+        assert!((a - 0.0005).abs() < 0.00012, "level {a}");
     }
 }
