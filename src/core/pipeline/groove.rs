@@ -30,6 +30,23 @@ pub struct DeepestPoint {
     pub noise: f64,
 }
 
+/// The levels of the two beads' middles (the means of the window's outer eighths, at sample
+/// positions `ja` and `jb`) where [`Template::relief`] takes the step between them off.
+#[derive(Clone, Copy, Debug)]
+struct Step {
+    a: f64,
+    ja: f64,
+    b: f64,
+    jb: f64,
+}
+
+impl Step {
+    /// The line through both levels, at sample position `j`.
+    fn line(&self, j: f64) -> f64 {
+        self.a + (self.b - self.a) / (self.jb - self.ja) * (j - self.ja)
+    }
+}
+
 /// Samples the whitening filter needs below each window (it looks two rows back).
 pub const WHITEN_LAG: usize = 2;
 
@@ -63,6 +80,28 @@ impl Template {
     /// and farthest from both grooves' flanks; nearer the centre the flanks would lower the
     /// levels, and a smaller share would leave them to a few rows of texture.
     pub fn relief(&self) -> Vec<f64> {
+        match self.step() {
+            Some(s) => self.values.iter().enumerate().map(|(j, x)| x - s.line(j as f64)).collect(),
+            None => self.values.clone(),
+        }
+    }
+
+    /// The two beads' levels [`Self::relief`] takes off, where it takes them off: `None` where
+    /// the profile is read as it is.
+    fn step(&self) -> Option<Step> {
+        let step = self.levels()?;
+        let v = &self.values;
+        let raw = self.depth_of(v);
+        if (step.b - step.a).abs() <= raw {
+            return None;
+        }
+        let levelled: Vec<f64> = v.iter().enumerate().map(|(j, x)| x - step.line(j as f64)).collect();
+        // A ramp without a groove stays a ramp (a micrometre: far below any scan's resolution).
+        (self.depth_of(&levelled) > raw + 1e-6).then_some(step)
+    }
+
+    /// The levels of the beads' middles at the window's ends ([`Step`]).
+    fn levels(&self) -> Option<Step> {
         let v = &self.values;
         let n = (v.len() / 8).max(1);
         let end = |range: std::ops::Range<usize>| {
@@ -70,21 +109,32 @@ impl Template {
                 range.clone().filter(|&j| v[j].is_finite()).fold((0.0, 0usize), |(s, c), j| (s + v[j], c + 1));
             (count > 0).then(|| (sum / count as f64, 0.5 * (range.start + range.end - 1) as f64))
         };
-        let (Some((a, ja)), Some((b, jb))) = (end(0..n.min(v.len())), end(v.len().saturating_sub(n)..v.len())) else {
-            return v.clone();
+        let ((a, ja), (b, jb)) = (end(0..n.min(v.len()))?, end(v.len().saturating_sub(n)..v.len())?);
+        (jb > ja).then_some(Step { a, ja, b, jb })
+    }
+
+    /// Where the beads' middles stand apart by more than [`STEP_READING`] of the groove's depth,
+    /// the centre read with the rise between them put at the groove: the beads' levels joined
+    /// by a smoothstep across the groove's width between its half-depth crossings, centred on
+    /// the flank midpoint. Beads meet at their groove, so the rise between their faces lies
+    /// somewhere between spread over the window (a gentle step: the line [`Self::relief`] takes
+    /// off, or nothing where the step is shallower than the groove) and within the groove (a
+    /// sharp one); a profile alone cannot tell which, so the two readings' difference is
+    /// uncertainty, not a correction ([`Self::definitions`]). In metres from the window's centre.
+    fn step_centre(&self) -> Option<f64> {
+        let step = self.levels()?;
+        if (step.b - step.a).abs() <= STEP_READING * self.depth_of(&self.values) {
+            return None;
+        }
+        let centre = self.centre()? / self.pixel_size + self.below as f64;
+        let half = (self.half_width()? / self.pixel_size).max(1.0);
+        let smooth = |t: f64| {
+            let t = t.clamp(0.0, 1.0);
+            t * t * (3.0 - 2.0 * t)
         };
-        let raw = self.depth_of(v);
-        if jb <= ja || (b - a).abs() <= raw {
-            return v.clone();
-        }
-        let slope = (b - a) / (jb - ja);
-        let levelled: Vec<f64> = v.iter().enumerate().map(|(j, x)| x - (a + slope * (j as f64 - ja))).collect();
-        // A ramp without a groove stays a ramp (a micrometre: far below any scan's resolution).
-        if self.depth_of(&levelled) > raw + 1e-6 {
-            levelled
-        } else {
-            v.clone()
-        }
+        let rise = |j: f64| step.a + (step.b - step.a) * smooth((j - centre + half) / (2.0 * half));
+        let levelled: Vec<f64> = self.values.iter().enumerate().map(|(j, x)| x - rise(j as f64)).collect();
+        self.centre_of(&levelled, 0.5)
     }
 
     /// The lower of the two rims above the lowest point near the centre, in `v`.
@@ -118,15 +168,17 @@ impl Template {
     /// flanks are not mirror images (a flat bottom leaning, rims of different slopes), and the
     /// deepest point, where two convex beads touch, which leaves the flanks' midpoint when one
     /// flank is a stretched copy of the other (a bead's rounded top under the next one's
-    /// pressed underside). 1-sigma: the RMS distance from the centre to a point spread
-    /// uniformly over the range they span; 0 for a symmetric groove.
+    /// pressed underside), and on a step between the beads, the centre read with the rise put
+    /// at the groove rather than over the window ([`Self::step_centre`]). 1-sigma: the RMS
+    /// distance from the centre to a point spread uniformly over the range they span; 0 for a
+    /// symmetric groove between beads standing alike.
     ///
     /// Each offset is measured with noise (a flat bottom's lowest sample wanders with the
     /// texture), which is already in the track's sigma. So an offset counts only where it
     /// stands out of its own noise (`noise`, 1-sigma per definition, [`definition_noise`]), and
     /// then by how much it exceeds it, as `E[d²] = offset² + noise²`. Where the deepest point
     /// can be measured, [`crate::core::pipeline::lopsided`] moves the interlayer there instead.
-    pub fn shape_sigma(&self, noise: [f64; 3]) -> f64 {
+    pub fn shape_sigma(&self, noise: [f64; DEFINITIONS]) -> f64 {
         let (mut lo, mut hi) = (0.0f64, 0.0f64);
         for (x, n) in self.definitions().into_iter().zip(noise) {
             let Some(x) = x.filter(|x| x.abs() > SIGNIFICANT * n) else { continue };
@@ -181,10 +233,11 @@ impl Template {
     }
 
     /// The other definitions of the interlayer, relative to the centre: the flank midpoints at
-    /// a quarter and at three quarters of the depth, and the deepest point.
-    pub fn definitions(&self) -> [Option<f64>; 3] {
-        let Some(centre) = self.centre() else { return [None; 3] };
-        [self.centre_at(0.25), self.centre_at(0.75), self.deepest()].map(|x| x.map(|x| x - centre))
+    /// a quarter and at three quarters of the depth, the deepest point, and where a step is
+    /// taken off, the centre with the step put at the groove ([`Self::step_centre`]).
+    pub fn definitions(&self) -> [Option<f64>; DEFINITIONS] {
+        let Some(centre) = self.centre() else { return [None; DEFINITIONS] };
+        [self.centre_at(0.25), self.centre_at(0.75), self.deepest(), self.step_centre()].map(|x| x.map(|x| x - centre))
     }
 
     /// The deepest point: the vertex of the parabola through the lowest sample near the centre
@@ -207,7 +260,11 @@ impl Template {
 
     /// The midpoint of the two flanks where they cross `fraction` of the depth above the bottom.
     fn centre_at(&self, fraction: f64) -> Option<f64> {
-        let v = &self.relief();
+        self.centre_of(&self.relief(), fraction)
+    }
+
+    /// [`Self::centre_at`] in the profile `v`.
+    fn centre_of(&self, v: &[f64], fraction: f64) -> Option<f64> {
         let (m, low) = self.lowest_near_centre(v)?;
         let left_rim = v[..=m].iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let right_rim = v[m..].iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -289,13 +346,30 @@ pub fn template(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, a
 /// (`(a - b)² / 4` estimates its variance). The median over the grooves, over the median of a
 /// chi-square with one degree of freedom (0.455), so that one groove whose halves truly differ
 /// (a bulging end, a fade) does not set it. `splits` holds each groove's `a - b`, NaN where
-/// a half had none (and fourth its values' variance, see [`split_definitions`]).
-pub fn definition_noise(splits: &[[f64; 4]]) -> [f64; 3] {
+/// a half had none (and last its values' variance, see [`split_definitions`]).
+pub fn definition_noise(splits: &[Splits]) -> [f64; DEFINITIONS] {
     std::array::from_fn(|i| {
         let mut v: Vec<f64> = splits.iter().map(|d| d[i]).filter(|d| d.is_finite()).map(|d| d * d / 4.0).collect();
         noise::upper_median(&mut v).map_or(0.0, |m| (m / CHI2_1_MEDIAN).sqrt())
     })
 }
+
+/// How far apart, as a fraction of the groove's depth, the beads' middles must stand for the
+/// step reading ([`Template::step_centre`]) to count: half, the level the centre is read at,
+/// so that the rise is at least as tall as the part of the flank the centre comes from; a
+/// smaller one moves it less than the texture does. Chosen on tuning seeds among 0, 1/4, 1/2
+/// and 1 (1-16 of stepped_layers, combined, skewed_groove and texture; 1-10 of eight other
+/// rows): the largest gain within 2σ on the stepped walls (stepped_layers 86.2 → 87.7 %,
+/// combined 81.9 → 84.9 %) that left the other rows' sigmas as they were (at most +0.03 mm
+/// median; at 0 they grew by up to 0.10 mm, baseline to 99.6 % within 2σ).
+pub const STEP_READING: f64 = 0.5;
+
+/// How many definitions of the interlayer [`Template::definitions`] gives.
+pub const DEFINITIONS: usize = 4;
+
+/// One groove's [`split_definitions`]: the halves' differences per definition, then the
+/// variance of one template value.
+pub type Splits = [f64; DEFINITIONS + 1];
 
 /// How many of its own sigmas a definition must lie from the centre to say the groove is
 /// not a mirror image: two, so that about one symmetric groove in twenty widens its sigma
@@ -310,17 +384,17 @@ const FULL_COVERAGE: f64 = 0.9;
 const CHI2_1_MEDIAN: f64 = 0.455;
 
 /// The templates from the two halves of the bands `use_band` selects: the differences of their
-/// definitions' offsets (see [`definition_noise`]), and fourth the variance of one template
+/// definitions' offsets (see [`definition_noise`]), and last the variance of one template
 /// value their values' differences give (`(a - b)² / 4`, the median over the window's offsets
 /// over the median of a chi-square with one degree of freedom; see [`value_noise`]).
-pub fn split_definitions(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, above: usize) -> [f64; 4] {
+pub fn split_definitions(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, above: usize) -> Splits {
     let used: Vec<usize> = (0..bands.count.min(track.len())).filter(|&b| use_band[b]).collect();
-    let Some(&cut) = used.get(used.len() / 2) else { return [f64::NAN; 4] };
+    let Some(&cut) = used.get(used.len() / 2) else { return [f64::NAN; DEFINITIONS + 1] };
     let half = |first: bool| {
         let mask: Vec<bool> = (0..use_band.len()).map(|b| use_band[b] && ((b < cut) == first)).collect();
         template(bands, track, &mask, below, above)
     };
-    let (Some(ta), Some(tb)) = (half(true), half(false)) else { return [f64::NAN; 4] };
+    let (Some(ta), Some(tb)) = (half(true), half(false)) else { return [f64::NAN; DEFINITIONS + 1] };
     let (a, b) = (ta.definitions(), tb.definitions());
     let mut sq: Vec<f64> = ta.values.iter().zip(&tb.values).map(|(x, y)| (x - y) * (x - y) / 4.0).collect();
     let value_var = noise::upper_median(&mut sq).map_or(f64::NAN, |m| m / CHI2_1_MEDIAN);
@@ -328,13 +402,13 @@ pub fn split_definitions(bands: &Bands, track: &[f64], use_band: &[bool], below:
         (Some(a), Some(b)) => a - b,
         _ => f64::NAN,
     };
-    [d(0), d(1), d(2), value_var]
+    [d(0), d(1), d(2), d(3), value_var]
 }
 
 /// The template values' noise (1-sigma): the median over the grooves of the variances
 /// [`split_definitions`] gives, as a sigma.
-pub fn value_noise(splits: &[[f64; 4]]) -> f64 {
-    let mut v: Vec<f64> = splits.iter().map(|s| s[3]).filter(|x| x.is_finite()).collect();
+pub fn value_noise(splits: &[Splits]) -> f64 {
+    let mut v: Vec<f64> = splits.iter().map(|s| s[DEFINITIONS]).filter(|x| x.is_finite()).collect();
     noise::upper_median(&mut v).map_or(0.0, f64::sqrt)
 }
 
@@ -665,12 +739,62 @@ mod tests {
     }
 
     #[test]
+    fn a_sharp_step_widens_the_sigma_to_cover_the_line_s_bias() {
+        // The bead above stands 8 mm prouder than the one below, rising over 3 mm either side
+        // of their interlayer at +2 mm, where a V groove 4 mm deep and 7 mm wide lies. The line
+        // through the window's ends leaves the rise's halves on the groove's flanks, which moves
+        // the flank midpoint; the reading with the rise at the groove says by about how much.
+        let c = 0.002;
+        let smooth = |t: f64| {
+            let t = t.clamp(0.0, 1.0);
+            t * t * (3.0 - 2.0 * t)
+        };
+        let wall = |rise: f64| {
+            template_of(
+                move |tau: f64| {
+                    let step = 0.008 * smooth((tau - c + rise) / (2.0 * rise));
+                    let groove = 0.004 * (1.0 - (tau - c).abs() / 0.007).max(0.0);
+                    step - groove
+                },
+                28,
+                28,
+            )
+        };
+        let sharp = wall(0.003);
+        let error = c - sharp.centre().expect("centre");
+        assert!(error.abs() > 2e-3, "the line's bias this test is about: {error}");
+        // The step reading points to the interlayer and covers a good part of the way there.
+        let step = sharp.definitions()[3].expect("a step reading");
+        assert!(step * error > 0.0 && step.abs() > 0.3 * error.abs(), "step {step}, error {error}");
+        // Counted alone (the other definitions' noises too high to count them), it widens the
+        // sigma by the RMS of a point spread uniformly between the two readings.
+        let alone = sharp.shape_sigma([1.0, 1.0, 1.0, 0.0]);
+        assert!((alone - step.abs() / 3f64.sqrt()).abs() < 1e-9, "{alone}");
+        // With every definition counted, the whole bias is within two sigmas.
+        let sigma = sharp.shape_sigma([0.0; DEFINITIONS]);
+        assert!(error.abs() <= 2.0 * sigma, "error {error}, sigma {sigma}");
+        // Between beads standing alike there is no step to read.
+        let level = template_of(|tau: f64| -0.004 * (1.0 - (tau - c).abs() / 0.007).max(0.0), 28, 28);
+        assert!(level.definitions()[3].is_none());
+        // Nor between beads standing apart by less than half the groove's depth.
+        let slight = template_of(
+            move |tau: f64| {
+                0.0015 * smooth((tau - c + 0.003) / 0.006) - 0.004 * (1.0 - (tau - c).abs() / 0.007).max(0.0)
+            },
+            28,
+            28,
+        );
+        assert!(slight.definitions()[3].is_none());
+        assert!(level.shape_sigma([0.0; DEFINITIONS]) < 1e-9);
+    }
+
+    #[test]
     fn only_a_lopsided_groove_has_a_shape_sigma() {
         // Mirror images: a V and a rounded groove, centred on a sample.
         let v = |tau: f64| (tau.abs() * 1.0).min(0.004);
-        assert!(template_of(v, 20, 20).shape_sigma([0.0; 3]) < 1e-9);
+        assert!(template_of(v, 20, 20).shape_sigma([0.0; DEFINITIONS]) < 1e-9);
         let rounded = |tau: f64| 0.002 * (1.0 - (std::f64::consts::PI * (tau / 0.008).clamp(-1.0, 1.0)).cos());
-        assert!(template_of(rounded, 20, 20).shape_sigma([0.0; 3]) < 1e-9);
+        assert!(template_of(rounded, 20, 20).shape_sigma([0.0; DEFINITIONS]) < 1e-9);
         // One flank a stretched copy of the other: 4 mm deep, reaching 4 mm below the cusp and
         // 8 mm above it, the cusp (the interlayer) 0.3 mm off a sample. The flank midpoints
         // lie at 0.3 + 2f mm at a fraction f of the depth: 1.3 mm at half depth, 0.8 and
@@ -686,20 +810,20 @@ mod tests {
         let t = template_of(stretched, 20, 20);
         let centre = t.centre().expect("centre");
         assert!((centre - 0.0013).abs() < 1e-4, "{centre}");
-        let s = t.shape_sigma([0.0; 3]);
+        let s = t.shape_sigma([0.0; DEFINITIONS]);
         assert!(s > 0.0004 && s < 0.00055, "{s}");
         assert!(2.0 * s >= 0.8 * (centre - cusp).abs(), "{s} {centre}");
         // A deepest point no farther from the centre than twice its own noise says nothing:
         // only the flank midpoints' range counts (0.5 mm below to 0.5 mm above: 1 mm over the
         // root of 12); beyond it, the excess over the noise.
         let offset = t.definitions()[2].expect("deepest").abs();
-        let flanks_only = t.shape_sigma([0.0, 0.0, 0.5 * offset]);
+        let flanks_only = t.shape_sigma([0.0, 0.0, 0.5 * offset, 0.0]);
         assert!((flanks_only - 0.001 / 12f64.sqrt()).abs() < 0.5e-4, "{flanks_only}");
-        let some = t.shape_sigma([0.0, 0.0, 0.3 * offset]);
+        let some = t.shape_sigma([0.0, 0.0, 0.3 * offset, 0.0]);
         assert!(some > flanks_only && some < s, "{some}");
         // Flank midpoints inside their noise leave only the range from the centre to the
         // deepest point: its RMS about the centre is the offset over the root of 3.
-        let deepest_only = t.shape_sigma([1.0, 1.0, 0.0]);
+        let deepest_only = t.shape_sigma([1.0, 1.0, 0.0, 0.0]);
         assert!((deepest_only - offset / 3f64.sqrt()).abs() < 1e-9, "{deepest_only}");
     }
 
@@ -740,15 +864,15 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         // Each half's offset scatters by sqrt(2) x 0.4 mm, so the whole template's by 0.4 mm.
         let half = Normal::new(0.0, 0.4e-3 * 2f64.sqrt()).expect("normal");
-        let splits: Vec<[f64; 4]> = (0..400)
-            .map(|_| [0.0, f64::NAN, half.sample(&mut rng) - half.sample(&mut rng), (0.1e-3f64).powi(2)])
+        let splits: Vec<Splits> = (0..400)
+            .map(|_| [0.0, f64::NAN, half.sample(&mut rng) - half.sample(&mut rng), f64::NAN, (0.1e-3f64).powi(2)])
             .collect();
         let got = definition_noise(&splits);
         assert_eq!(got[..2], [0.0, 0.0]);
         assert!((got[2] - 0.4e-3).abs() < 0.05e-3, "{got:?}");
         // A few grooves whose halves truly differ do not set it.
         let mut with_ends = splits.clone();
-        with_ends.extend([0.02, -0.03, 0.05].map(|d| [0.0, 0.0, d, 1.0]));
+        with_ends.extend([0.02, -0.03, 0.05].map(|d| [0.0, 0.0, d, f64::NAN, 1.0]));
         assert!((definition_noise(&with_ends)[2] - got[2]).abs() < 0.03e-3);
         // The values' noise: the median of the grooves' variances, as a sigma.
         assert!((value_noise(&with_ends) - 0.1e-3).abs() < 1e-12);

@@ -90,7 +90,7 @@ pub fn refine(
     for pass in 0..2 {
         // Templates centred on their flanks around the current tracks; after the first pass
         // only from bands where the groove was seen (when there are enough of them).
-        let splits: Vec<[f64; 4]> = tracks
+        let splits: Vec<groove::Splits> = tracks
             .par_iter_mut()
             .zip(templates.par_iter_mut())
             .enumerate()
