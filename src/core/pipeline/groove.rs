@@ -121,7 +121,7 @@ impl Template {
     /// off, or nothing where the step is shallower than the groove) and within the groove (a
     /// sharp one); a profile alone cannot tell which, so the two readings' difference is
     /// uncertainty, not a correction ([`Self::definitions`]). In metres from the window's centre.
-    fn step_centre(&self) -> Option<f64> {
+    pub fn step_centre(&self) -> Option<f64> {
         let step = self.levels()?;
         if (step.b - step.a).abs() <= STEP_READING * self.depth_of(&self.values) {
             return None;
