@@ -120,6 +120,13 @@ impl FaceMap {
     }
 }
 
+/// The cubic smoothstep of `t` clamped to [0, 1]: 0 at 0, 1 at 1, flat at both ends, so a
+/// blend or a rise built with it has no kink where it starts or ends.
+pub fn smoothstep(t: f64) -> f64 {
+    let t = t.clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,6 +4,7 @@
 use super::boundaries::{end_weights, gaussian, Boundaries};
 use super::spec::{FadedGroove, SurfaceSpec, WallSpec};
 use super::texture::Texture;
+use crate::core::geometry::smoothstep;
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -25,11 +26,6 @@ pub struct WallModel {
     /// Bounds on s over the face.
     pub s_min: f64,
     pub s_max: f64,
-}
-
-fn smoothstep(t: f64) -> f64 {
-    let t = t.clamp(0.0, 1.0);
-    t * t * (3.0 - 2.0 * t)
 }
 
 /// Groove cross-section at normalised distance r from its bottom: 1 at r = 0, 0 from r = 1.

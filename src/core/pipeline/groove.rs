@@ -3,6 +3,7 @@
 //! estimated per groove from the bands themselves, and the evidence each band gives for the
 //! groove's position (a whitened matched filter against that template).
 
+use crate::core::geometry::smoothstep;
 use crate::core::pipeline::bands::Bands;
 use crate::core::pipeline::noise;
 
@@ -128,11 +129,7 @@ impl Template {
         }
         let centre = self.centre()? / self.pixel_size + self.below as f64;
         let half = (self.half_width()? / self.pixel_size).max(1.0);
-        let smooth = |t: f64| {
-            let t = t.clamp(0.0, 1.0);
-            t * t * (3.0 - 2.0 * t)
-        };
-        let rise = |j: f64| step.a + (step.b - step.a) * smooth((j - centre + half) / (2.0 * half));
+        let rise = |j: f64| step.a + (step.b - step.a) * smoothstep((j - centre + half) / (2.0 * half));
         let levelled: Vec<f64> = self.values.iter().enumerate().map(|(j, x)| x - rise(j as f64)).collect();
         self.centre_of(&levelled, 0.5)
     }
@@ -355,9 +352,9 @@ pub fn definition_noise(splits: &[Splits]) -> [f64; DEFINITIONS] {
 }
 
 /// How far apart, as a fraction of the groove's depth, the beads' middles must stand for the
-/// step reading ([`Template::step_centre`]) to count: half, the level the centre is read at,
-/// so that the rise is at least as tall as the part of the flank the centre comes from; a
-/// smaller one moves it less than the texture does. Chosen on tuning seeds among 0, 1/4, 1/2
+/// step reading ([`Template::step_centre`]) to count: half, the level below the lower rim
+/// at which the centre is read, so that the rise is at least as tall as the part of the
+/// flanks the centre comes from. Chosen on tuning seeds among 0, 1/4, 1/2
 /// and 1 (1-16 of stepped_layers, combined, skewed_groove and texture; 1-10 of eight other
 /// rows): the largest gain within 2σ on the stepped walls (stepped_layers 86.2 → 87.7 %,
 /// combined 81.9 → 84.9 %) that left the other rows' sigmas as they were (at most +0.03 mm
@@ -537,8 +534,11 @@ const TAPER_FRACTION: f64 = 0.1;
 fn taper(tau: f64, px: f64, lo: f64, hi: f64) -> f64 {
     let taper_len = TAPER_FRACTION * (hi - lo);
     let edge = (tau - 2.0 * px - lo).min(hi - tau);
-    let w = if taper_len > 0.0 { (edge / taper_len).clamp(0.0, 1.0) } else { 1.0 };
-    w * w * (3.0 - 2.0 * w)
+    if taper_len > 0.0 {
+        smoothstep(edge / taper_len)
+    } else {
+        1.0
+    }
 }
 
 /// Weighted sums of a matched filter.
@@ -719,13 +719,9 @@ mod tests {
         // lies: its bottom is 1 mm above the lower bead's face. (A step much sharper than the
         // window leaves the line's chord below the step's foot, and a bias: not handled yet.)
         let c = 0.002;
-        let smooth = |t: f64| {
-            let t = t.clamp(0.0, 1.0);
-            t * t * (3.0 - 2.0 * t)
-        };
         let t = template_of(
             |tau: f64| {
-                let step = 0.010 * smooth((tau - c + 0.020) / 0.040);
+                let step = 0.010 * smoothstep((tau - c + 0.020) / 0.040);
                 let groove = 0.004 * (1.0 - (tau - c).abs() / 0.007).max(0.0);
                 step - groove
             },
@@ -745,14 +741,10 @@ mod tests {
         // through the window's ends leaves the rise's halves on the groove's flanks, which moves
         // the flank midpoint; the reading with the rise at the groove says by about how much.
         let c = 0.002;
-        let smooth = |t: f64| {
-            let t = t.clamp(0.0, 1.0);
-            t * t * (3.0 - 2.0 * t)
-        };
         let wall = |rise: f64| {
             template_of(
                 move |tau: f64| {
-                    let step = 0.008 * smooth((tau - c + rise) / (2.0 * rise));
+                    let step = 0.008 * smoothstep((tau - c + rise) / (2.0 * rise));
                     let groove = 0.004 * (1.0 - (tau - c).abs() / 0.007).max(0.0);
                     step - groove
                 },
@@ -779,7 +771,7 @@ mod tests {
         // Nor between beads standing apart by less than half the groove's depth.
         let slight = template_of(
             move |tau: f64| {
-                0.0015 * smooth((tau - c + 0.003) / 0.006) - 0.004 * (1.0 - (tau - c).abs() / 0.007).max(0.0)
+                0.0015 * smoothstep((tau - c + 0.003) / 0.006) - 0.004 * (1.0 - (tau - c).abs() / 0.007).max(0.0)
             },
             28,
             28,
