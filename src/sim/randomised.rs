@@ -90,8 +90,8 @@ impl Phenomenon {
         Phenomenon::Combined,
     ];
 
-    /// The stressors a combined wall draws from: every visible row but the baseline (and
-    /// large_wall, whose size is drawn in the base).
+    /// The stressors a combined wall draws from: every visible row but the baseline (large_wall
+    /// last, as its size is drawn with the base, before the others).
     const COMBINABLE: [Phenomenon; 14] = [
         Phenomenon::FlatGroove,
         Phenomenon::Texture,
