@@ -128,9 +128,19 @@ pub fn process_scan(
     let (points, c2m) = c2m::face_points(scan.points, &pose, design, &face, &config.c2m)?;
     lap("c2m", &mut timings);
 
-    let map = raster::rasterize(&points, &face, &config.raster)?;
+    // Taller than any run of rows a printed wall can lose below its top: two planned layers
+    // (a hose or bar across the face, and its shadow, hide less than that).
+    let map = raster::rasterize(&points, &face, &config.raster, 2.0 * path.nominal_step())?;
     if !map.sampling.sufficient {
         warnings.push(map.sampling.describe());
+    }
+    if let Some(d) = &map.foreign.detached {
+        warnings.push(format!(
+            "returns from v {:.0} to {:.0} mm, beyond a {:.0} mm void above the material's top (a print head, a hose or a bar above the wall): not taken as material",
+            d.v[0] * 1e3,
+            d.v[1] * 1e3,
+            d.gap * 1e3
+        ));
     }
     if let Some(largest) = map.foreign.objects.iter().max_by_key(|o| o.pixels) {
         let count = map.foreign.objects.len();

@@ -114,11 +114,19 @@ impl Sampling {
 ///
 /// Each pixel takes the median C2M distance of its points: a robust statistic, so a few mixed
 /// pixels or stray returns at filament grooves do not smear the edges Canny has to find.
-pub fn rasterize(points: &FacePoints, face: &Face, config: &RasterConfig) -> Result<DeviationMap, PipelineError> {
+///
+/// `max_void` is the tallest run of unmeasured rows (metres) the wall may have below its top:
+/// anything measured above a taller one stands apart from the wall ([`foreign::Detached`]).
+pub fn rasterize(
+    points: &FacePoints,
+    face: &Face,
+    config: &RasterConfig,
+    max_void: f64,
+) -> Result<DeviationMap, PipelineError> {
     let px = config.pixel_size;
     let (width, height) = image_size(face, px)?;
     let bin::Binned { mut values, mut measured, row_points } = bin::bin_points(points, px, width, height);
-    let foreign = foreign::mask(&mut values, &mut measured, width, px);
+    let mut foreign = foreign::mask(&mut values, &mut measured, width, px);
 
     // Where the material is: measured pixels and the pixels of edge points (a top that recedes
     // from the face plane), for the top of the material only. Edge points may lie above the
@@ -129,9 +137,24 @@ pub fn rasterize(points: &FacePoints, face: &Face, config: &RasterConfig) -> Res
     let mut material = vec![0u8; extra * width];
     material.extend_from_slice(&measured);
     mark_edges(&points.edge, px, width, tall, &mut material);
-    let top_in_mask = material_top_row(&material, width, config.min_row_coverage);
+    let max_void_rows = (max_void / px).ceil().max(1.0) as usize;
+    let rows = material_rows(&material, width, config.min_row_coverage, max_void_rows);
+    let top_in_mask = rows.map(|r| r.top);
     let material_top = top_in_mask.map(|y| (tall - y) as f64 * px);
     let top_row = top_in_mask.map(|y| y.saturating_sub(extra));
+    // What stands above a void is no material: out of the map, the mask and the top's samples,
+    // from halfway up the void (the wall's own sparse top rows stay below it).
+    let mut ceiling = f64::INFINITY;
+    if let Some(TopRows { top, detached: Some(void) }) = rows {
+        material[..void.middle * width].fill(0);
+        let cut = void.middle.saturating_sub(extra) * width;
+        values[..cut].fill(f32::NAN);
+        measured[..cut].fill(0);
+        let v = |y: usize| (tall - y) as f64 * px;
+        ceiling = v(void.middle);
+        let lowest = v(void.lowest + 1);
+        foreign.detached = Some(foreign::Detached { v: [lowest, v(void.highest)], gap: lowest - v(top) });
+    }
     let mut sampling = sampling(&row_points, &measured, width, top_row, px);
 
     if let Some(y0) = top_row {
@@ -151,23 +174,23 @@ pub fn rasterize(points: &FacePoints, face: &Face, config: &RasterConfig) -> Res
     // As far below its highest as the top's own samples are looked for.
     let spacing = if sampling.mean_spacing.is_finite() { sampling.mean_spacing } else { px };
     let reach = crate::core::pipeline::material_top::MAX_TOP_REACH * spacing;
-    let column_highest = column_highest(points, px, width, reach);
+    let column_highest = column_highest(points, px, width, reach, ceiling);
     let image = to_image(width, height, values, f32::NAN);
     let measured = to_image(width, height, measured, 0u8);
     Ok(DeviationMap { image, measured, pixel_size: px, sampling, material_top, column_top, column_highest, foreign })
 }
 
 /// Per column of `width` pixels of size `px`, the v of the highest face or edge point in it
-/// and of every other within `reach` below it, highest first: two passes (the highest, then its
+/// below `ceiling` and of every other within `reach` below it, highest first: two passes (the highest, then its
 /// neighbours), each over chunks of the face points in parallel (a serial pass over millions of
 /// points would cost the raster a third more) and then over the few edge points.
-fn column_highest(points: &FacePoints, px: f64, width: usize, reach: f64) -> Vec<Vec<f64>> {
+fn column_highest(points: &FacePoints, px: f64, width: usize, reach: f64, ceiling: f64) -> Vec<Vec<f64>> {
     use rayon::prelude::*;
     const CHUNK: usize = 1 << 16;
     let column = |u: f32, v: f32| {
         let (x, v) = (u as f64 / px, v as f64);
         // The comparisons also reject NaN coordinates.
-        (x >= 0.0 && x < width as f64 && v.is_finite()).then_some((x as usize, v))
+        (x >= 0.0 && x < width as f64 && v.is_finite() && v < ceiling).then_some((x as usize, v))
     };
     let face = |start: usize| {
         let end = (start + CHUNK).min(points.u.len());
@@ -258,10 +281,32 @@ fn to_image<P: image::Primitive>(width: usize, height: usize, data: Vec<P>, fill
     ImageBuffer::from_raw(w, h, data).unwrap_or_else(|| ImageBuffer::from_pixel(w, h, Luma([fill])))
 }
 
-/// Highest row (smallest y) whose measured count reaches `min_coverage` times that of a typical
-/// material row (the 90th percentile of rows with data). Relative, so that a sparse scan whose
-/// rows are only a quarter measured still has a material top.
-fn material_top_row(measured: &[u8], width: usize, min_coverage: f64) -> Option<usize> {
+/// The material's rows in a mask of `width` pixels per row (row 0 at the top).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct TopRows {
+    /// The material top: the highest material row below which no void lies.
+    top: usize,
+    /// Where material rows lie above a void: the row halfway up the void, and the lowest and
+    /// highest rows with data above it.
+    detached: Option<Void>,
+}
+
+/// A void above the material top ([`TopRows`]), in mask rows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Void {
+    middle: usize,
+    lowest: usize,
+    highest: usize,
+}
+
+/// The material top. A material row is one whose measured count reaches `min_coverage` times
+/// that of a typical material row (the 90th percentile of rows with data): relative, so that
+/// a sparse scan whose rows are only a quarter measured still has a material top. Walking up
+/// from the lowest material row, the top is the last one before a void: a run of rows without
+/// material taller than `max_void_rows` and than twice the usual gap between material rows
+/// (in a sparse scan, the scan lines' spacing). Material rests on material, so what lies
+/// above a void (a print head or a hose above an unfinished wall) is something else.
+fn material_rows(measured: &[u8], width: usize, min_coverage: f64, max_void_rows: usize) -> Option<TopRows> {
     if width == 0 {
         return None;
     }
@@ -273,7 +318,28 @@ fn material_top_row(measured: &[u8], width: usize, min_coverage: f64) -> Option<
     let k = (with_data.len() * 9 / 10).min(with_data.len() - 1);
     let (_, typical, _) = with_data.select_nth_unstable(k);
     let needed = min_coverage * *typical as f64;
-    counts.iter().position(|&c| c > 0 && c as f64 >= needed)
+    // Material rows from the bottom up.
+    let rows: Vec<usize> = (0..counts.len()).rev().filter(|&y| counts[y] > 0 && counts[y] as f64 >= needed).collect();
+    let mut gaps: Vec<usize> = rows.windows(2).map(|w| w[0] - w[1]).collect();
+    let usual = if gaps.is_empty() {
+        1
+    } else {
+        let mid = gaps.len() / 2;
+        *gaps.select_nth_unstable(mid).1
+    };
+    let longest = max_void_rows.max(2 * usual);
+    let mut top = *rows.first()?;
+    for &y in &rows[1..] {
+        if top - y - 1 > longest {
+            let middle = (top + y) / 2;
+            let with_data = |y: &usize| counts[*y] > 0;
+            let lowest = (0..middle).rev().find(with_data).unwrap_or(y);
+            let highest = (0..middle).find(with_data).unwrap_or(y);
+            return Some(TopRows { top, detached: Some(Void { middle, lowest, highest }) });
+        }
+        top = y;
+    }
+    Some(TopRows { top, detached: None })
 }
 
 /// Sampling statistics over the material region (all rows from the material top down).

@@ -22,6 +22,18 @@ pub struct Foreign {
     /// return), and the floor or bed plate in front of the wall's foot (within two blocks of
     /// the bottom).
     pub stray_pixels: usize,
+    /// What was measured above the wall's top beyond a void, and taken out of the map.
+    pub detached: Option<Detached>,
+}
+
+/// Returns above the wall's top with a void between (a print head, a hose or a bar above an
+/// unfinished wall): material rests on material, so they are not the wall ([`super::rasterize`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Detached {
+    /// Their extent on the face, metres: the lowest and highest v.
+    pub v: [f64; 2],
+    /// The void between the wall's top and them, metres.
+    pub gap: f64,
 }
 
 /// One object masked out of the map.

@@ -29,14 +29,19 @@ fn naive_median(mut ds: Vec<f32>) -> f32 {
 
 #[test]
 fn image_size_matches_face_and_refuses_huge_maps() {
-    let map = rasterize(&FacePoints::default(), &face(0.43, 1.685), &config(0.001, 0.0)).expect("raster");
+    let map =
+        rasterize(&FacePoints::default(), &face(0.43, 1.685), &config(0.001, 0.0), f64::INFINITY).expect("raster");
     assert_eq!(map.image.dimensions(), (430, 1685));
     assert_eq!(map.measured.dimensions(), (430, 1685));
     assert_eq!(map.material_top, None);
-    let err = rasterize(&FacePoints::default(), &face(10.0, 10.0), &config(1e-4, 0.0)).expect_err("too large");
+    let err =
+        rasterize(&FacePoints::default(), &face(10.0, 10.0), &config(1e-4, 0.0), f64::INFINITY).expect_err("too large");
     assert!(matches!(err, PipelineError::RasterTooLarge { width: 100000, height: 100000, .. }), "{err}");
     for px in [0.0, -0.001, f64::NAN] {
-        assert!(rasterize(&FacePoints::default(), &face(1.0, 1.0), &config(px, 0.0)).is_err(), "px {px}");
+        assert!(
+            rasterize(&FacePoints::default(), &face(1.0, 1.0), &config(px, 0.0), f64::INFINITY).is_err(),
+            "px {px}"
+        );
     }
 }
 
@@ -53,7 +58,7 @@ fn pixel_values_are_medians_like_a_naive_binning() {
         push(&mut pts, u, v, d);
     }
     push(&mut pts, f32::NAN, 0.01, 0.0);
-    let map = rasterize(&pts, &face(w as f64 * px, h as f64 * px), &config(px, 0.0)).expect("raster");
+    let map = rasterize(&pts, &face(w as f64 * px, h as f64 * px), &config(px, 0.0), f64::INFINITY).expect("raster");
 
     let mut bins: HashMap<(usize, usize), Vec<f32>> = HashMap::new();
     for i in 0..pts.len() {
@@ -92,7 +97,7 @@ fn median_rejects_an_outlier_and_averages_even_counts() {
     for d in [0.001, 0.003] {
         push(&mut pts, 0.0015, 0.0005, d);
     }
-    let map = rasterize(&pts, &face(0.002, 0.001), &config(0.001, 0.0)).expect("raster");
+    let map = rasterize(&pts, &face(0.002, 0.001), &config(0.001, 0.0), f64::INFINITY).expect("raster");
     assert_eq!(map.image.get_pixel(0, 0)[0], 0.002);
     assert_eq!(map.image.get_pixel(1, 0)[0], 0.002);
 }
@@ -110,7 +115,7 @@ fn material_top_sampling_and_no_filling_above_it() {
     // A few stray points up in the air: too few for a material row, and no filling around them.
     push(&mut pts, 0.0505, 0.0905, 0.0);
     push(&mut pts, 0.0525, 0.0905, 0.0);
-    let map = rasterize(&pts, &face(0.1, 0.1), &config(px, 0.01)).expect("raster");
+    let map = rasterize(&pts, &face(0.1, 0.1), &config(px, 0.01), f64::INFINITY).expect("raster");
     let top = map.material_top.expect("material");
     assert!((top - 0.06).abs() < 1e-12, "top {top}");
     let s = &map.sampling;
@@ -119,6 +124,55 @@ fn material_top_sampling_and_no_filling_above_it() {
     let air = (0..40u32).flat_map(|y| (0..100u32).map(move |x| (x, y)));
     let finite_air = air.filter(|&(x, y)| map.image.get_pixel(x, y)[0].is_finite()).count();
     assert_eq!(finite_air, 2, "only the two stray pixels are known above the material");
+}
+
+#[test]
+fn what_stands_above_a_void_is_not_material() {
+    // An unfinished wall up to v = 60 mm on a 200 mm face, and a bar across a third of the
+    // width from 150 to 170 mm (a print head, a hose above the wall), in the C2M crop.
+    let px = 0.001;
+    let wall_and_bar = || {
+        let mut pts = FacePoints::default();
+        for i in 0..200 {
+            for j in 0..120 {
+                push(&mut pts, (i as f32 + 0.5) * 0.0005, (j as f32 + 0.5) * 0.0005, 0.001);
+            }
+        }
+        for i in 0..70 {
+            for j in 300..340 {
+                push(&mut pts, (i as f32 + 0.5) * 0.0005, (j as f32 + 0.5) * 0.0005, 0.02);
+            }
+        }
+        pts
+    };
+    // Two 30 mm layers planned: a void over 60 mm ends the wall.
+    let map = rasterize(&wall_and_bar(), &face(0.1, 0.2), &config(px, 0.01), 0.06).expect("raster");
+    let top = map.material_top.expect("material");
+    assert!((top - 0.06).abs() < 1e-12, "top {top}");
+    let d = map.foreign.detached.as_ref().expect("the bar reported");
+    assert!((d.v[0] - 0.15).abs() < 1e-9 && (d.v[1] - 0.17).abs() < 1e-9 && (d.gap - 0.09).abs() < 1e-9, "{d:?}");
+    let bar = (30..50u32).flat_map(|y| (0..35u32).map(move |x| (x, y)));
+    assert!(bar.clone().all(|(x, y)| map.measured.get_pixel(x, y)[0] == 0), "the bar left the map");
+    assert!(
+        map.column_top[..35].iter().all(|t| t.is_some_and(|t| (t - 0.06).abs() < 1e-9)),
+        "{:?}",
+        &map.column_top[..3]
+    );
+    assert!(map.column_highest[..35].iter().all(|c| c.iter().all(|&v| v < 0.061)));
+    // Where the plan allows layers as tall as the void, the bar is the top, as before.
+    let map = rasterize(&wall_and_bar(), &face(0.1, 0.2), &config(px, 0.01), 0.1).expect("raster");
+    assert!((map.material_top.expect("material") - 0.17).abs() < 1e-12);
+    assert!(map.foreign.detached.is_none());
+    // Nor is the gap between a sparse scan's lines a void: lines 40 mm apart up to 170 mm.
+    let mut lines = FacePoints::default();
+    for i in 0..200 {
+        for j in 0..5 {
+            push(&mut lines, (i as f32 + 0.5) * 0.0005, 0.0095 + 0.04 * j as f32, 0.001);
+        }
+    }
+    let map = rasterize(&lines, &face(0.1, 0.2), &config(px, 0.01), 0.03).expect("raster");
+    assert!((map.material_top.expect("material") - 0.17).abs() < 1e-12, "{:?}", map.material_top);
+    assert!(map.foreign.detached.is_none());
 }
 
 #[test]
@@ -135,7 +189,7 @@ fn edge_points_raise_the_material_top_but_not_the_map() {
             pts.edge.push([(i as f32 + 0.5) * 0.0005, (j as f32 + 0.5) * 0.0005]);
         }
     }
-    let map = rasterize(&pts, &face(0.1, 0.1), &config(px, 0.0)).expect("raster");
+    let map = rasterize(&pts, &face(0.1, 0.1), &config(px, 0.0), f64::INFINITY).expect("raster");
     let top = map.material_top.expect("material");
     assert!((top - 0.072).abs() < 1e-12, "top {top}");
     assert_eq!(map.column_top.len(), 100);
@@ -158,14 +212,14 @@ fn edge_points_raise_the_material_top_but_not_the_map() {
             higher.edge.push([(i as f32 + 0.5) * 0.0005, (j as f32 + 0.5) * 0.0005]);
         }
     }
-    let map = rasterize(&higher, &face(0.1, 0.1), &config(px, 0.0)).expect("raster");
+    let map = rasterize(&higher, &face(0.1, 0.1), &config(px, 0.0), f64::INFINITY).expect("raster");
     assert_eq!(map.image.dimensions(), (100, 100));
     let top = map.material_top.expect("material");
     assert!((top - 0.108).abs() < 1e-12, "top {top}");
     assert!(map.column_top.iter().all(|t| t.is_some_and(|t| (t - 0.108).abs() < 1e-12)));
     // Without them, the top is where the face points end.
     pts.edge.clear();
-    let map = rasterize(&pts, &face(0.1, 0.1), &config(px, 0.0)).expect("raster");
+    let map = rasterize(&pts, &face(0.1, 0.1), &config(px, 0.0), f64::INFINITY).expect("raster");
     assert!((map.material_top.expect("material") - 0.06).abs() < 1e-12);
     assert!(map.column_top.iter().all(|t| t.is_some_and(|t| (t - 0.06).abs() < 1e-12)));
 }
@@ -178,7 +232,7 @@ fn sparse_scan_is_reported_insufficient() {
             push(&mut pts, (i as f32 + 0.5) * 0.002, (j as f32 + 0.5) * 0.002, 0.0);
         }
     }
-    let map = rasterize(&pts, &face(0.1, 0.1), &config(0.001, 0.01)).expect("raster");
+    let map = rasterize(&pts, &face(0.1, 0.1), &config(0.001, 0.01), f64::INFINITY).expect("raster");
     let s = &map.sampling;
     assert!(!s.sufficient && (s.mean_spacing - 0.002).abs() < 1e-6, "{s:?}");
     assert!((s.measured_fraction - 0.25).abs() < 1e-9, "{s:?}");
@@ -208,7 +262,7 @@ fn hole_filling_matches_brute_force_nearest() {
         }
         let mut cfg = config(px, max_fill);
         cfg.min_row_coverage = 0.0;
-        let map = rasterize(&pts, &face(w as f64 * px, h as f64 * px), &cfg).expect("raster");
+        let map = rasterize(&pts, &face(w as f64 * px, h as f64 * px), &cfg, f64::INFINITY).expect("raster");
         let Some(top) = map.material_top else {
             assert!(known.is_empty());
             continue;
@@ -253,6 +307,6 @@ fn timing_2000x1700_5m_points() {
         push(&mut pts, u, v, rng.random_range(-0.01..0.01));
     }
     let t = std::time::Instant::now();
-    let map = rasterize(&pts, &face(2.0, 1.7), &config(0.001, 0.02)).expect("raster");
+    let map = rasterize(&pts, &face(2.0, 1.7), &config(0.001, 0.02), f64::INFINITY).expect("raster");
     eprintln!("rasterize: {:?} ({:?})", t.elapsed(), map.sampling);
 }
