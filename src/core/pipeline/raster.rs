@@ -181,9 +181,10 @@ pub fn rasterize(
 }
 
 /// Per column of `width` pixels of size `px`, the v of the highest face or edge point in it
-/// below `ceiling` and of every other within `reach` below it, highest first: two passes (the highest, then its
-/// neighbours), each over chunks of the face points in parallel (a serial pass over millions of
-/// points would cost the raster a third more) and then over the few edge points.
+/// below `ceiling` and of every other within `reach` below it, highest first: two passes (the
+/// highest, then its neighbours), each over chunks of the face points in parallel (a serial
+/// pass over millions of points would cost the raster a third more) and then over the few
+/// edge points.
 fn column_highest(points: &FacePoints, px: f64, width: usize, reach: f64, ceiling: f64) -> Vec<Vec<f64>> {
     use rayon::prelude::*;
     const CHUNK: usize = 1 << 16;
