@@ -135,7 +135,9 @@ pub fn central_bands(troughs: &TroughMap, config: &ProfileConfig) -> std::ops::R
 
 /// Walks up from the bed: each boundary is searched around one planned layer height above the
 /// previous measured boundary, the strongest trough weighted by a Gaussian prior on that
-/// prediction wins.
+/// prediction wins. A window without a trough of `min_strength` leaves its boundary unseen,
+/// one planned layer above the one below for the walk to go on from; once the walk is done,
+/// unseen boundaries are placed between the seen ones around them ([`place_unseen`]).
 pub fn find_boundaries(
     profile: &[f32],
     pixel_size: f64,
@@ -177,7 +179,39 @@ pub fn find_boundaries(
         prev = boundary.v;
         found.push(boundary);
     }
+    place_unseen(&mut found, heights, material_top);
     found
+}
+
+/// Places each run of unseen boundaries between the seen ones around it (the bed below all,
+/// the material top above the last layer), in proportion to the planned heights: the layers
+/// between two seen boundaries share the height measured between them as the plan shares it.
+/// One planned layer height above the boundary below would put all of a run's surplus or
+/// shortfall on its last layer.
+fn place_unseen(found: &mut [GlobalBoundary], heights: &[f64], material_top: f64) {
+    let last = found.len();
+    let mut below = (0.0, 0usize); // (v, first layer above it)
+    let mut k = 0;
+    while k < last {
+        if !found[k].predicted_only {
+            below = (found[k].v, k + 1);
+            k += 1;
+            continue;
+        }
+        let end = (k..last).find(|&j| !found[j].predicted_only).unwrap_or(last);
+        // The anchor above the run: the next seen boundary, or the material top over layer `last`.
+        let above = if end < last { found[end].v } else { material_top };
+        let layers = &heights[below.1..=end];
+        let planned: f64 = layers.iter().sum();
+        let scale = if planned > 0.0 && above > below.0 { (above - below.0) / planned } else { 1.0 };
+        let mut v = below.0;
+        for j in k..end {
+            v += heights[j] * scale;
+            found[j].v = v;
+            found[j].strength = 0.0;
+        }
+        k = end;
+    }
 }
 
 /// Sub-pixel peak position by a parabola through the peak row and its neighbours.
@@ -435,7 +469,7 @@ pub fn profile_interlayers(
     if !not_visible.is_empty() {
         let list: Vec<String> = not_visible.iter().map(|k| k.to_string()).collect();
         warnings.push(format!(
-            "interlayer(s) {} not visible in the profile; each placed one planned layer height above the one below",
+            "interlayer(s) {} not visible in the profile; placed between the seen ones around them as the plan spaces them",
             list.join(", ")
         ));
     }
@@ -530,6 +564,25 @@ mod tests {
         for (line, truth) in found.lines.iter().zip(&actual).filter(|(l, _)| l.boundary != 2) {
             let off = line.polyline.iter().map(|p| (p[1] - truth).abs()).fold(0.0, f64::max);
             assert!(off < 0.002, "interlayer {} off by {off}", line.boundary);
+        }
+    }
+
+    #[test]
+    fn unseen_boundaries_share_the_height_measured_around_them() {
+        // Layers printed 10 % thinner than the plan's 50 mm; interlayers 2 and 3 left no
+        // trough. Between the seen 1 and 4 they share 135 mm as the plan shares its 150 mm,
+        // instead of sitting 50 mm above the one below (5 and 10 mm too high).
+        let px = 0.001;
+        let mut profile = vec![0.0f32; 240];
+        for r in [45, 180] {
+            profile[r] = 0.002;
+        }
+        let found = find_boundaries(&profile, px, &[0.05; 5], 0.225, &ProfileConfig::default());
+        let v: Vec<f64> = found.iter().map(|b| b.v).collect();
+        let unseen: Vec<bool> = found.iter().map(|b| b.predicted_only).collect();
+        assert_eq!(unseen, [false, true, true, false], "{found:?}");
+        for (got, want) in v.iter().zip([0.0455, 0.0905, 0.1355, 0.1805]) {
+            assert!((got - want).abs() < 0.0005, "{v:?}");
         }
     }
 

@@ -81,6 +81,12 @@ pub fn mask(values: &mut [f32], measured: &mut [u8], width: usize, px: f64) -> F
         return Foreign::default();
     }
     let mut found = Foreign::default();
+    // The pieces of the wall: the largest, and every other piece of a few blocks that does not
+    // stand proud of what is around it (the wall cut off by an occluder's shadow or by an
+    // object). Pixels a step above them are strays wherever they lie: a bar seen only as
+    // single blocks, between its shadow and the wall below it, has nothing else around it.
+    let mut level_pieces = vec![false; sizes.len()];
+    level_pieces[wall] = true;
     // Each candidate piece's blocks, gathered in one pass.
     let mut pieces: Vec<Vec<usize>> = vec![Vec::new(); sizes.len()];
     for (i, &l) in labels.iter().enumerate() {
@@ -89,9 +95,14 @@ pub fn mask(values: &mut [f32], measured: &mut [u8], width: usize, px: f64) -> F
         }
     }
     for blocks in pieces.into_iter().filter(|p| !p.is_empty()) {
-        let Some(border) = grid.border(&blocks, &labels, wall as u32) else { continue };
+        let piece = labels[blocks[0]] as usize;
+        let Some(border) = grid.border(&blocks, &labels, wall as u32) else {
+            level_pieces[piece] = true;
+            continue;
+        };
         let own = median(&mut blocks.iter().map(|&i| grid.median[i]).collect::<Vec<_>>());
         if own - border <= step {
+            level_pieces[piece] = true;
             continue;
         }
         let (pixels, extent) = grid.clear(&blocks, border + 0.5 * step, values, measured);
@@ -113,7 +124,7 @@ pub fn mask(values: &mut [f32], measured: &mut [u8], width: usize, px: f64) -> F
             pixels,
         });
     }
-    found.stray_pixels += grid.clear_strays(&labels, wall as u32, step, values, measured);
+    found.stray_pixels += grid.clear_strays(&labels, &level_pieces, step, values, measured);
     found
 }
 
@@ -302,9 +313,10 @@ impl Blocks {
     }
 
     /// Masks the pixels that stand a step above the wall's level around them (the median of
-    /// the wall's blocks among the nine around theirs), the step widened where pixels scatter
-    /// about their blocks more than blocks do about each other; returns how many.
-    fn clear_strays(&self, labels: &[u32], wall: u32, step: f32, values: &mut [f32], measured: &mut [u8]) -> usize {
+    /// the blocks of the wall's pieces, `wall[label]`, among the nine around theirs), the step
+    /// widened where pixels scatter about their blocks more than blocks do about each other;
+    /// returns how many.
+    fn clear_strays(&self, labels: &[u32], wall: &[bool], step: f32, values: &mut [f32], measured: &mut [u8]) -> usize {
         let height = values.len() / self.width;
         let level: Vec<f32> = (0..self.median.len())
             .into_par_iter()
@@ -314,7 +326,7 @@ impl Blocks {
                 for ny in y.saturating_sub(1)..(y + 2).min(self.bh) {
                     for nx in x.saturating_sub(1)..(x + 2).min(self.bw) {
                         let j = ny * self.bw + nx;
-                        if labels[j] == wall {
+                        if labels[j] != u32::MAX && wall[labels[j] as usize] {
                             around.push(self.median[j]);
                         }
                     }
@@ -468,6 +480,36 @@ mod tests {
         let found = mask(&mut values, &mut measured, 1, 0.001);
         assert!(values[300..400].iter().all(|v| v.is_nan()), "{found:?}");
         assert!(values[..297].iter().chain(&values[403..]).all(|v| v.is_finite()), "{found:?}");
+    }
+
+    #[test]
+    fn a_bar_seen_as_single_blocks_beside_a_cut_off_piece_of_wall_is_masked() {
+        // An occluder's shadow (no data) down columns 100-159 cuts the wall in two; the larger
+        // part is on the right. On the left, a bar 30 mm proud is seen only as separate blocks
+        // (rows 100-102, every other block of columns 0-95), with its own shadow above it.
+        let (mut values, mut measured, w) = wall();
+        let mut blank = |k: usize, values: &mut [f32]| {
+            values[k] = f32::NAN;
+            measured[k] = 0;
+        };
+        for k in 0..values.len() {
+            let (x, y) = (k % w, k / w);
+            if (100..160).contains(&x) || (x < 100 && (85..100).contains(&y)) {
+                blank(k, &mut values);
+            }
+        }
+        let on_bar = |k: usize| (100..103).contains(&(k / w)) && k % w < 96 && (k % w / 3) % 2 == 0;
+        for (k, v) in values.iter_mut().enumerate() {
+            if (100..103).contains(&(k / w)) && k % w < 100 {
+                *v = if on_bar(k) { 0.030 } else { f32::NAN };
+            }
+        }
+        let wall_before: Vec<bool> = (0..values.len()).map(|k| !on_bar(k) && values[k].is_finite()).collect();
+        let found = mask(&mut values, &mut measured, w, 0.001);
+        let kept = (0..values.len()).filter(|&k| on_bar(k) && values[k].is_finite()).count();
+        assert_eq!(kept, 0, "{found:?}");
+        let lost = (0..values.len()).filter(|&k| wall_before[k] && values[k].is_nan()).count();
+        assert_eq!(lost, 0, "{found:?}");
     }
 
     #[test]
