@@ -381,6 +381,25 @@ pub fn coarse_interlayers(
     find_boundaries(&profile, pixel_size, heights, material_top, config)
 }
 
+/// One boundary followed across the bands, within `track` of its layer's height `h` around
+/// its place in the global profile. A boundary without a trough there has nothing to follow:
+/// tracked, it would follow the texture and its neighbours' flanks, and the refinement's
+/// search would start from wherever they led. It stays where it was placed.
+fn coarse_groove(
+    troughs: &TroughMap,
+    g: &GlobalBoundary,
+    h: f64,
+    width_px: usize,
+    config: &ProfileConfig,
+) -> CoarseGroove {
+    let search = config.track * h;
+    if g.predicted_only {
+        return CoarseGroove { track: vec![g.v; troughs.bands], search };
+    }
+    let tracked = track_boundary(troughs, g.v, search, width_px, config);
+    CoarseGroove { track: tracked.iter().map(|t| t.0[1]).collect(), search }
+}
+
 /// The adaptive detector: coarse troughs walked up from the bed and tracked across the width,
 /// then refined by whole-groove matching ([`refine`]); each line carries its per-point sigma
 /// and the spans where it was bridged. `heights[k]` is the planned thickness of layer k.
@@ -404,14 +423,8 @@ pub fn profile_interlayers(
     }
     let band_width = troughs.band_width_px as f64 * pixel_size;
     // One Viterbi per boundary, independent of the others: in parallel, collected in order.
-    let coarse: Vec<CoarseGroove> = boundaries
-        .par_iter()
-        .map(|g| {
-            let search = config.track * heights[g.planned];
-            let tracked = track_boundary(&troughs, g.v, search, width_px, config);
-            CoarseGroove { track: tracked.iter().map(|t| t.0[1]).collect(), search }
-        })
-        .collect();
+    let coarse: Vec<CoarseGroove> =
+        boundaries.par_iter().map(|g| coarse_groove(&troughs, g, heights[g.planned], width_px, config)).collect();
     let mut levels = vec![0.0];
     levels.extend(boundaries.iter().map(|g| g.v));
     levels.push(material_top);
@@ -610,6 +623,24 @@ mod tests {
         for threads in [2, 3, 5] {
             assert_eq!(bits(&run(threads)), one, "{threads} threads");
         }
+    }
+
+    #[test]
+    fn an_unseen_boundary_is_not_tracked_onto_its_neighbour() {
+        // A groove at 58 mm and nothing at the 46 mm where an unseen boundary was placed, well
+        // within its tracking window (0.3 of a 46 mm layer): tracked, it would move onto it.
+        let px = 0.001;
+        let img = DeviationImage::from_fn(300, 120, |_, y| {
+            let v = (120.0 - y as f64 - 0.5) * px;
+            Luma([-(0.003 * (1.0 - ((v - 0.058).abs() / 0.004).min(1.0))) as f32])
+        });
+        let cfg = ProfileConfig::default();
+        let troughs = trough_map(&img, px, &cfg);
+        let at = |predicted_only| GlobalBoundary { planned: 0, v: 0.046, strength: 0.0, predicted_only };
+        let unseen = coarse_groove(&troughs, &at(true), 0.046, 300, &cfg);
+        assert!(unseen.track.iter().all(|&v| v == 0.046), "{:?}", unseen.track);
+        let seen = coarse_groove(&troughs, &at(false), 0.046, 300, &cfg);
+        assert!(seen.track.iter().all(|&v| (v - 0.058).abs() < 0.001), "{:?}", seen.track);
     }
 
     #[test]

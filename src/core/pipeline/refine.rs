@@ -110,8 +110,10 @@ pub fn refine(
             // Around the coarse track, not the centred one: the search distance bounds where
             // this groove may be, wherever a template's flanks pointed.
             grids = grooves.iter().map(|g| grid_around(&g.track, g.search, px)).collect();
-            // The first noise estimate is taken at each band's own best match.
+            // The first noise estimate is taken at each band's own best match (the grooves in
+            // parallel, each on its own: the same tracks on any number of threads).
             tracks = (0..grooves.len())
+                .into_par_iter()
                 .map(|k| match &templates[k] {
                     Some(t) => {
                         let llr = groove::log_likelihood_ratios(bands, t, &grids[k], [0.0, 0.0], 1.0);

@@ -81,10 +81,16 @@ pub fn mask(values: &mut [f32], measured: &mut [u8], width: usize, px: f64) -> F
         return Foreign::default();
     }
     let mut found = Foreign::default();
-    // The pieces of the wall: the largest, and every other piece of a few blocks that does not
-    // stand proud of what is around it (the wall cut off by an occluder's shadow or by an
-    // object). Pixels a step above them are strays wherever they lie: a bar seen only as
-    // single blocks, between its shadow and the wall below it, has nothing else around it.
+    // The pieces of the wall: the largest, and every other piece of a few blocks at its level,
+    // within a step of the wall around it or, where none of the wall is near (an occluder's
+    // shadow or an object cut it off), of the wall's median: deviations are from the design,
+    // so the wall keeps one level across its face, give or take its relief. Pixels a step above
+    // them are strays wherever they lie: a bar seen only as single blocks, between its shadow
+    // and the wall below it, has only such a piece around it. Not a piece a step below the
+    // wall: the wall itself stands a step above that.
+    let wall_level = median(
+        &mut (0..labels.len()).filter(|&i| labels[i] == wall as u32).map(|i| grid.median[i]).collect::<Vec<_>>(),
+    );
     let mut level_pieces = vec![false; sizes.len()];
     level_pieces[wall] = true;
     // Each candidate piece's blocks, gathered in one pass.
@@ -96,13 +102,14 @@ pub fn mask(values: &mut [f32], measured: &mut [u8], width: usize, px: f64) -> F
     }
     for blocks in pieces.into_iter().filter(|p| !p.is_empty()) {
         let piece = labels[blocks[0]] as usize;
+        let own = median(&mut blocks.iter().map(|&i| grid.median[i]).collect::<Vec<_>>());
+        let at_level = |level: f32| (own - level).abs() <= step;
         let Some(border) = grid.border(&blocks, &labels, wall as u32) else {
-            level_pieces[piece] = true;
+            level_pieces[piece] = at_level(wall_level);
             continue;
         };
-        let own = median(&mut blocks.iter().map(|&i| grid.median[i]).collect::<Vec<_>>());
         if own - border <= step {
-            level_pieces[piece] = true;
+            level_pieces[piece] = at_level(border) || at_level(wall_level);
             continue;
         }
         let (pixels, extent) = grid.clear(&blocks, border + 0.5 * step, values, measured);
