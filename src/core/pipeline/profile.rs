@@ -137,7 +137,7 @@ pub fn central_bands(troughs: &TroughMap, config: &ProfileConfig) -> std::ops::R
 /// previous measured boundary, the strongest trough weighted by a Gaussian prior on that
 /// prediction wins. A window without a trough of `min_strength` leaves its boundary unseen,
 /// one planned layer above the one below for the walk to go on from; once the walk is done,
-/// unseen boundaries are placed between the seen ones around them ([`place_unseen`]).
+/// unseen boundaries are placed between the seen ones around them, as the plan spaces them.
 pub fn find_boundaries(
     profile: &[f32],
     pixel_size: f64,

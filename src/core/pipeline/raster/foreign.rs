@@ -505,7 +505,7 @@ mod tests {
                 blank(k, &mut values);
             }
         }
-        let on_bar = |k: usize| (100..103).contains(&(k / w)) && k % w < 96 && (k % w / 3) % 2 == 0;
+        let on_bar = |k: usize| (100..103).contains(&(k / w)) && k % w < 96 && (k % w / 3).is_multiple_of(2);
         for (k, v) in values.iter_mut().enumerate() {
             if (100..103).contains(&(k / w)) && k % w < 100 {
                 *v = if on_bar(k) { 0.030 } else { f32::NAN };
