@@ -208,7 +208,6 @@ fn place_unseen(found: &mut [GlobalBoundary], heights: &[f64], material_top: f64
         for j in k..end {
             v += heights[j] * scale;
             found[j].v = v;
-            found[j].strength = 0.0;
         }
         k = end;
     }

@@ -147,6 +147,9 @@ const LEVEL_STEP: f64 = 0.004;
 struct Edge {
     distance: f64,
     step: f64,
+    /// The edge lies inside the margin (`distance` is then the margin: where inside it is not
+    /// measured), so what is fitted is the surface's top between the toe and the edge.
+    within_margin: bool,
 }
 
 /// The candidates on the surface the wall stands on: walking out from the footprint ring by
@@ -187,10 +190,10 @@ fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64) -> (Vec<[f64; 
         // stands on a plate narrower than the margin, and everything fitted would be floor.
         if previous.is_none() && inner_level.is_some_and(|l| l - level > LEVEL_STEP) {
             let step = level - inner_level.unwrap_or(level);
-            return (on_top(), Some(Edge { distance: margin, step }));
+            return (on_top(), Some(Edge { distance: margin, step, within_margin: true }));
         }
         if let Some(p) = previous.filter(|p| (level - p).abs() > LEVEL_STEP) {
-            edge = Some(Edge { distance: margin + i as f64 * RING, step: level - p });
+            edge = Some(Edge { distance: margin + i as f64 * RING, step: level - p, within_margin: false });
             last_ring = i;
             break;
         }
@@ -242,7 +245,7 @@ pub fn refine_with_bed(
     // the noise over many points, and its tilt along the strip, but the tilt across it only to
     // degrees, which would move the face's top by centimetres. There the height and the tilt
     // along the strip are corrected, not the tilt across it.
-    let strip_only = edge.is_some_and(|e| e.distance <= config.bed_margin);
+    let strip_only = edge.is_some_and(|e| e.within_margin);
     let mut plane = None;
     // Robust refits: drop points beyond 3 robust sigmas (clutter, noise) each round.
     for _ in 0..4 {
