@@ -14,6 +14,7 @@ pub mod material_top;
 pub mod model;
 pub mod msac;
 pub mod noise;
+pub mod plan_spacing;
 pub mod profile;
 pub mod quality;
 pub mod raster;

@@ -9,6 +9,7 @@ use crate::core::config::ProfileConfig;
 use crate::core::pipeline::bands::Bands;
 use crate::core::pipeline::lines::InterlayerLine;
 use crate::core::pipeline::msac;
+use crate::core::pipeline::plan_spacing;
 use crate::core::pipeline::raster::{DeviationImage, DeviationMap};
 use crate::core::pipeline::refine::{self, CoarseGroove};
 use crate::core::pipeline::relief;
@@ -179,38 +180,11 @@ pub fn find_boundaries(
         prev = boundary.v;
         found.push(boundary);
     }
-    place_unseen(&mut found, heights, material_top);
+    let mut v: Vec<f64> = found.iter().map(|b| b.v).collect();
+    let unseen: Vec<bool> = found.iter().map(|b| b.predicted_only).collect();
+    plan_spacing::share_by_plan(&mut v, &unseen, heights, material_top);
+    found.iter_mut().zip(v).for_each(|(b, v)| b.v = v);
     found
-}
-
-/// Places each run of unseen boundaries between the seen ones around it (the bed below all,
-/// the material top above the last layer), in proportion to the planned heights: the layers
-/// between two seen boundaries share the height measured between them as the plan shares it.
-/// One planned layer height above the boundary below would put all of a run's surplus or
-/// shortfall on its last layer.
-fn place_unseen(found: &mut [GlobalBoundary], heights: &[f64], material_top: f64) {
-    let last = found.len();
-    let mut below = (0.0, 0usize); // (v, first layer above it)
-    let mut k = 0;
-    while k < last {
-        if !found[k].predicted_only {
-            below = (found[k].v, k + 1);
-            k += 1;
-            continue;
-        }
-        let end = (k..last).find(|&j| !found[j].predicted_only).unwrap_or(last);
-        // The anchor above the run: the next seen boundary, or the material top over layer `last`.
-        let above = if end < last { found[end].v } else { material_top };
-        let layers = &heights[below.1..=end];
-        let planned: f64 = layers.iter().sum();
-        let scale = if planned > 0.0 && above > below.0 { (above - below.0) / planned } else { 1.0 };
-        let mut v = below.0;
-        for j in k..end {
-            v += heights[j] * scale;
-            found[j].v = v;
-        }
-        k = end;
-    }
 }
 
 /// Sub-pixel peak position by a parabola through the peak row and its neighbours.
@@ -435,15 +409,24 @@ pub fn profile_interlayers(
     let central = central_bands(&troughs, config);
     let block = ((2.0 * model.bands_per_texture).ceil() as usize).clamp(1, (central.len() / 4).max(1));
     let significance = relief::significance(&troughs, central, block, &boundaries, material_top);
+    // A groove that does not stand out over the wall gives its window's texture and its
+    // neighbours' flanks, not its interlayer, except where it still shows on its own: the
+    // plan places it between those that do (unless the face shows no layered relief at all).
+    let weak = significance.as_ref().map(|s| relief::weak(boundaries.len(), &s.z));
+    let placed = weak.as_ref().is_some_and(|w| !relief::no_relief(w) && w.iter().any(|&w| w));
     let mut out = Vec::with_capacity(boundaries.len());
     let mut not_visible = Vec::new();
     for (i, (g, r)) in boundaries.iter().zip(&refined).enumerate() {
         if g.predicted_only {
             not_visible.push(i + 1);
         }
+        let shown = match (&significance, &weak) {
+            (Some(z), Some(weak)) if placed && weak[i] => relief::shows(&troughs, z, &r.v, &r.seen),
+            _ => r.seen.clone(),
+        };
         let tracked: Vec<([f64; 2], bool)> =
-            (0..bands.count).map(|b| ([bands.centre_u(b, width_px), r.v[b]], r.seen[b])).collect();
-        let seen = r.seen.iter().filter(|s| **s).count();
+            (0..bands.count).map(|b| ([bands.centre_u(b, width_px), r.v[b]], shown[b])).collect();
+        let seen = shown.iter().filter(|s| **s).count();
         let mut polyline = Vec::with_capacity(tracked.len() + 2);
         let mut sigma = Vec::with_capacity(tracked.len() + 2);
         for (b, t) in tracked.iter().enumerate() {
@@ -475,8 +458,11 @@ pub fn profile_interlayers(
         });
     }
     let mut warnings = Vec::new();
-    if let Some(z) = &significance {
-        warnings.extend(relief::cap_confidences(&mut out, z));
+    if let (Some(z), Some(weak)) = (&significance, &weak) {
+        if placed {
+            plan_spacing::place_unshown(&mut out, weak, heights, material_top);
+        }
+        warnings.extend(relief::cap_confidences(&mut out, &z.z, placed));
     }
     if !not_visible.is_empty() {
         let list: Vec<String> = not_visible.iter().map(|k| k.to_string()).collect();
@@ -561,7 +547,9 @@ mod tests {
     #[test]
     fn a_groove_faded_everywhere_is_placed_as_planned_not_on_its_neighbour() {
         // Wide grooves (10 mm half-width) under texture; interlayer 2 is gone over the whole
-        // width, so its window holds only its neighbours' flanks.
+        // width, so its window holds only its neighbours' flanks. Matched there, it ended
+        // 14 mm off; the plan puts it halfway between interlayers 1 and 3, bridged over the
+        // whole width.
         let actual = [0.046, 0.092, 0.138, 0.184, 0.230];
         let heights = [0.046; 5];
         let image = grooved_textured(360, &actual, 0.0025, 0.010, 0.001, Some((1, 0.0, 0.36)), 0.0007);
@@ -571,12 +559,32 @@ mod tests {
         let faded = &found.lines[1];
         assert!(faded.confidence <= 0.2, "{}", faded.confidence);
         for p in &faded.polyline {
-            assert!((p[1] - 0.092).abs() < 0.015, "faded interlayer at {p:?}, planned 0.092");
+            assert!((p[1] - 0.092).abs() < 0.001, "faded interlayer at {p:?}, planned 0.092");
         }
+        assert_eq!(faded.bridged, vec![[0.0, 0.36]]);
+        assert!(faded.sigma.iter().all(|s| *s > 0.0), "{:?}", faded.sigma);
         for (line, truth) in found.lines.iter().zip(&actual).filter(|(l, _)| l.boundary != 2) {
             let off = line.polyline.iter().map(|p| (p[1] - truth).abs()).fold(0.0, f64::max);
             assert!(off < 0.002, "interlayer {} off by {off}", line.boundary);
         }
+    }
+
+    #[test]
+    fn a_groove_faded_over_most_of_the_wall_keeps_where_it_still_shows() {
+        // As above, but interlayer 2 is 4 mm above the plan's share and still shows over the
+        // first 80 mm: there it stays where it is, and beyond it keeps its offset from the
+        // plan's place (which alone would be 4 mm low).
+        let actual = [0.046, 0.096, 0.138, 0.184, 0.230];
+        let heights = [0.046; 5];
+        let image = grooved_textured(360, &actual, 0.0025, 0.010, 0.001, Some((1, 0.08, 0.36)), 0.0007);
+        let map = DeviationMap::fully_measured(image, 0.001);
+        let found = profile_interlayers(&map, &map.image, &heights, 0.230, 0.36, &ProfileConfig::default());
+        assert_eq!(found.lines.len(), 4, "{:?}", found.warnings);
+        let faded = &found.lines[1];
+        let off = faded.polyline.iter().map(|p| (p[1] - 0.096).abs()).fold(0.0, f64::max);
+        assert!(off < 0.0015, "faded interlayer {:?}", faded.polyline);
+        assert_eq!(faded.bridged.len(), 1, "{:?}", faded.bridged);
+        assert!(faded.bridged[0][0] > 0.06 && faded.bridged[0][0] < 0.12, "{:?}", faded.bridged);
     }
 
     #[test]

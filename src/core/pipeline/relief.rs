@@ -22,6 +22,16 @@ pub const MIN_SIGNIFICANCE: f64 = 5.0;
 /// Confidence an interlayer may keep when it does not stand out from the texture.
 pub const TEXTURE_CONFIDENCE: f64 = 0.2;
 
+/// How far the boundaries stand out from the texture, and the texture's own spread.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Significance {
+    /// Per boundary, its strength over the texture's spread in the mean profile.
+    pub z: Vec<f64>,
+    /// Spread (1-sigma) of texture alone in a mean over `bands` bands.
+    pub spread: f64,
+    pub bands: usize,
+}
+
 /// Per boundary, its strength over the texture's spread in the mean profile (see the module
 /// doc). `central` are the bands the global profile uses; `block` the bands per block (at
 /// least two texture correlation lengths, so neighbouring blocks share little texture).
@@ -32,7 +42,7 @@ pub fn significance(
     block: usize,
     boundaries: &[GlobalBoundary],
     material_top: f64,
-) -> Option<Vec<f64>> {
+) -> Option<Significance> {
     let block = block.max(1);
     let (mut even, mut odd): (Vec<usize>, Vec<usize>) = (Vec::new(), Vec::new());
     for b in central.clone() {
@@ -81,29 +91,75 @@ pub fn significance(
     differences.select_nth_unstable_by(mid, f64::total_cmp);
     // Robust standard deviation; a floor of 1 um keeps noise-free synthetic maps finite.
     let spread = (1.4826 * differences[mid]).max(1e-6);
-    Some(
-        boundaries
-            .iter()
-            .map(|g| {
-                let r = ((g.v / px - 0.5).round().max(0.0) as usize).min(troughs.rows.saturating_sub(1));
-                0.5 * (half(&even, r) + half(&odd, r)) / spread
+    let z = boundaries
+        .iter()
+        .map(|g| {
+            let r = ((g.v / px - 0.5).round().max(0.0) as usize).min(troughs.rows.saturating_sub(1));
+            0.5 * (half(&even, r) + half(&odd, r)) / spread
+        })
+        .collect();
+    Some(Significance { z, spread, bands: central.len() })
+}
+
+/// Where a groove that does not stand out over the wall still shows: per band, whether the
+/// band lies in a run of `candidate` bands (where a matched filter saw something) whose mean
+/// trough strength along `track` (v per band) stands out of the texture as a whole groove
+/// must, [`MIN_SIGNIFICANCE`] times the spread of a mean over that many bands (the spread of
+/// a mean over `n` bands is the wall's, scaled by the square root of the bands it was
+/// measured on over `n`). A matched filter whose template holds only its neighbours' flanks
+/// sees "the groove" along most of the wall; the troughs there are texture.
+pub fn shows(troughs: &TroughMap, texture: &Significance, track: &[f64], candidate: &[bool]) -> Vec<bool> {
+    let px = troughs.pixel_size;
+    let mut out = vec![false; candidate.len()];
+    let mut b = 0;
+    while b < candidate.len() {
+        if !candidate[b] {
+            b += 1;
+            continue;
+        }
+        let end = (b..candidate.len()).find(|&j| !candidate[j]).unwrap_or(candidate.len());
+        let strengths: Vec<f64> = (b..end.min(troughs.bands))
+            .filter_map(|j| {
+                let r = ((track[j] / px - 0.5).round().max(0.0) as usize).min(troughs.rows.checked_sub(1)?);
+                Some(troughs.band(j)[r] as f64).filter(|s| s.is_finite())
             })
-            .collect(),
-    )
+            .collect();
+        if !strengths.is_empty() {
+            let mean = strengths.iter().sum::<f64>() / strengths.len() as f64;
+            let spread = texture.spread * (texture.bands as f64 / strengths.len() as f64).sqrt();
+            if mean >= MIN_SIGNIFICANCE * spread {
+                out[b..end].iter_mut().for_each(|s| *s = true);
+            }
+        }
+        b = end;
+    }
+    out
+}
+
+/// Per line, whether it does not stand out from the texture (no significance counts as not).
+pub fn weak(lines: usize, significance: &[f64]) -> Vec<bool> {
+    (0..lines).map(|i| significance.get(i).is_none_or(|&z| z.is_nan() || z < MIN_SIGNIFICANCE)).collect()
+}
+
+/// The face shows no layered relief when more than half of its interlayers are weak: the few
+/// that reach the threshold are then as likely texture.
+pub fn no_relief(weak: &[bool]) -> bool {
+    2 * weak.iter().filter(|&&w| w).count() > weak.len()
 }
 
 /// Caps the confidence of every line that does not stand out from the texture, and of all of
-/// them when fewer than half do (the face then shows no layered relief, and the few that
-/// reach the threshold are as likely texture). Returns the warnings to give.
-pub fn cap_confidences(lines: &mut [InterlayerLine], significance: &[f64]) -> Vec<String> {
-    let weak: Vec<usize> =
-        (0..lines.len()).filter(|&i| significance.get(i).is_none_or(|&z| z.is_nan() || z < MIN_SIGNIFICANCE)).collect();
+/// them when the face shows no layered relief ([`no_relief`]). `placed` says the weak ones were
+/// placed by the plan between the others ([`crate::core::pipeline::plan_spacing`]), for the
+/// warning. Returns the warnings to give.
+pub fn cap_confidences(lines: &mut [InterlayerLine], significance: &[f64], placed: bool) -> Vec<String> {
+    let weak_mask = weak(lines.len(), significance);
+    let weak: Vec<usize> = (0..lines.len()).filter(|&i| weak_mask[i]).collect();
     if weak.is_empty() {
         return Vec::new();
     }
-    let no_relief = 2 * weak.len() > lines.len();
+    let no_relief = no_relief(&weak_mask);
     for (i, line) in lines.iter_mut().enumerate() {
-        if no_relief || weak.contains(&i) {
+        if no_relief || weak_mask[i] {
             line.confidence = line.confidence.min(TEXTURE_CONFIDENCE);
         }
     }
@@ -116,8 +172,9 @@ pub fn cap_confidences(lines: &mut [InterlayerLine], significance: &[f64]) -> Ve
         )]
     } else {
         let list: Vec<String> = weak.iter().map(|&i| lines[i].boundary.to_string()).collect();
+        let placement = if placed { "; placed between those that do, as the plan spaces them" } else { "" };
         vec![format!(
-            "interlayer(s) {} do not stand out from the texture (below {MIN_SIGNIFICANCE} times its spread); their confidence is capped at {TEXTURE_CONFIDENCE}",
+            "interlayer(s) {} do not stand out from the texture (below {MIN_SIGNIFICANCE} times its spread); their confidence is capped at {TEXTURE_CONFIDENCE}{placement}",
             list.join(", ")
         )]
     }
@@ -152,7 +209,7 @@ mod tests {
         let rows = [50, 100, 150];
         let bounds: Vec<GlobalBoundary> = rows.iter().map(|&r| boundary(r)).collect();
         let grooved = troughs(80, 200, &rows, 0.002, 0.001, 1);
-        let z = significance(&grooved, 0..80, 2, &bounds, 0.2).expect("significance");
+        let z = significance(&grooved, 0..80, 2, &bounds, 0.2).expect("significance").z;
         assert!(z.iter().all(|&z| z > 3.0 * MIN_SIGNIFICANCE), "{z:?}");
         // Texture only: the strongest of the rows around each boundary, as a detector picks it.
         let flat = troughs(80, 200, &[], 0.0, 0.001, 2);
@@ -168,8 +225,26 @@ mod tests {
                 boundary(best)
             })
             .collect();
-        let z = significance(&flat, 0..80, 2, &picked, 0.2).expect("significance");
+        let z = significance(&flat, 0..80, 2, &picked, 0.2).expect("significance").z;
         assert!(z.iter().all(|&z| z < MIN_SIGNIFICANCE), "{z:?}");
+    }
+
+    #[test]
+    fn a_groove_shows_only_where_its_troughs_stand_out() {
+        // Texture everywhere; a groove at row 100 only in bands 0-19 of 80. A matched filter
+        // "saw" it in bands 0-19 and, on its neighbours' flanks, in bands 40-69.
+        let mut t = troughs(80, 200, &[], 0.0, 0.001, 4);
+        for b in 0..20 {
+            for r in 99..=101 {
+                t.strength[b * 200 + r] += 0.002;
+            }
+        }
+        let texture = significance(&t, 0..80, 2, &[boundary(100), boundary(150)], 0.2).expect("significance");
+        let candidate: Vec<bool> = (0..80).map(|b| b < 20 || (40..70).contains(&b)).collect();
+        let track = vec![0.1005; 80];
+        let shown = shows(&t, &texture, &track, &candidate);
+        assert!(shown[..20].iter().all(|&s| s), "{shown:?}");
+        assert!(shown[20..].iter().all(|&s| !s), "{shown:?}");
     }
 
     #[test]
