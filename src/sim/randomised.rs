@@ -64,12 +64,16 @@ pub enum Phenomenon {
     /// stressors (all but the two that hide the layers) joins with probability one in three,
     /// and at least two do. Tests how they interact, which no single row does.
     Combined,
+    /// Grooves that barely stand out of the texture: contrast (depth + bulge) 1-2 texture RMS,
+    /// texture 0.5-2.5 mm, where the other rows keep it at least 2 RMS. Only here (not among
+    /// the combined stressors, whose walls stay as they were).
+    LowContrast,
 }
 
 impl Phenomenon {
     /// New rows last: a phenomenon's seeds depend on its place here, and the rows before it
     /// keep theirs.
-    pub const ALL: [Phenomenon; 18] = [
+    pub const ALL: [Phenomenon; 19] = [
         Phenomenon::Baseline,
         Phenomenon::FlatGroove,
         Phenomenon::Texture,
@@ -88,6 +92,7 @@ impl Phenomenon {
         Phenomenon::Occluded,
         Phenomenon::SteppedLayers,
         Phenomenon::Combined,
+        Phenomenon::LowContrast,
     ];
 
     /// The stressors a combined wall draws from: every visible row but the baseline (large_wall
@@ -129,6 +134,7 @@ impl Phenomenon {
             Phenomenon::Occluded => "occluded",
             Phenomenon::SteppedLayers => "stepped_layers",
             Phenomenon::Combined => "combined",
+            Phenomenon::LowContrast => "low_contrast",
         }
     }
 
@@ -187,6 +193,10 @@ pub mod ranges {
     /// A groove must stand out of the texture: its contrast (depth + bulge) is at least this
     /// many texture RMS (shallower "grooves" are the no-relief case, not a visible layer).
     pub const MIN_CONTRAST_OVER_TEXTURE: f64 = 2.0;
+    /// `low_contrast`: the contrast in texture RMS, and the share of it the beads' bulge
+    /// makes (the rest is the groove's own depth).
+    pub const LOW_CONTRAST_OVER_TEXTURE: [f64; 2] = [1.0, 2.0];
+    pub const LOW_CONTRAST_BULGE_SHARE: [f64; 2] = [0.2, 0.6];
     pub const GROOVE_HALF_WIDTH: [f64; 2] = [0.004, 0.015];
     pub const GROOVE_ROUNDNESS: [f64; 2] = [0.0, 1.0];
     pub const GROOVE_FLAT: [f64; 2] = [0.0, 0.4];
@@ -331,6 +341,13 @@ fn late_stress(s: &mut WallSpec, rng: &mut ChaCha8Rng, phenomenon: Phenomenon) {
             s.surface.layer_offset_noise = uniform(rng, r::STEP_OFFSET_NOISE);
             s.surface.layer_offset_blend = uniform(rng, r::STEP_BLEND);
         }
+        Phenomenon::LowContrast => {
+            let t = &mut s.surface;
+            t.texture_amplitude = uniform(rng, [r::TEXTURE_RMS[0], r::STRONG_TEXTURE_RMS[1]]);
+            let contrast = uniform(rng, r::LOW_CONTRAST_OVER_TEXTURE) * t.texture_amplitude;
+            t.bulge = uniform(rng, r::LOW_CONTRAST_BULGE_SHARE) * contrast;
+            t.groove_depth = contrast - t.bulge;
+        }
         _ => {}
     }
 }
@@ -467,6 +484,7 @@ fn stress(s: &mut WallSpec, rng: &mut ChaCha8Rng, phenomenon: Phenomenon) {
         | Phenomenon::Footprint
         | Phenomenon::Occluded
         | Phenomenon::SteppedLayers
+        | Phenomenon::LowContrast
         | Phenomenon::Combined => {}
         Phenomenon::FlatGroove => {
             s.surface.groove_flat = uniform(rng, r::WIDE_GROOVE_FLAT);

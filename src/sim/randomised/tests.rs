@@ -149,6 +149,23 @@ fn each_phenomenon_spans_its_own_range() {
     assert!(texture.iter().all(|s| s.surface.groove_depth + s.surface.bulge
         >= r::MIN_CONTRAST_OVER_TEXTURE * s.surface.texture_amplitude - 1e-12));
 
+    let low = specs(Phenomenon::LowContrast);
+    spans(
+        &field(&low, |s| s.surface.texture_amplitude),
+        [r::TEXTURE_RMS[0], r::STRONG_TEXTURE_RMS[1]],
+        "low-contrast texture",
+    );
+    spans(
+        &field(&low, |s| (s.surface.groove_depth + s.surface.bulge) / s.surface.texture_amplitude),
+        r::LOW_CONTRAST_OVER_TEXTURE,
+        "low contrast",
+    );
+    spans(
+        &field(&low, |s| s.surface.bulge / (s.surface.groove_depth + s.surface.bulge)),
+        r::LOW_CONTRAST_BULGE_SHARE,
+        "low-contrast bulge share",
+    );
+
     let heights = specs(Phenomenon::LayerHeights);
     spans(&field(&heights, |s| s.planned_variation), r::STRONG_PLANNED_VARIATION, "planned variation");
     spans(&field(&heights, |s| s.boundaries.thickness_noise), r::STRONG_THICKNESS_NOISE, "thickness noise");
