@@ -65,7 +65,12 @@ pub fn place_unshown(lines: &mut [InterlayerLine], unshown: &[bool], heights: &[
         .iter()
         .enumerate()
         .all(|(k, l)| l.planned == k && l.polyline.len() == points && l.sigma.len() == points && k < heights.len());
-    if !consistent || lines.len() >= heights.len() || unshown.iter().all(|&u| u) || !unshown.iter().any(|&u| u) {
+    if points == 0
+        || !consistent
+        || lines.len() >= heights.len()
+        || unshown.iter().all(|&u| u)
+        || !unshown.iter().any(|&u| u)
+    {
         return;
     }
     let medians: Vec<f64> = lines.iter().map(|l| median(l.polyline.iter().map(|p| p[1]).collect())).collect();
@@ -180,7 +185,7 @@ mod tests {
             sigma: vec![sigma; polyline.len()],
             polyline,
             slope: 0.0,
-            intercept: v[0],
+            intercept: v.first().copied().unwrap_or(0.0),
             inliers: v.len(),
             planned: k,
             confidence: 1.0,
@@ -212,6 +217,7 @@ mod tests {
         let mut lines: Vec<InterlayerLine> =
             levels.iter().enumerate().map(|(k, &v)| line(k, &[v, v + tilt, v + 2.0 * tilt], 0.0005)).collect();
         lines[2] = line(2, &[0.05, 0.15, 0.09], 0.0001);
+        lines[2].bridged = vec![[0.0, 0.2]];
         let unshown = [false, false, true, false, false];
         place_unshown(&mut lines, &unshown, &[0.04; 6], 0.24);
         for (p, point) in lines[2].polyline.iter().enumerate() {
@@ -230,10 +236,29 @@ mod tests {
     }
 
     #[test]
+    fn an_offset_seen_at_the_ends_is_carried_between_them() {
+        let polyline: Vec<[f64; 2]> = (0..5).map(|i| [i as f64 * 0.1, 0.0]).collect();
+        let mut measured = polyline.clone();
+        (measured[0][1], measured[4][1]) = (0.003, 0.005);
+        let offsets = carried_offsets(&measured, &[0.0; 5], &[true, false, false, false, true]);
+        for (got, want) in offsets.iter().zip([0.003, 0.0035, 0.004, 0.0045, 0.005]) {
+            assert!((got - want).abs() < 1e-12, "{offsets:?}");
+        }
+        let held = carried_offsets(&measured, &[0.0; 5], &[true, false, false, false, false]);
+        assert!(held.iter().all(|o| (o - 0.003).abs() < 1e-12), "{held:?}");
+        assert!(carried_offsets(&polyline, &[0.0; 5], &[false; 5]).iter().all(|&o| o == 0.0));
+    }
+
+    #[test]
     fn nothing_shown_leaves_the_lines_alone() {
         let mut lines = vec![line(0, &[0.04, 0.05], 0.001), line(1, &[0.08, 0.09], 0.001)];
         let before = lines.clone();
         place_unshown(&mut lines, &[true, true], &[0.04; 3], 0.12);
         assert_eq!(lines, before);
+        // Lines without points (a face narrower than one band) stay as they are too.
+        let mut empty = vec![line(0, &[], 0.001), line(1, &[], 0.001)];
+        let before = empty.clone();
+        place_unshown(&mut empty, &[false, true], &[0.04; 3], 0.12);
+        assert_eq!(empty, before);
     }
 }
