@@ -68,12 +68,16 @@ pub enum Phenomenon {
     /// texture 0.5-2.5 mm, where the other rows keep it at least 2 RMS. Only here (not among
     /// the combined stressors, whose walls stay as they were).
     LowContrast,
+    /// Interlayers wandering at short wavelengths: 1-3 mm std at 30-300 mm (the other rows
+    /// wander 0.5-3 mm at 100 mm and more), as a sprayed bead's thickness varies along the
+    /// path. Only here.
+    Wander,
 }
 
 impl Phenomenon {
     /// New rows last: a phenomenon's seeds depend on its place here, and the rows before it
     /// keep theirs.
-    pub const ALL: [Phenomenon; 19] = [
+    pub const ALL: [Phenomenon; 20] = [
         Phenomenon::Baseline,
         Phenomenon::FlatGroove,
         Phenomenon::Texture,
@@ -93,6 +97,7 @@ impl Phenomenon {
         Phenomenon::SteppedLayers,
         Phenomenon::Combined,
         Phenomenon::LowContrast,
+        Phenomenon::Wander,
     ];
 
     /// The stressors a combined wall draws from: every visible row but the baseline (large_wall
@@ -135,6 +140,7 @@ impl Phenomenon {
             Phenomenon::SteppedLayers => "stepped_layers",
             Phenomenon::Combined => "combined",
             Phenomenon::LowContrast => "low_contrast",
+            Phenomenon::Wander => "wander",
         }
     }
 
@@ -178,6 +184,10 @@ pub mod ranges {
     pub const STRONG_END_BEND: [f64; 2] = [0.002, 0.006];
     pub const END_ZONE: [f64; 2] = [0.04, 0.12];
     pub const WAVINESS: [f64; 2] = [0.0005, 0.003];
+    /// `wander`: the waviness's std, and its shortest wavelength (its longest is drawn from
+    /// `SHORT_WAVELENGTH`, so every mode is shorter than the other rows' longest).
+    pub const STRONG_WAVINESS: [f64; 2] = [0.001, 0.003];
+    pub const WANDER_SHORT_WAVELENGTH: [f64; 2] = [0.03, 0.08];
     pub const SHORT_WAVELENGTH: [f64; 2] = [0.1, 0.3];
     pub const LONG_WAVELENGTH: [f64; 2] = [0.6, 2.0];
     pub const WAVINESS_INHERITANCE: [f64; 2] = [0.3, 0.8];
@@ -348,6 +358,11 @@ fn late_stress(s: &mut WallSpec, rng: &mut ChaCha8Rng, phenomenon: Phenomenon) {
             t.bulge = uniform(rng, r::LOW_CONTRAST_BULGE_SHARE) * contrast;
             t.groove_depth = contrast - t.bulge;
         }
+        Phenomenon::Wander => {
+            let b = &mut s.boundaries;
+            b.waviness = uniform(rng, r::STRONG_WAVINESS);
+            b.waviness_wavelength = [uniform(rng, r::WANDER_SHORT_WAVELENGTH), uniform(rng, r::SHORT_WAVELENGTH)];
+        }
         _ => {}
     }
 }
@@ -485,6 +500,7 @@ fn stress(s: &mut WallSpec, rng: &mut ChaCha8Rng, phenomenon: Phenomenon) {
         | Phenomenon::Occluded
         | Phenomenon::SteppedLayers
         | Phenomenon::LowContrast
+        | Phenomenon::Wander
         | Phenomenon::Combined => {}
         Phenomenon::FlatGroove => {
             s.surface.groove_flat = uniform(rng, r::WIDE_GROOVE_FLAT);

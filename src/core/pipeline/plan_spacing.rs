@@ -54,7 +54,7 @@ fn anchors(v: &[f64], run: std::ops::Range<usize>, top: f64) -> (f64, f64) {
 /// Places every `unshown` line (one per interlayer, bottom first, interlayer `k` on top of
 /// planned layer `k`) between the shown lines around it, point by point, with the uncertainty
 /// of that place: the anchors' own, and the layers' thickness scatter over the share of the
-/// run ([`thickness_scatter`]). Where such a line's groove was still seen (outside its
+/// run (`thickness_scatter`). Where such a line's groove was still seen (outside its
 /// bridged spans: a fade leaves the wall's ends), it keeps what it measured, and its offset
 /// from the plan's place is carried across the spans between, as a bridge is; a line seen
 /// nowhere is the plan's place, bridged over the whole width. Does nothing when no line is

@@ -166,6 +166,11 @@ fn each_phenomenon_spans_its_own_range() {
         "low-contrast bulge share",
     );
 
+    let wander = specs(Phenomenon::Wander);
+    spans(&field(&wander, |s| s.boundaries.waviness), r::STRONG_WAVINESS, "wander std");
+    spans(&field(&wander, |s| s.boundaries.waviness_wavelength[0]), r::WANDER_SHORT_WAVELENGTH, "wander shortest");
+    spans(&field(&wander, |s| s.boundaries.waviness_wavelength[1]), r::SHORT_WAVELENGTH, "wander longest");
+
     let heights = specs(Phenomenon::LayerHeights);
     spans(&field(&heights, |s| s.planned_variation), r::STRONG_PLANNED_VARIATION, "planned variation");
     spans(&field(&heights, |s| s.boundaries.thickness_noise), r::STRONG_THICKNESS_NOISE, "thickness noise");
