@@ -5,7 +5,9 @@
 //! - the per-point sigmas are calibrated: most boundary columns lie within 2 sigma;
 //! - lopsided grooves, whose deepest points one by one are too noisy to place, are placed by
 //!   the wall's grooves together;
-//! - a hose lying in front of the face, inside the C2M crop, is masked, not measured.
+//! - a hose lying in front of the face, inside the C2M crop, is masked, not measured;
+//! - asked to (`raster.pixel_spacing_fraction`), a sparse scan's map gets a coarser pixel,
+//!   and the paper method's never.
 
 use filament_qc::bench::accuracy::{prepare, score_scan, ScanScore};
 use filament_qc::core::config::Config;
@@ -204,4 +206,28 @@ fn a_registered_cloud_gives_the_same_interlayers_once_told_its_viewpoint() {
             .fold(0.0, f64::max);
         assert!(worst <= 1e-4, "interlayer {} moved by up to {:.3} mm", a.boundary, worst * 1e3);
     }
+}
+
+#[test]
+fn a_sparse_scan_gets_a_coarser_pixel_when_asked_and_the_paper_method_never() {
+    // Tuning wall noisy_sparse #3: about 4.7 mm spacing. Asked for a pixel of half the spacing,
+    // the profile method's map has about that pixel and still finds every filament; the paper
+    // method keeps its 1 mm grid.
+    let spec = WallSpec::randomised(Phenomenon::NoisySparse, 3);
+    let case = sim::simulate(&spec, 3).expect("simulate");
+    let scan = &case.scans[0];
+    let points: Vec<[f32; 3]> = scan.points.iter().filter(|p| p[0].is_finite()).map(|p| [p[0], p[1], p[2]]).collect();
+    let input = || ScanInput { points: &points, scanner_to_design: case.reported_scanner_pose };
+    let mut config = Config::default();
+    config.raster.pixel_spacing_fraction = 0.5;
+    let prepared = prepare(&case, &config).expect("prepare");
+    let profile = process_scan(input(), &prepared.design, &prepared.plan, &config).expect("profile");
+    let spacing = profile.map.sampling.mean_spacing;
+    let px = profile.map.pixel_size;
+    assert!(spacing > 0.004, "spacing {spacing}");
+    assert!((px / (0.5 * spacing) - 1.0).abs() < 0.15, "pixel {px} for spacing {spacing}");
+    assert_eq!(profile.lines.len(), spec.layers - 1, "{:?}", profile.warnings);
+    config.method = filament_qc::core::config::Method::Paper;
+    let paper = process_scan(input(), &prepared.design, &prepared.plan, &config).expect("paper");
+    assert_eq!(paper.map.pixel_size, config.raster.pixel_size);
 }

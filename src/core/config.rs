@@ -153,6 +153,13 @@ pub struct RasterConfig {
     /// A row belongs to the printed material when it is measured at least this fraction as
     /// densely as a typical material row.
     pub min_row_coverage: f64,
+    /// `method: profile` only: the pixel grows to this fraction of the scan's mean point
+    /// spacing where the scan is sparser than that (0: always `pixel_size`). A pixel finer
+    /// than that holds no measurement of its own, only interpolation, so a sparse scan costs
+    /// less (0.5 halved a 0.25 M-point scan's time); off by default, because the boundary
+    /// sigmas do not yet account for the coarser pixel (on tuning seeds of noisy_sparse, 0.5
+    /// lowered the share within 2 sigma from 94 to 88 %, see BENCHMARKS.md).
+    pub pixel_spacing_fraction: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -303,7 +310,7 @@ impl Default for C2mConfig {
 
 impl Default for RasterConfig {
     fn default() -> Self {
-        Self { pixel_size: 0.001, max_fill_distance: 0.02, min_row_coverage: 0.3 }
+        Self { pixel_size: 0.001, max_fill_distance: 0.02, min_row_coverage: 0.3, pixel_spacing_fraction: 0.0 }
     }
 }
 
@@ -586,6 +593,12 @@ impl Config {
             "raster.max_fill_distance",
             c.raster.max_fill_distance,
             "must be >= 0",
+        )?;
+        check(
+            (0.0..=2.0).contains(&c.raster.pixel_spacing_fraction),
+            "raster.pixel_spacing_fraction",
+            c.raster.pixel_spacing_fraction,
+            "must be in [0, 2] (0 keeps raster.pixel_size)",
         )?;
         check(
             (0.0..=1.0).contains(&c.raster.min_row_coverage),

@@ -43,6 +43,10 @@ filament_qc:
       max_fill_distance: 0.02
       # A row is printed material when measured at least this fraction as densely as a typical one.
       min_row_coverage: 0.3
+      # method profile: the pixel grows to this fraction of the scan's point spacing where the
+      # scan is sparser (0: always pixel_size). 0.5 halves a sparse scan's cost, but the
+      # boundary sigmas do not account for the coarser pixel yet.
+      pixel_spacing_fraction: 0.0
     denoise:
       # Bilateral filter sigmas: spatial (metres on the face) and range (metres of deviation).
       sigma_space: 0.003

@@ -24,7 +24,7 @@ pub mod relief;
 pub mod track;
 pub mod zref;
 
-use crate::core::config::{Config, Method};
+use crate::core::config::{Config, Method, RasterConfig};
 use crate::core::design::DesignModel;
 use crate::core::error::PipelineError;
 use crate::core::geometry::{Face, Pose};
@@ -131,7 +131,15 @@ pub fn process_scan(
 
     // Taller than any run of rows a printed wall can lose below its top: two planned layers
     // (a hose or bar across the face, and its shadow, hide less than that).
-    let map = raster::rasterize(&points, &face, &config.raster, 2.0 * path.nominal_step())?;
+    // The paper's map keeps its pixel whatever the scan; the profile's grows with a sparse one.
+    let raster_config = match config.method {
+        Method::Paper => config.raster.clone(),
+        Method::Profile => RasterConfig {
+            pixel_size: raster::pixel::pixel_size(&points, face.width, face.height, &config.raster),
+            ..config.raster.clone()
+        },
+    };
+    let map = raster::rasterize(&points, &face, &raster_config, 2.0 * path.nominal_step())?;
     if !map.sampling.sufficient {
         warnings.push(map.sampling.describe());
     }

@@ -10,6 +10,7 @@ use image::{ImageBuffer, Luma};
 mod bin;
 mod fill;
 pub mod foreign;
+pub mod pixel;
 
 /// Maps larger than this are refused: a wrong pixel size or face would otherwise exhaust memory.
 pub const MAX_PIXELS: f64 = 50.0e6;

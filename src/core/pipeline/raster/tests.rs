@@ -8,7 +8,7 @@ fn face(width: f64, height: f64) -> Face {
 }
 
 fn config(px: f64, max_fill: f64) -> RasterConfig {
-    RasterConfig { pixel_size: px, max_fill_distance: max_fill, min_row_coverage: 0.3 }
+    RasterConfig { pixel_size: px, max_fill_distance: max_fill, min_row_coverage: 0.3, pixel_spacing_fraction: 0.0 }
 }
 
 fn push(p: &mut FacePoints, u: f32, v: f32, d: f32) {
