@@ -28,16 +28,16 @@ pub fn share_by_plan(v: &mut [f64], unshown: &[bool], heights: &[f64], top: f64)
     }
 }
 
-/// Maximal runs of consecutive unshown levels.
-fn runs(unshown: &[bool]) -> Vec<std::ops::Range<usize>> {
+/// Maximal runs of consecutive `true` in `mask` (unshown levels here, bands elsewhere).
+pub fn runs(mask: &[bool]) -> Vec<std::ops::Range<usize>> {
     let mut out = Vec::new();
     let mut k = 0;
-    while k < unshown.len() {
-        if !unshown[k] {
+    while k < mask.len() {
+        if !mask[k] {
             k += 1;
             continue;
         }
-        let end = (k..unshown.len()).find(|&j| !unshown[j]).unwrap_or(unshown.len());
+        let end = (k..mask.len()).find(|&j| !mask[j]).unwrap_or(mask.len());
         out.push(k..end);
         k = end;
     }

@@ -544,6 +544,16 @@ mod tests {
         assert!(spans[0][0] > 0.09 && spans[0][0] < 0.115 && spans[0][1] > 0.185 && spans[0][1] < 0.21, "{spans:?}");
     }
 
+    /// Five 46 mm layers planned, printed with their tops at `actual`: wide grooves (10 mm
+    /// half-width) under texture, interlayer 2 faded from `from` to the end of the 0.36 m wall.
+    fn second_interlayer_faded(actual: &[f64; 5], from: f64) -> Interlayers {
+        let image = grooved_textured(360, actual, 0.0025, 0.010, 0.001, Some((1, from, 0.36)), 0.0007);
+        let map = DeviationMap::fully_measured(image, 0.001);
+        let found = profile_interlayers(&map, &map.image, &[0.046; 5], 0.230, 0.36, &ProfileConfig::default());
+        assert_eq!(found.lines.len(), 4, "{:?}", found.warnings);
+        found
+    }
+
     #[test]
     fn a_groove_faded_everywhere_is_placed_as_planned_not_on_its_neighbour() {
         // Wide grooves (10 mm half-width) under texture; interlayer 2 is gone over the whole
@@ -551,11 +561,7 @@ mod tests {
         // 14 mm off; the plan puts it halfway between interlayers 1 and 3, bridged over the
         // whole width.
         let actual = [0.046, 0.092, 0.138, 0.184, 0.230];
-        let heights = [0.046; 5];
-        let image = grooved_textured(360, &actual, 0.0025, 0.010, 0.001, Some((1, 0.0, 0.36)), 0.0007);
-        let map = DeviationMap::fully_measured(image, 0.001);
-        let found = profile_interlayers(&map, &map.image, &heights, 0.230, 0.36, &ProfileConfig::default());
-        assert_eq!(found.lines.len(), 4, "{:?}", found.warnings);
+        let found = second_interlayer_faded(&actual, 0.0);
         let faded = &found.lines[1];
         assert!(faded.confidence <= 0.2, "{}", faded.confidence);
         for p in &faded.polyline {
@@ -574,12 +580,7 @@ mod tests {
         // As above, but interlayer 2 is 4 mm above the plan's share and still shows over the
         // first 80 mm: there it stays where it is, and beyond it keeps its offset from the
         // plan's place (which alone would be 4 mm low).
-        let actual = [0.046, 0.096, 0.138, 0.184, 0.230];
-        let heights = [0.046; 5];
-        let image = grooved_textured(360, &actual, 0.0025, 0.010, 0.001, Some((1, 0.08, 0.36)), 0.0007);
-        let map = DeviationMap::fully_measured(image, 0.001);
-        let found = profile_interlayers(&map, &map.image, &heights, 0.230, 0.36, &ProfileConfig::default());
-        assert_eq!(found.lines.len(), 4, "{:?}", found.warnings);
+        let found = second_interlayer_faded(&[0.046, 0.096, 0.138, 0.184, 0.230], 0.08);
         let faded = &found.lines[1];
         let off = faded.polyline.iter().map(|p| (p[1] - 0.096).abs()).fold(0.0, f64::max);
         assert!(off < 0.0015, "faded interlayer {:?}", faded.polyline);

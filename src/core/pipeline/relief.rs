@@ -10,6 +10,7 @@
 //! half-difference's spread. The spread is taken at mid-layer rows, where no groove is.
 
 use crate::core::pipeline::lines::InterlayerLine;
+use crate::core::pipeline::plan_spacing;
 use crate::core::pipeline::profile::{GlobalBoundary, TroughMap};
 
 /// Significance below which a boundary is taken as texture. Under texture alone the
@@ -111,13 +112,8 @@ pub fn significance(
 pub fn shows(troughs: &TroughMap, texture: &Significance, track: &[f64], candidate: &[bool]) -> Vec<bool> {
     let px = troughs.pixel_size;
     let mut out = vec![false; candidate.len()];
-    let mut b = 0;
-    while b < candidate.len() {
-        if !candidate[b] {
-            b += 1;
-            continue;
-        }
-        let end = (b..candidate.len()).find(|&j| !candidate[j]).unwrap_or(candidate.len());
+    for run in plan_spacing::runs(candidate) {
+        let (b, end) = (run.start, run.end);
         let strengths: Vec<f64> = (b..end.min(troughs.bands))
             .filter_map(|j| {
                 let r = ((track[j] / px - 0.5).round().max(0.0) as usize).min(troughs.rows.checked_sub(1)?);
@@ -131,7 +127,6 @@ pub fn shows(troughs: &TroughMap, texture: &Significance, track: &[f64], candida
                 out[b..end].iter_mut().for_each(|s| *s = true);
             }
         }
-        b = end;
     }
     out
 }
