@@ -201,7 +201,7 @@ pub mod ranges {
     pub const BULGE: [f64; 2] = [0.001, 0.005];
     pub const GROOVE_DEPTH: [f64; 2] = [0.002, 0.007];
     /// A groove must stand out of the texture: its contrast (depth + bulge) is at least this
-    /// many texture RMS (shallower "grooves" are the no-relief case, not a visible layer).
+    /// many texture RMS in every row but `low_contrast`, which is about the shallower ones.
     pub const MIN_CONTRAST_OVER_TEXTURE: f64 = 2.0;
     /// `low_contrast`: the contrast in texture RMS, and the share of it the beads' bulge
     /// makes (the rest is the groove's own depth).
