@@ -4,6 +4,7 @@
 
 use crate::core::config::LinesConfig;
 use crate::core::pipeline::msac::{self, Line};
+use crate::core::pipeline::noise;
 use crate::core::pipeline::raster::DeviationMap;
 use crate::core::pipeline::{FaceContext, Interlayers};
 use image::GrayImage;
@@ -153,19 +154,13 @@ pub fn contour_polyline(inliers: &[[f64; 2]], line: &Line, width: f64) -> Vec<[f
         if u >= width {
             break;
         }
-        let v = if vs.is_empty() { line.at(u) } else { median(vs) };
+        let v = if vs.is_empty() { line.at(u) } else { noise::median(vs) };
         polyline.push([u, v]);
     }
     if polyline.last().is_some_and(|p| p[0] < width) {
         polyline.push([width, line.at(width)]);
     }
     polyline
-}
-
-fn median(values: &mut [f64]) -> f64 {
-    let mid = values.len() / 2;
-    values.select_nth_unstable_by(mid, f64::total_cmp);
-    values[mid]
 }
 
 #[cfg(test)]

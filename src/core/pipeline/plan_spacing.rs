@@ -9,6 +9,7 @@
 
 use crate::core::pipeline::lines::InterlayerLine;
 use crate::core::pipeline::msac;
+use crate::core::pipeline::noise;
 
 /// Places every run of unshown levels between the shown ones around it. `v[k]` is the
 /// interlayer on top of layer `k` (0-based), `heights[k]` the planned thickness of layer `k`;
@@ -73,7 +74,8 @@ pub fn place_unshown(lines: &mut [InterlayerLine], unshown: &[bool], heights: &[
     {
         return;
     }
-    let medians: Vec<f64> = lines.iter().map(|l| median(l.polyline.iter().map(|p| p[1]).collect())).collect();
+    let medians: Vec<f64> =
+        lines.iter().map(|l| noise::median(&mut l.polyline.iter().map(|p| p[1]).collect::<Vec<_>>())).collect();
     let scatter = thickness_scatter(&medians, unshown, heights);
     // The plan's place and its sigma, per unshown line and point, from the lines as measured.
     let mut planned = vec![(Vec::new(), Vec::new()); lines.len()];
@@ -161,17 +163,8 @@ fn thickness_scatter(levels: &[f64], unshown: &[bool], heights: &[f64]) -> f64 {
     if pairs.len() < 3 {
         return mean_height(heights) / 12f64.sqrt();
     }
-    let ratio = median(pairs.iter().map(|(t, h)| t / h).collect());
-    1.4826 * median(pairs.iter().map(|(t, h)| (t - ratio * h).abs()).collect())
-}
-
-fn median(mut x: Vec<f64>) -> f64 {
-    if x.is_empty() {
-        return f64::NAN;
-    }
-    let mid = x.len() / 2;
-    x.select_nth_unstable_by(mid, f64::total_cmp);
-    x[mid]
+    let ratio = noise::median(&mut pairs.iter().map(|(t, h)| t / h).collect::<Vec<_>>());
+    1.4826 * noise::median(&mut pairs.iter().map(|(t, h)| (t - ratio * h).abs()).collect::<Vec<_>>())
 }
 
 #[cfg(test)]
