@@ -4,19 +4,6 @@ use crate::core::pipeline::raster::DeviationImage;
 use image::GrayImage;
 use rayon::prelude::*;
 
-/// Gradient direction quantized to the neighbour pair that non-maximum suppression compares.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Direction {
-    /// Gradient along x: compare left and right.
-    Horizontal,
-    /// Gradient along y: compare above and below.
-    Vertical,
-    /// Gradient along (1, 1) in image coordinates (y down).
-    Diagonal,
-    /// Gradient along (1, -1).
-    AntiDiagonal,
-}
-
 /// Canny with thresholds on the deviation slope (dimensionless); edges are 255.
 ///
 /// The Sobel response is divided by `8 * pixel_size`, so thresholds read as metres of deviation
@@ -25,9 +12,8 @@ enum Direction {
 /// No Gaussian pre-blur: the bilateral filter already denoised the map.
 pub fn canny(image: &DeviationImage, pixel_size: f64, low: f64, high: f64) -> GrayImage {
     let (w, h) = (image.width() as usize, image.height() as usize);
-    let mut edges = GrayImage::new(w as u32, h as u32);
     if w < 3 || h < 3 || pixel_size.is_nan() || pixel_size <= 0.0 || low.is_nan() || high.is_nan() {
-        return edges;
+        return GrayImage::new(w as u32, h as u32);
     }
     let data = image.as_raw();
     let scale = (1.0 / (8.0 * pixel_size)) as f32;
@@ -37,31 +23,77 @@ pub fn canny(image: &DeviationImage, pixel_size: f64, low: f64, high: f64) -> Gr
     // Non-maximum suppression: 2 = strong, 1 = weak candidate, 0 = none.
     let mut class = vec![0u8; w * h];
     class.par_chunks_mut(w).enumerate().skip(1).take(h - 2).for_each(|(y, row)| {
-        for (x, c) in row.iter_mut().enumerate().skip(1).take(w - 2) {
-            let i = y * w + x;
-            let m = magnitude[i];
-            if m < low {
-                continue;
-            }
-            // Few pixels get here, so their direction is worked out again rather than stored
-            // for every pixel.
-            let (a, b) = match direction(data, w, i, scale) {
-                Direction::Horizontal => (i - 1, i + 1),
-                Direction::Vertical => (i - w, i + w),
-                Direction::Diagonal => (i - w - 1, i + w + 1),
-                Direction::AntiDiagonal => (i - w + 1, i + w - 1),
-            };
-            // Strict on one side, so a plateau of two equal maxima keeps exactly one.
-            if m > magnitude[a] && m >= magnitude[b] {
-                *c = if m >= high { 2 } else { 1 };
-            }
-        }
+        suppress_row(data, &magnitude, w, y, scale, [low, high], &mut row[1..w - 1]);
     });
     hysteresis(&mut class, w, h);
-    for (e, &c) in edges.iter_mut().zip(&class) {
-        *e = if c == 2 { 255 } else { 0 };
+    let mut edges = class;
+    edges.par_iter_mut().for_each(|c| *c = if *c == 2 { 255 } else { 0 });
+    GrayImage::from_raw(w as u32, h as u32, edges).unwrap_or_else(|| GrayImage::new(w as u32, h as u32))
+}
+
+/// Non-maximum suppression of interior row `y` into `out` (its pixels 1 to w - 2): a pixel at
+/// or above `low` that is a maximum along its gradient's direction is 1, or 2 from `high`.
+/// Branch-free over slices cut to one length, so the loop vectorizes: the direction is
+/// worked out for every pixel and the compared neighbours picked by selects. A pixel without
+/// a gradient has magnitude 0, which never exceeds its neighbour, so it is never kept.
+fn suppress_row(
+    data: &[f32],
+    magnitude: &[f32],
+    w: usize,
+    y: usize,
+    scale: f32,
+    [low, high]: [f32; 2],
+    out: &mut [u8],
+) {
+    let n = w - 2;
+    // Row dy, shifted by dx: the neighbour (dx - 1, dy - 1) of output pixel 1 + i at i.
+    fn at(v: &[f32], w: usize, n: usize, y: usize, dy: usize, dx: usize) -> &[f32] {
+        &v[(y + dy - 1) * w + dx..][..n]
     }
-    edges
+    let [u0, u1, u2, m0, m2, d0, d1, d2] = [
+        at(data, w, n, y, 0, 0),
+        at(data, w, n, y, 0, 1),
+        at(data, w, n, y, 0, 2),
+        at(data, w, n, y, 1, 0),
+        at(data, w, n, y, 1, 2),
+        at(data, w, n, y, 2, 0),
+        at(data, w, n, y, 2, 1),
+        at(data, w, n, y, 2, 2),
+    ];
+    let m1 = at(data, w, n, y, 1, 1);
+    let [up_l, up, up_r, left, centre, right, down_l, down, down_r] = [
+        at(magnitude, w, n, y, 0, 0),
+        at(magnitude, w, n, y, 0, 1),
+        at(magnitude, w, n, y, 0, 2),
+        at(magnitude, w, n, y, 1, 0),
+        at(magnitude, w, n, y, 1, 1),
+        at(magnitude, w, n, y, 1, 2),
+        at(magnitude, w, n, y, 2, 0),
+        at(magnitude, w, n, y, 2, 1),
+        at(magnitude, w, n, y, 2, 2),
+    ];
+    // tan(22.5 deg) and tan(67.5 deg) bound the four sectors.
+    let (t1, t2) = (0.414_213_57_f32, 2.414_213_6_f32);
+    for (i, c) in out[..n].iter_mut().enumerate() {
+        let (gx, gy, _) = sobel([[u0[i], u1[i], u2[i]], [m0[i], m1[i], m2[i]], [d0[i], d1[i], d2[i]]], scale);
+        let (ax, ay) = (gx.abs(), gy.abs());
+        let horizontal = ay <= t1 * ax;
+        let vertical = !horizontal && ay >= t2 * ax;
+        let diagonal = (gx > 0.0) == (gy > 0.0);
+        let (a, b) = if horizontal {
+            (left[i], right[i])
+        } else if vertical {
+            (up[i], down[i])
+        } else if diagonal {
+            (up_l[i], down_r[i])
+        } else {
+            (up_r[i], down_l[i])
+        };
+        let m = centre[i];
+        // Strict on one side, so a plateau of two equal maxima keeps exactly one.
+        let kept = m >= low && m > a && m >= b;
+        *c = u8::from(kept) * (1 + u8::from(m >= high));
+    }
 }
 
 /// Sobel gradient of a 3x3 neighbourhood (rows top to bottom), times `scale`, and whether it
@@ -94,40 +126,52 @@ fn magnitudes(data: &[f32], w: usize, h: usize, scale: f32) -> Vec<f32> {
     magnitude
 }
 
-/// The quantized gradient direction at interior pixel `i`; horizontal where there is no
-/// gradient (as its magnitude is then zero, this only matters for a threshold of zero).
-fn direction(data: &[f32], w: usize, i: usize, scale: f32) -> Direction {
-    let at = |j: usize| [data[j - 1], data[j], data[j + 1]];
-    let (gx, gy, known) = sobel([at(i - w), at(i), at(i + w)], scale);
-    if !known {
-        return Direction::Horizontal;
-    }
-    // tan(22.5 deg) and tan(67.5 deg) bound the four sectors.
-    let (t1, t2) = (0.414_213_57_f32, 2.414_213_6_f32);
-    let (ax, ay) = (gx.abs(), gy.abs());
-    if ay <= t1 * ax {
-        Direction::Horizontal
-    } else if ay >= t2 * ax {
-        Direction::Vertical
-    } else if (gx > 0.0) == (gy > 0.0) {
-        Direction::Diagonal
-    } else {
-        Direction::AntiDiagonal
-    }
-}
-
-/// Promotes weak pixels 8-connected to strong ones (flood fill from every strong pixel).
+/// Promotes weak pixels 8-connected to strong ones. Only interior pixels are ever classed
+/// (the suppression leaves the border 0), so every neighbour of one is inside the image. The
+/// flood starts from the weak pixels touching a strong one, found row by row in parallel with
+/// a loop that vectorizes, not from every strong pixel: on a noisy map the strong pixels
+/// outnumber the weak ones that reach them many times over.
 fn hysteresis(class: &mut [u8], w: usize, h: usize) {
-    let mut stack: Vec<usize> = class.iter().enumerate().filter(|(_, &c)| c == 2).map(|(i, _)| i).collect();
-    while let Some(i) = stack.pop() {
-        let (x, y) = (i % w, i / w);
-        for ny in y.saturating_sub(1)..(y + 2).min(h) {
-            for nx in x.saturating_sub(1)..(x + 2).min(w) {
-                let j = ny * w + nx;
-                if class[j] == 1 {
-                    class[j] = 2;
-                    stack.push(j);
+    if w < 3 || h < 3 {
+        return;
+    }
+    let n = w - 2;
+    let grid: &[u8] = class;
+    // Row r shifted by dx: the neighbour column dx - 1 of interior pixel 1 + i at i.
+    let at = |r: usize, dx: usize| &grid[r * w + dx..][..n];
+    let seeds: Vec<Vec<usize>> = (1..h - 1)
+        .into_par_iter()
+        .map(|y| {
+            let rows = [
+                at(y - 1, 0),
+                at(y - 1, 1),
+                at(y - 1, 2),
+                at(y, 0),
+                at(y, 2),
+                at(y + 1, 0),
+                at(y + 1, 1),
+                at(y + 1, 2),
+            ];
+            let centre = at(y, 1);
+            let mut near = vec![0u8; n];
+            for r in rows {
+                for (m, &c) in near.iter_mut().zip(r) {
+                    *m |= c;
                 }
+            }
+            (0..n).filter(|&i| centre[i] == 1 && near[i] & 2 != 0).map(|i| y * w + 1 + i).collect()
+        })
+        .collect();
+    let mut stack: Vec<usize> = seeds.concat();
+    for &i in &stack {
+        class[i] = 2;
+    }
+    let offsets = [w + 1, w, w - 1, 1];
+    while let Some(i) = stack.pop() {
+        for j in offsets.iter().flat_map(|&o| [i - o, i + o]) {
+            if class[j] == 1 {
+                class[j] = 2;
+                stack.push(j);
             }
         }
     }
