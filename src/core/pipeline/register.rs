@@ -103,10 +103,42 @@ fn fit_along_strip(points: &[[f64; 3]]) -> Option<[f64; 3]> {
 /// telling a systematic effect from noise.
 const SLOPE_SIGNIFICANCE: f64 = 3.0;
 
+/// Scan points looked at for the bed, at most: every k-th point of a larger scan. A TLS scan of
+/// a wall puts about a tenth of its points on the floor around it, so this leaves some 25 000
+/// bed points, which know the plane's height to σ/√N, under 0.01 mm for any scanner's noise,
+/// and each 10 mm ring ([`RING`]) hundreds of points; a pass over every point of a 5 M-point
+/// scan costs the registration 60-100 ms and changes nothing that can be measured on the face.
+const BED_SAMPLE: usize = 250_000;
+
+/// Bed points a sample must give for its fit to stand in for the whole scan's; with fewer (a
+/// scan that shows little floor) every point is looked at: twenty times the default
+/// `registration.bed_min_points`, so the robust refits and the ring walk never run short
+/// because of the sample alone.
+const SAMPLE_MIN_BED_POINTS: usize = 10_000;
+
 /// Floor points near the bed plane around the wall, in the design frame as `pose` places them,
-/// each with its horizontal distance from the footprint.
+/// each with its horizontal distance from the footprint: from every k-th point of a scan larger
+/// than [`BED_SAMPLE`] where that gives enough of them, from every point otherwise.
 fn bed_candidates(
     points: &[[f32; 3]],
+    pose: &Pose,
+    footprint: &Footprint,
+    config: &RegistrationConfig,
+) -> Vec<([f64; 3], f64)> {
+    let stride = points.len().div_ceil(BED_SAMPLE).max(1);
+    if stride > 1 {
+        let sampled = bed_candidates_every(points, stride, pose, footprint, config);
+        if sampled.len() >= SAMPLE_MIN_BED_POINTS.max(config.bed_min_points) {
+            return sampled;
+        }
+    }
+    bed_candidates_every(points, 1, pose, footprint, config)
+}
+
+/// [`bed_candidates`] among every `stride`-th point.
+fn bed_candidates_every(
+    points: &[[f32; 3]],
+    stride: usize,
     pose: &Pose,
     footprint: &Footprint,
     config: &RegistrationConfig,
@@ -116,6 +148,7 @@ fn bed_candidates(
     // In parallel, in the points' order (the fit does not depend on it, the tests' bits do).
     points
         .par_iter()
+        .step_by(stride)
         .filter_map(|p| {
             let q = m.transform_point(&Point3::new(p[0] as f64, p[1] as f64, p[2] as f64));
             let d = footprint.distance(q.x, q.y);
@@ -321,16 +354,64 @@ mod tests {
 
     /// A floor ring around the wall plus clutter, seen through `truth`; returns scanner-frame points.
     fn floor_scan(truth: &Pose, seed: u64) -> Vec<[f32; 3]> {
+        scan_with_floor(truth, seed, 20_000, 20_000)
+    }
+
+    /// `n` points, of which the first `floor` are [`floor_scan`]'s floor and clutter and the
+    /// rest lie 0.5 m above the bed (the wall, far from the bed band).
+    fn scan_with_floor(truth: &Pose, seed: u64, n: usize, floor: usize) -> Vec<[f32; 3]> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let inv = truth.inverse();
-        (0..20_000)
+        (0..n)
             .map(|i| {
                 let (x, y) = (rng.random_range(-0.8..1.2), rng.random_range(-0.9..1.0));
-                let z = if i % 10 == 0 { rng.random_range(0.0..0.02) } else { rng.random_range(-0.0005..0.0005) };
+                let z = if i >= floor {
+                    0.5
+                } else if i % 10 == 0 {
+                    rng.random_range(0.0..0.02)
+                } else {
+                    rng.random_range(-0.0005..0.0005)
+                };
                 let p = inv * Point3::new(x, y, z);
                 [p.x as f32, p.y as f32, p.z as f32]
             })
             .collect()
+    }
+
+    /// A pose 4 mm high and tilted by tenths of a degree from `truth`.
+    fn misregistered(truth: &Pose) -> Pose {
+        let error = Pose::from_parts(
+            Translation3::new(0.0, 0.0, 0.004),
+            UnitQuaternion::from_euler_angles(0.3f64.to_radians(), -0.2f64.to_radians(), 0.0),
+        );
+        error * truth
+    }
+
+    #[test]
+    fn a_large_scan_is_registered_from_a_sample_as_well_as_from_every_point() {
+        let truth = Pose::from_parts(Translation3::new(0.2, -3.0, 1.0), UnitQuaternion::identity());
+        let points = scan_with_floor(&truth, 5, 4 * BED_SAMPLE, 4 * BED_SAMPLE);
+        let reported = misregistered(&truth);
+        let config = RegistrationConfig::default();
+        let (refined, fit) = refine_with_bed(&points, &reported, &footprint(), &config);
+        // Every fourth point looked at: about a quarter of the floor's points fitted.
+        let candidates = bed_candidates_every(&points, 1, &reported, &footprint(), &config).len();
+        assert!(fit.applied && fit.points < candidates / 3, "{fit:?} of {candidates} candidates");
+        let face_point = truth.inverse() * Point3::new(0.2, 0.0, 1.0);
+        let after = (refined * face_point).z - 1.0;
+        assert!(after.abs() < 0.0002, "{after}");
+    }
+
+    #[test]
+    fn a_large_scan_showing_little_floor_is_registered_from_every_point() {
+        let truth = Pose::from_parts(Translation3::new(0.2, -3.0, 1.0), UnitQuaternion::identity());
+        // A sample of every second point would hold about 9 700 bed points, too few.
+        let points = scan_with_floor(&truth, 6, 2 * BED_SAMPLE, 20_000);
+        let reported = misregistered(&truth);
+        let config = RegistrationConfig::default();
+        let (_, fit) = refine_with_bed(&points, &reported, &footprint(), &config);
+        let candidates = bed_candidates_every(&points, 1, &reported, &footprint(), &config).len();
+        assert!(fit.applied && fit.points > candidates / 2, "{fit:?} of {candidates} candidates");
     }
 
     #[test]
