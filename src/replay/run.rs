@@ -301,7 +301,11 @@ pub fn run_full(
             timings.extend(result.timings.iter().copied());
             tracing::debug!(
                 "scan {index} (stamp {stamp_ns}) stages: {}",
-                timings.iter().map(|(s, d)| format!("{s} {:.1} ms", d.as_secs_f64() * 1e3)).collect::<Vec<_>>().join(", ")
+                timings
+                    .iter()
+                    .map(|(s, d)| format!("{s} {:.1} ms", d.as_secs_f64() * 1e3))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             );
             outputs.processed(index, &scan, &result, &detected, &timings, dropped)?;
             on_scan(&detected, &result);

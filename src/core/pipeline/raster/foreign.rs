@@ -329,16 +329,17 @@ impl Blocks {
             .into_par_iter()
             .map(|i| {
                 let (x, y) = (i % self.bw, i / self.bw);
-                let mut around = Vec::with_capacity(9);
+                let (mut around, mut n) = ([0f32; 9], 0);
                 for ny in y.saturating_sub(1)..(y + 2).min(self.bh) {
                     for nx in x.saturating_sub(1)..(x + 2).min(self.bw) {
                         let j = ny * self.bw + nx;
                         if labels[j] != u32::MAX && wall[labels[j] as usize] {
-                            around.push(self.median[j]);
+                            around[n] = self.median[j];
+                            n += 1;
                         }
                     }
                 }
-                median(&mut around)
+                median(&mut around[..n])
             })
             .collect();
         let block = |k: usize| (k / self.width / self.size) * self.bw + (k % self.width) / self.size;
@@ -358,12 +359,18 @@ impl Blocks {
             .enumerate()
             .map(|(y, (row, seen))| {
                 let mut masked = 0;
-                for (x, (value, seen)) in row.iter_mut().zip(seen.iter_mut()).enumerate() {
-                    let l = level[(y / self.size) * self.bw + x / self.size];
-                    if value.is_finite() && l.is_finite() && *value - l > pixel_step {
-                        *value = f32::NAN;
-                        *seen = 0;
-                        masked += 1;
+                // A block's width of pixels at a time, so its level is looked up once.
+                let levels = &level[(y / self.size) * self.bw..][..self.bw];
+                for ((row, seen), &l) in row.chunks_mut(self.size).zip(seen.chunks_mut(self.size)).zip(levels) {
+                    if !l.is_finite() {
+                        continue;
+                    }
+                    for (value, seen) in row.iter_mut().zip(seen.iter_mut()) {
+                        if value.is_finite() && *value - l > pixel_step {
+                            *value = f32::NAN;
+                            *seen = 0;
+                            masked += 1;
+                        }
                     }
                 }
                 masked
@@ -372,11 +379,26 @@ impl Blocks {
     }
 }
 
+/// Up to this many values, [`median`] sorts them.
+const SMALL: usize = 32;
+
 fn median(v: &mut [f32]) -> f32 {
     if v.is_empty() {
         return f32::NAN;
     }
     let mid = v.len() / 2;
+    // Most calls are a block's few samples or its nine neighbours: an insertion sort is
+    // cheaper there than the general selection, and gives the same element.
+    if v.len() <= SMALL {
+        for i in 1..v.len() {
+            let mut j = i;
+            while j > 0 && v[j - 1].total_cmp(&v[j]).is_gt() {
+                v.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+        return v[mid];
+    }
     *v.select_nth_unstable_by(mid, f32::total_cmp).1
 }
 
