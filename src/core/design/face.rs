@@ -11,6 +11,11 @@ const COPLANAR_COS: f64 = 0.999_847_7;
 const COPLANAR_OFFSET_M: f64 = 1e-3;
 /// A face steeper than this (|n.z| below) is a wall face rather than a top or bottom.
 const MAX_VERTICAL_NZ: f64 = 0.5;
+/// A face is seen only from more than 1 degree off its own plane (the cosine of the view to its
+/// normal above sin 1°): edge-on, the beam grazes it and returns nothing a map could be made
+/// of, and a viewpoint in the face's plane (a registered cloud's frame origin at the wall's
+/// corner) would otherwise see it or not by the sign of a rounding error.
+const MIN_VIEW_COS: f64 = 0.017_452_4;
 
 /// One planar face: its triangles and area-weighted plane.
 #[derive(Clone, Debug)]
@@ -116,13 +121,14 @@ pub fn frame(mesh: &CleanMesh, face: &PlanarFace) -> Option<Face> {
 }
 
 /// The near-vertical face whose outward side is seen largest from the scanner (area times the
-/// cosine of the viewing angle).
+/// cosine of the viewing angle), among those seen from more than [`MIN_VIEW_COS`] off their
+/// plane.
 pub fn scanned_face(mesh: &CleanMesh, faces: &[PlanarFace], scanner: [f64; 3]) -> Result<Face, DesignError> {
     let seen = |f: &PlanarFace| {
         let to_scanner = sub(scanner, f.centroid);
         let dist = norm(to_scanner);
         let cos = if dist > 0.0 { dot(f.normal, to_scanner) / dist } else { 0.0 };
-        (f.normal[2].abs() < MAX_VERTICAL_NZ && cos > 0.0).then_some(f.area * cos)
+        (f.normal[2].abs() < MAX_VERTICAL_NZ && cos > MIN_VIEW_COS).then_some(f.area * cos)
     };
     let best = faces.iter().filter_map(|f| seen(f).map(|s| (s, f))).max_by(|a, b| a.0.total_cmp(&b.0)).map(|(_, f)| f);
     best.and_then(|f| frame(mesh, f)).ok_or(DesignError::NoFaceTowardsScanner { scanner })

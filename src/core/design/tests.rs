@@ -197,6 +197,16 @@ fn scanned_face_of_a_box_from_each_side() {
     // Seen from straight above, no wall face looks at the scanner.
     let err = m.scanned_face([l / 2.0, t / 2.0, 10.0]).expect_err("above");
     assert!(matches!(err, DesignError::NoFaceTowardsScanner { .. }));
+    // From the wall's corner, a rounding error in front of the front face's plane: edge-on,
+    // not seen (a registered cloud's frame origin, taken for the scanner).
+    let err = m.scanned_face([0.0, -1e-7, 0.0]).expect_err("edge-on");
+    assert!(matches!(err, DesignError::NoFaceTowardsScanner { .. }));
+    // High above it, the face is seen from 2 degrees off its plane, not from half a degree.
+    let off = |deg: f64| [l / 2.0, -10.0 * deg.to_radians().tan(), h / 2.0 + 10.0];
+    let f = m.scanned_face(off(2.0)).expect("2 degrees off");
+    assert!(close(f.normal_at(0.0), [0.0, -1.0, 0.0]), "{f:?}");
+    let err = m.scanned_face(off(0.5)).expect_err("half a degree off");
+    assert!(matches!(err, DesignError::NoFaceTowardsScanner { .. }));
 }
 
 #[test]

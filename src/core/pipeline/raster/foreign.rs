@@ -117,6 +117,12 @@ pub fn mask(values: &mut [f32], measured: &mut [u8], width: usize, px: f64) -> F
         if pixels == 0 {
             continue;
         }
+        // Nearly all of it: fewer pixels left than its blocks must hold to be a piece at all
+        // (half of BLOCK_SAMPLES each), so what is left is that object's edge, not another.
+        if (pixels as f64) < MIN_OBJECT_BLOCKS as f64 * 0.5 * BLOCK_SAMPLES {
+            found.stray_pixels += pixels;
+            continue;
+        }
         let height = values.len() / width;
         // The floor or a bed plate in front of the wall's foot: masked as well, but no object.
         if extent[2] + 2 * grid.size >= height {
