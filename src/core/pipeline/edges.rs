@@ -46,32 +46,8 @@ fn suppress_row(
     out: &mut [u8],
 ) {
     let n = w - 2;
-    // Row dy, shifted by dx: the neighbour (dx - 1, dy - 1) of output pixel 1 + i at i.
-    fn at(v: &[f32], w: usize, n: usize, y: usize, dy: usize, dx: usize) -> &[f32] {
-        &v[(y + dy - 1) * w + dx..][..n]
-    }
-    let [u0, u1, u2, m0, m2, d0, d1, d2] = [
-        at(data, w, n, y, 0, 0),
-        at(data, w, n, y, 0, 1),
-        at(data, w, n, y, 0, 2),
-        at(data, w, n, y, 1, 0),
-        at(data, w, n, y, 1, 2),
-        at(data, w, n, y, 2, 0),
-        at(data, w, n, y, 2, 1),
-        at(data, w, n, y, 2, 2),
-    ];
-    let m1 = at(data, w, n, y, 1, 1);
-    let [up_l, up, up_r, left, centre, right, down_l, down, down_r] = [
-        at(magnitude, w, n, y, 0, 0),
-        at(magnitude, w, n, y, 0, 1),
-        at(magnitude, w, n, y, 0, 2),
-        at(magnitude, w, n, y, 1, 0),
-        at(magnitude, w, n, y, 1, 1),
-        at(magnitude, w, n, y, 1, 2),
-        at(magnitude, w, n, y, 2, 0),
-        at(magnitude, w, n, y, 2, 1),
-        at(magnitude, w, n, y, 2, 2),
-    ];
+    let [u0, u1, u2, m0, m1, m2, d0, d1, d2] = neighbourhood(data, w, y);
+    let [up_l, up, up_r, left, centre, right, down_l, down, down_r] = neighbourhood(magnitude, w, y);
     // tan(22.5 deg) and tan(67.5 deg) bound the four sectors.
     let (t1, t2) = (0.414_213_57_f32, 2.414_213_6_f32);
     for (i, c) in out[..n].iter_mut().enumerate() {
@@ -96,6 +72,16 @@ fn suppress_row(
     }
 }
 
+/// The 3x3 neighbourhood of interior row `y`'s pixels 1 to w - 2 as nine slices, rows top to
+/// bottom: slice `3 dy + dx` holds at `i` the neighbour (dx - 1, dy - 1) of pixel 1 + i, so a
+/// loop over `i` reads each one sequentially and vectorizes.
+#[inline(always)]
+fn neighbourhood(v: &[f32], w: usize, y: usize) -> [&[f32]; 9] {
+    let n = w - 2;
+    let at = |dy: usize, dx: usize| &v[(y + dy - 1) * w + dx..][..n];
+    [at(0, 0), at(0, 1), at(0, 2), at(1, 0), at(1, 1), at(1, 2), at(2, 0), at(2, 1), at(2, 2)]
+}
+
 /// Sobel gradient of a 3x3 neighbourhood (rows top to bottom), times `scale`, and whether it
 /// exists: any non-finite value among the nine makes the sums or the centre non-finite.
 #[inline(always)]
@@ -111,12 +97,8 @@ fn sobel(n: [[f32; 3]; 3], scale: f32) -> (f32, f32, bool) {
 /// row loop vectorizes.
 fn magnitudes(data: &[f32], w: usize, h: usize, scale: f32) -> Vec<f32> {
     let mut magnitude = vec![0f32; w * h];
-    let n = w - 2;
     magnitude.par_chunks_mut(w).enumerate().skip(1).take(h - 2).for_each(|(y, mag)| {
-        // Row dy, shifted by dx: the neighbour (dx - 1, dy - 1) of output pixel 1 + i at i.
-        let at = |dy: usize, dx: usize| &data[(y + dy - 1) * w + dx..][..n];
-        let [u0, u1, u2, m0, m1, m2, d0, d1, d2] =
-            [at(0, 0), at(0, 1), at(0, 2), at(1, 0), at(1, 1), at(1, 2), at(2, 0), at(2, 1), at(2, 2)];
+        let [u0, u1, u2, m0, m1, m2, d0, d1, d2] = neighbourhood(data, w, y);
         for (i, out) in mag[1..w - 1].iter_mut().enumerate() {
             let (gx, gy, known) = sobel([[u0[i], u1[i], u2[i]], [m0[i], m1[i], m2[i]], [d0[i], d1[i], d2[i]]], scale);
             let m = (gx * gx + gy * gy).sqrt();
