@@ -108,6 +108,8 @@ const SLOPE_SIGNIFICANCE: f64 = 3.0;
 /// bed points, which know the plane's height to σ/√N, under 0.01 mm for any scanner's noise,
 /// and each 10 mm ring ([`RING`]) hundreds of points; a pass over every point of a 5 M-point
 /// scan costs the registration 60-100 ms and changes nothing that can be measured on the face.
+/// Every k-th point in the message's order spreads over the whole scan, whether its points come
+/// row by row or column by column (a stride that divides a row keeps every k-th column).
 const BED_SAMPLE: usize = 250_000;
 
 /// Bed points a sample must give for its fit to stand in for the whole scan's; with fewer (a
