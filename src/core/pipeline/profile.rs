@@ -417,7 +417,9 @@ pub fn profile_interlayers(
     let mut out = Vec::with_capacity(boundaries.len());
     let mut not_visible = Vec::new();
     for (i, (g, r)) in boundaries.iter().zip(&refined).enumerate() {
-        if g.predicted_only {
+        // One without a trough in the profile that the plan places as a weak one is named
+        // once, in the weak ones' warning (which says where it went).
+        if g.predicted_only && !(placed && weak.as_ref().is_some_and(|w| w[i])) {
             not_visible.push(i + 1);
         }
         let shown = match (&significance, &weak) {
@@ -569,6 +571,9 @@ mod tests {
         }
         assert_eq!(faded.bridged, vec![[0.0, 0.36]]);
         assert!(faded.sigma.iter().all(|s| *s > 0.0), "{:?}", faded.sigma);
+        // Said once, with why: it does not stand out, and where it was placed.
+        let about: Vec<&String> = found.warnings.iter().filter(|w| w.contains("interlayer(s) 2")).collect();
+        assert!(about.len() == 1 && about[0].contains("placed between those that do"), "{:?}", found.warnings);
         for (line, truth) in found.lines.iter().zip(&actual).filter(|(l, _)| l.boundary != 2) {
             let off = line.polyline.iter().map(|p| (p[1] - truth).abs()).fold(0.0, f64::max);
             assert!(off < 0.002, "interlayer {} off by {off}", line.boundary);
