@@ -112,32 +112,14 @@ const SLOPE_SIGNIFICANCE: f64 = 3.0;
 /// row by row or column by column (a stride that divides a row keeps every k-th column).
 const BED_SAMPLE: usize = 250_000;
 
-/// Bed points a sample must give for its fit to stand in for the whole scan's; with fewer (a
-/// scan that shows little floor) every point is looked at: twenty times the default
-/// `registration.bed_min_points`, so the robust refits and the ring walk never run short
-/// because of the sample alone.
+/// Points a sample's fit must rest on (after the support's edge and the robust refits) to
+/// stand in for the whole scan's; with fewer (a scan that shows little floor, a bed plate
+/// narrower than the floor around it) every point is looked at: twenty times the default
+/// `registration.bed_min_points`, so that the sample alone never leaves a fit short of points.
 const SAMPLE_MIN_BED_POINTS: usize = 10_000;
 
-/// Floor points near the bed plane around the wall, in the design frame as `pose` places them,
-/// each with its horizontal distance from the footprint: from every k-th point of a scan larger
-/// than [`BED_SAMPLE`] where that gives enough of them, from every point otherwise.
-fn bed_candidates(
-    points: &[[f32; 3]],
-    pose: &Pose,
-    footprint: &Footprint,
-    config: &RegistrationConfig,
-) -> Vec<([f64; 3], f64)> {
-    let stride = points.len().div_ceil(BED_SAMPLE).max(1);
-    if stride > 1 {
-        let sampled = bed_candidates_every(points, stride, pose, footprint, config);
-        if sampled.len() >= SAMPLE_MIN_BED_POINTS.max(config.bed_min_points) {
-            return sampled;
-        }
-    }
-    bed_candidates_every(points, 1, pose, footprint, config)
-}
-
-/// [`bed_candidates`] among every `stride`-th point.
+/// Floor points near the bed plane around the wall, among every `stride`-th point, in the
+/// design frame as `pose` places them, each with its horizontal distance from the footprint.
 fn bed_candidates_every(
     points: &[[f32; 3]],
     stride: usize,
@@ -263,18 +245,39 @@ fn flat_level(mut z: Vec<f64>) -> Option<f64> {
 }
 
 /// Refines `pose` so that the scan's bed is the design's bed plane; returns the pose to use.
+/// A scan larger than [`BED_SAMPLE`] is fitted from every k-th point, and again from every
+/// point when that fit rests on fewer than [`SAMPLE_MIN_BED_POINTS`].
 pub fn refine_with_bed(
     points: &[[f32; 3]],
     pose: &Pose,
     footprint: &Footprint,
     config: &RegistrationConfig,
 ) -> (Pose, BedFit) {
-    let mut fit = BedFit::default();
     if !config.bed_refine {
-        fit.note = Some("registration.bed_refine is off".into());
-        return (*pose, fit);
+        let note = Some("registration.bed_refine is off".into());
+        return (*pose, BedFit { note, ..BedFit::default() });
     }
-    let (mut inliers, edge) = support_surface(bed_candidates(points, pose, footprint, config), config.bed_margin);
+    let stride = points.len().div_ceil(BED_SAMPLE).max(1);
+    if stride > 1 {
+        let sampled = fit_bed(points, stride, pose, footprint, config);
+        if sampled.1.points >= SAMPLE_MIN_BED_POINTS {
+            return sampled;
+        }
+    }
+    fit_bed(points, 1, pose, footprint, config)
+}
+
+/// [`refine_with_bed`] from every `stride`-th point.
+fn fit_bed(
+    points: &[[f32; 3]],
+    stride: usize,
+    pose: &Pose,
+    footprint: &Footprint,
+    config: &RegistrationConfig,
+) -> (Pose, BedFit) {
+    let mut fit = BedFit::default();
+    let candidates = bed_candidates_every(points, stride, pose, footprint, config);
+    let (mut inliers, edge) = support_surface(candidates, config.bed_margin);
     // A surface ending inside the margin leaves a strip a few centimetres wide beyond the toe
     // (often one side of the wall only, the others hidden behind it): its height is known to
     // the noise over many points, and its tilt along the strip, but the tilt across it only to
@@ -402,6 +405,34 @@ mod tests {
         let face_point = truth.inverse() * Point3::new(0.2, 0.0, 1.0);
         let after = (refined * face_point).z - 1.0;
         assert!(after.abs() < 0.0002, "{after}");
+    }
+
+    #[test]
+    fn a_large_scan_on_a_narrow_plate_is_registered_from_every_point() {
+        // The wall stands on a plate reaching 80 mm beyond its footprint, the floor 15 mm
+        // lower; about 1 200 points lie on the plate beyond the margin. Every fourth of them
+        // is too few to fit (combined #1005 kept its 4 mm misregistration so), all of them
+        // are not.
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let fp = footprint();
+        let truth = Pose::identity();
+        let mut points: Vec<[f32; 3]> = (0..90_000)
+            .filter_map(|_| {
+                let (x, y) = (rng.random_range(-0.8..1.2), rng.random_range(-0.9..1.0));
+                let d = fp.distance(x, y);
+                (d > 0.0).then(|| {
+                    let z = if d <= 0.08 { 0.0 } else { -0.015 } + rng.random_range(-0.0005..0.0005);
+                    [x as f32, y as f32, z as f32]
+                })
+            })
+            .collect();
+        points.resize(4 * BED_SAMPLE, [0.2, 0.1, 0.5]);
+        let reported = misregistered(&truth);
+        let (refined, fit) = refine_with_bed(&points, &reported, &fp, &RegistrationConfig::default());
+        assert!(fit.applied && fit.points > 800, "{fit:?}");
+        let face_point = truth.inverse() * Point3::new(0.2, 0.0, 1.0);
+        let after = (refined * face_point).z - 1.0;
+        assert!(after.abs() < 0.0005, "{after}");
     }
 
     #[test]
