@@ -245,8 +245,8 @@ fn flat_level(mut z: Vec<f64>) -> Option<f64> {
 }
 
 /// Refines `pose` so that the scan's bed is the design's bed plane; returns the pose to use.
-/// A scan larger than [`BED_SAMPLE`] is fitted from every k-th point, and again from every
-/// point when that fit rests on fewer than [`SAMPLE_MIN_BED_POINTS`].
+/// A scan of more than 250 000 points is fitted from every k-th point, and again from every
+/// point when that fit rests on fewer than 10 000 (the reasons are beside the constants).
 pub fn refine_with_bed(
     points: &[[f32; 3]],
     pose: &Pose,
