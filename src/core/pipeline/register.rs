@@ -383,6 +383,24 @@ mod tests {
             .collect()
     }
 
+    /// Of `n` draws over the x and y ranges `area` (design frame), the points off the
+    /// footprint: on a plate at the bed's height within `reach` of it, on a floor 15 mm lower
+    /// beyond; 0.5 mm of noise.
+    fn plate_scan(seed: u64, n: usize, area: [[f64; 2]; 2], reach: f64) -> Vec<[f32; 3]> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let fp = footprint();
+        (0..n)
+            .filter_map(|_| {
+                let (x, y) = (rng.random_range(area[0][0]..area[0][1]), rng.random_range(area[1][0]..area[1][1]));
+                let d = fp.distance(x, y);
+                (d > 0.0).then(|| {
+                    let z = if d <= reach { 0.0 } else { -0.015 } + rng.random_range(-0.0005..0.0005);
+                    [x as f32, y as f32, z as f32]
+                })
+            })
+            .collect()
+    }
+
     /// A pose 4 mm high and tilted by tenths of a degree from `truth`.
     fn misregistered(truth: &Pose) -> Pose {
         let error = Pose::from_parts(
@@ -413,19 +431,9 @@ mod tests {
         // lower; about 1 200 points lie on the plate beyond the margin. Every fourth of them
         // is too few to fit (combined #1005 kept its 4 mm misregistration so), all of them
         // are not.
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
         let fp = footprint();
         let truth = Pose::identity();
-        let mut points: Vec<[f32; 3]> = (0..90_000)
-            .filter_map(|_| {
-                let (x, y) = (rng.random_range(-0.8..1.2), rng.random_range(-0.9..1.0));
-                let d = fp.distance(x, y);
-                (d > 0.0).then(|| {
-                    let z = if d <= 0.08 { 0.0 } else { -0.015 } + rng.random_range(-0.0005..0.0005);
-                    [x as f32, y as f32, z as f32]
-                })
-            })
-            .collect();
+        let mut points = plate_scan(7, 90_000, [[-0.8, 1.2], [-0.9, 1.0]], 0.08);
         points.resize(4 * BED_SAMPLE, [0.2, 0.1, 0.5]);
         let reported = misregistered(&truth);
         let (refined, fit) = refine_with_bed(&points, &reported, &fp, &RegistrationConfig::default());
@@ -491,18 +499,8 @@ mod tests {
     fn a_wall_on_a_bed_plate_is_registered_to_the_plate_not_the_floor() {
         // The wall stands on a 15 mm plate reaching 120 mm beyond its footprint; the floor is
         // 15 mm lower all around. The reported pose is right: nothing must move.
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
         let fp = footprint();
-        let points: Vec<[f32; 3]> = (0..40_000)
-            .filter_map(|_| {
-                let (x, y) = (rng.random_range(-1.0..1.5), rng.random_range(-1.2..1.4));
-                let d = fp.distance(x, y);
-                (d > 0.0).then(|| {
-                    let z = if d <= 0.12 { 0.0 } else { -0.015 } + rng.random_range(-0.0005..0.0005);
-                    [x as f32, y as f32, z as f32]
-                })
-            })
-            .collect();
+        let points = plate_scan(5, 40_000, [[-1.0, 1.5], [-1.2, 1.4]], 0.12);
         let (refined, fit) = refine_with_bed(&points, &Pose::identity(), &fp, &RegistrationConfig::default());
         assert!(fit.applied, "{fit:?}");
         assert!(fit.offset.abs() < 0.001, "fitted the floor: {fit:?}");
