@@ -154,7 +154,7 @@ pub fn contour_polyline(inliers: &[[f64; 2]], line: &Line, width: f64) -> Vec<[f
         if u >= width {
             break;
         }
-        let v = if vs.is_empty() { line.at(u) } else { noise::median(vs) };
+        let v = noise::upper_median(vs).unwrap_or_else(|| line.at(u));
         polyline.push([u, v]);
     }
     if polyline.last().is_some_and(|p| p[0] < width) {

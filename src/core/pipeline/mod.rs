@@ -132,13 +132,11 @@ pub fn process_scan(
     // Taller than any run of rows a printed wall can lose below its top: two planned layers
     // (a hose or bar across the face, and its shadow, hide less than that).
     // The paper's map keeps its pixel whatever the scan; the profile's grows with a sparse one.
-    let raster_config = match config.method {
-        Method::Paper => config.raster.clone(),
-        Method::Profile => RasterConfig {
-            pixel_size: raster::pixel::pixel_size(&points, face.width, face.height, &config.raster),
-            ..config.raster.clone()
-        },
+    let pixel_size = match config.method {
+        Method::Paper => config.raster.pixel_size,
+        Method::Profile => raster::pixel::pixel_size(&points, face.width, face.height, &config.raster),
     };
+    let raster_config = RasterConfig { pixel_size, ..config.raster.clone() };
     let map = raster::rasterize(&points, &face, &raster_config, 2.0 * path.nominal_step())?;
     if !map.sampling.sufficient {
         warnings.push(map.sampling.describe());

@@ -98,16 +98,6 @@ pub fn upper_median(values: &mut [f64]) -> Option<f64> {
     Some(values[mid])
 }
 
-/// The middle value (the upper of the two middle ones for an even count; NaN when empty).
-pub fn median(values: &mut [f64]) -> f64 {
-    if values.is_empty() {
-        return f64::NAN;
-    }
-    let mid = values.len() / 2;
-    values.select_nth_unstable_by(mid, f64::total_cmp);
-    values[mid]
-}
-
 /// Robust variance of zero-mean residuals: the squared MAD-scale of the finite values (None
 /// with fewer than eight; zero for residuals that are exactly zero).
 pub fn robust_variance(values: impl Iterator<Item = f64>) -> Option<f64> {

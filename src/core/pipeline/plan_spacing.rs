@@ -74,8 +74,10 @@ pub fn place_unshown(lines: &mut [InterlayerLine], unshown: &[bool], heights: &[
     {
         return;
     }
-    let medians: Vec<f64> =
-        lines.iter().map(|l| noise::median(&mut l.polyline.iter().map(|p| p[1]).collect::<Vec<_>>())).collect();
+    let medians: Vec<f64> = lines
+        .iter()
+        .map(|l| noise::upper_median(&mut l.polyline.iter().map(|p| p[1]).collect::<Vec<_>>()).unwrap_or(f64::NAN))
+        .collect();
     let scatter = thickness_scatter(&medians, unshown, heights);
     // The plan's place and its sigma, per unshown line and point, from the lines as measured.
     let mut planned = vec![(Vec::new(), Vec::new()); lines.len()];
@@ -163,8 +165,10 @@ fn thickness_scatter(levels: &[f64], unshown: &[bool], heights: &[f64]) -> f64 {
     if pairs.len() < 3 {
         return mean_height(heights) / 12f64.sqrt();
     }
-    let ratio = noise::median(&mut pairs.iter().map(|(t, h)| t / h).collect::<Vec<_>>());
-    1.4826 * noise::median(&mut pairs.iter().map(|(t, h)| (t - ratio * h).abs()).collect::<Vec<_>>())
+    let ratio = noise::upper_median(&mut pairs.iter().map(|(t, h)| t / h).collect::<Vec<_>>()).unwrap_or(f64::NAN);
+    1.4826
+        * noise::upper_median(&mut pairs.iter().map(|(t, h)| (t - ratio * h).abs()).collect::<Vec<_>>())
+            .unwrap_or(f64::NAN)
 }
 
 #[cfg(test)]
