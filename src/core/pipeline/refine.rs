@@ -150,8 +150,8 @@ pub fn refine(
         model.step_sigma = choose_step(&prepared, &evidence, band_width);
         model.weight = weight;
         // Where the deepest points, judged over the wall, can be trusted they are the
-        // interlayers, known to their noise; elsewhere the flank midpoint, as uncertain as the
-        // definitions' spread.
+        // interlayers; elsewhere the flank midpoint, as uncertain as the definitions' spread
+        // (Template::interlayer_move).
         let deepest: Vec<Option<groove::DeepestPoint>> =
             prepared.iter().map(|p| p.as_ref()?.template.deepest_offset(shape_noise[2], value_noise)).collect();
         let shifts = lopsided::interlayer_shifts(&deepest);
@@ -163,7 +163,7 @@ pub fn refine(
                 (Some(p), Some(e)) => {
                     let t = track::track_evidence(e, &p.grid, model.step_sigma);
                     let seen = visible(bands, &p.template, &t.median, model.bands_per_texture, fade_fraction);
-                    let (shift, shape) = shifts[k].unwrap_or_else(|| (0.0, p.template.shape_sigma(shape_noise)));
+                    let (shift, shape) = p.template.interlayer_move(shifts[k], shape_noise);
                     RefinedGroove {
                         v: t.median.iter().map(|v| v + shift).collect(),
                         sigma: t.sigma.iter().map(|s| s.hypot(shape)).collect(),
