@@ -6,6 +6,7 @@
 //! - lopsided grooves, whose deepest points one by one are too noisy to place, are placed by
 //!   the wall's grooves together;
 //! - a hose lying in front of the face, inside the C2M crop, is masked, not measured;
+//! - an interlayer refined onto its neighbour's groove is placed by the plan instead;
 //! - asked to (`raster.pixel_spacing_fraction`), a sparse scan's map gets a coarser pixel,
 //!   and the paper method's never.
 
@@ -168,6 +169,25 @@ fn a_step_between_beads_leaves_the_interlayer_in_its_groove() {
     let (p95, max) = (errors[errors.len() * 95 / 100], errors[errors.len() - 1]);
     // Now 0.87 and 1.92 mm.
     assert!(p95 <= 2.0 && max <= 5.0, "boundary error p95 {p95:.2} mm, max {max:.2} mm");
+}
+
+#[test]
+fn an_interlayer_drawn_onto_its_neighbour_s_groove_is_placed_by_the_plan() {
+    // Tuning wall combined #19 (stepped, sparse, flat-bottomed grooves): the profile put
+    // interlayer 6 on a texture trough 20 mm below its groove, and the refinement followed the
+    // strongest groove within reach, interlayer 5's. Filament 6 came out 0.5 mm thick and
+    // filaments 6 and 7 were missed (IoU 0.711, p95 33.9 mm).
+    let config = Config::default();
+    let score = first_scan(Phenomenon::Combined, 19, &config);
+    assert_eq!((score.detected, score.spurious), (score.labelled, 0), "{:?}", score.warnings);
+    let errors = sorted_errors(&score);
+    let p95 = errors[errors.len() * 95 / 100];
+    // Now 3.7 mm.
+    assert!(p95 <= 6.0, "boundary error p95 {p95:.2} mm");
+    assert!(score.warnings.iter().any(|w| w.contains("6 onto 5")), "{:?}", score.warnings);
+    // A clean wall says nothing of the kind.
+    let score = first_scan(Phenomenon::Baseline, 1, &config);
+    assert!(!score.warnings.iter().any(|w| w.contains("onto the groove")), "{:?}", score.warnings);
 }
 
 #[test]

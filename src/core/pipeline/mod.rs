@@ -21,6 +21,7 @@ pub mod raster;
 pub mod refine;
 pub mod register;
 pub mod relief;
+pub mod shared_groove;
 pub mod track;
 pub mod zref;
 

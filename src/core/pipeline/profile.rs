@@ -13,6 +13,7 @@ use crate::core::pipeline::plan_spacing;
 use crate::core::pipeline::raster::{DeviationImage, DeviationMap};
 use crate::core::pipeline::refine::{self, CoarseGroove};
 use crate::core::pipeline::relief;
+use crate::core::pipeline::shared_groove;
 use crate::core::pipeline::Interlayers;
 
 /// Trough strength per band and row (row 0 = bottom of the face): how far the profile at a row
@@ -403,6 +404,10 @@ pub fn profile_interlayers(
     levels.push(material_top);
     let bands = Bands::from_map(map, config.band_width);
     let (refined, model) = refine::refine(&bands, &coarse, &levels, config.fade_fraction);
+    // One that came onto its neighbour's groove measured the neighbour: not shown anywhere.
+    let on_neighbours = shared_groove::on_neighbours(&levels[1..=boundaries.len()], &refined);
+    let off_groove: Vec<bool> =
+        (0..boundaries.len()).map(|i| on_neighbours.iter().any(|f| f.interlayer == i)).collect();
     // Blocks two texture pieces wide, so that neighbouring blocks share little texture, but at
     // least four blocks across (a correlation length estimated beyond a quarter of the wall is
     // no estimate).
@@ -423,6 +428,7 @@ pub fn profile_interlayers(
             not_visible.push(i + 1);
         }
         let shown = match (&significance, &weak) {
+            _ if off_groove[i] => vec![false; r.seen.len()],
             (Some(z), Some(weak)) if placed && weak[i] => relief::shows(&troughs, z, &r.v, &r.seen),
             _ => r.seen.clone(),
         };
@@ -460,12 +466,17 @@ pub fn profile_interlayers(
         });
     }
     let mut warnings = Vec::new();
-    if let (Some(z), Some(weak)) = (&significance, &weak) {
-        if placed {
-            plan_spacing::place_unshown(&mut out, weak, heights, material_top);
-        }
+    let mut unshown = off_groove;
+    if let (true, Some(weak)) = (placed, &weak) {
+        unshown.iter_mut().zip(weak).for_each(|(u, &w)| *u |= w);
+    }
+    if unshown.iter().any(|&u| u) {
+        plan_spacing::place_unshown(&mut out, &unshown, heights, material_top);
+    }
+    if let Some(z) = &significance {
         warnings.extend(relief::cap_confidences(&mut out, &z.z, placed));
     }
+    warnings.extend(shared_groove::warning(&on_neighbours));
     if !not_visible.is_empty() {
         let list: Vec<String> = not_visible.iter().map(|k| k.to_string()).collect();
         warnings.push(format!(
