@@ -7,6 +7,7 @@
 //!   the wall's grooves together;
 //! - a hose lying in front of the face, inside the C2M crop, is masked, not measured;
 //! - an interlayer refined onto its neighbour's groove is placed by the plan instead;
+//! - a bar hanging less than two layers above an unfinished wall is not the wall's top;
 //! - asked to (`raster.pixel_spacing_fraction`), a sparse scan's map gets a coarser pixel,
 //!   and the paper method's never.
 
@@ -188,6 +189,20 @@ fn an_interlayer_drawn_onto_its_neighbour_s_groove_is_placed_by_the_plan() {
     // A clean wall says nothing of the kind.
     let score = first_scan(Phenomenon::Baseline, 1, &config);
     assert!(!score.warnings.iter().any(|w| w.contains("onto the groove")), "{:?}", score.warnings);
+}
+
+#[test]
+fn a_bar_held_a_layer_above_the_wall_is_not_its_top() {
+    // Tuning wall combined #20, second scan (16 of 24 layers printed, 61 mm each): a bar 16-42
+    // mm in front of the face hangs 112 mm above the material, less than the two planned
+    // layers a void must exceed to end the wall, and was taken for its top: 18 filaments, 2
+    // of them spurious.
+    let config = Config::default();
+    let case = sim::simulate(&WallSpec::randomised(Phenomenon::Combined, 20), 20).expect("simulate");
+    let prepared = prepare(&case, &config).expect("prepare");
+    let score = score_scan(&case, &case.scans[1], &prepared, &config).expect("score");
+    assert_eq!((score.detected, score.spurious), (score.labelled, 0), "{:?}", score.warnings);
+    assert!(score.warnings.iter().any(|w| w.contains("void above the material's top")), "{:?}", score.warnings);
 }
 
 #[test]

@@ -139,7 +139,17 @@ pub fn rasterize(
     material.extend_from_slice(&measured);
     mark_edges(&points.edge, px, width, tall, &mut material);
     let max_void_rows = (max_void / px).ceil().max(1.0) as usize;
-    let rows = material_rows(&material, width, config.min_row_coverage, max_void_rows);
+    // The median deviation of the measured pixels in mask rows `rows` (`extra` of them have none).
+    let level = |rows: std::ops::Range<usize>| {
+        let (a, b) = (rows.start.saturating_sub(extra).min(height), rows.end.saturating_sub(extra).min(height));
+        let mut v: Vec<f32> = values[a * width..b * width].iter().copied().filter(|x| x.is_finite()).collect();
+        if v.is_empty() {
+            return None;
+        }
+        let mid = v.len() / 2;
+        Some(*v.select_nth_unstable_by(mid, f32::total_cmp).1)
+    };
+    let rows = material_rows(&material, width, config.min_row_coverage, max_void_rows, level);
     let top_in_mask = rows.map(|r| r.top);
     let material_top = top_in_mask.map(|y| (tall - y) as f64 * px);
     let top_row = top_in_mask.map(|y| y.saturating_sub(extra));
@@ -307,8 +317,20 @@ struct Void {
 /// from the lowest material row, the top is the last one before a void: a run of rows without
 /// material taller than `max_void_rows` and than twice the usual gap between material rows
 /// (in a sparse scan, the scan lines' spacing). Material rests on material, so what lies
-/// above a void (a print head or a hose above an unfinished wall) is something else.
-fn material_rows(measured: &[u8], width: usize, min_coverage: f64, max_void_rows: usize) -> Option<TopRows> {
+/// above a void (a print head or a hose above an unfinished wall) is something else. A
+/// shorter void (more than twice the usual gap) can be the shadow of something across the
+/// face, with the wall going on above it; what lies above it is something else when it stands
+/// apart from the wall's rows below by more than a printed surface can step, and holds less of
+/// the scan than what lies below
+/// ([`foreign::MIN_STEP`]: `level` gives the median deviation over a range of rows), as a
+/// print head or nozzle held a layer above the material does.
+fn material_rows(
+    measured: &[u8],
+    width: usize,
+    min_coverage: f64,
+    max_void_rows: usize,
+    level: impl Fn(std::ops::Range<usize>) -> Option<f32>,
+) -> Option<TopRows> {
     if width == 0 {
         return None;
     }
@@ -331,8 +353,21 @@ fn material_rows(measured: &[u8], width: usize, min_coverage: f64, max_void_rows
     };
     let longest = max_void_rows.max(2 * usual);
     let mut top = *rows.first()?;
+    // Above the void: every row up from it; below: as many of the wall's rows as the void is
+    // tall. Only what holds less of the scan than the wall below it can be something else on
+    // top of the wall (the rows below the lowest wall row may be floor, which is not the wall
+    // either, but lies below it).
+    let apart = |y: usize, top: usize| {
+        let (above, below) = (counts[..=y].iter().sum::<usize>(), counts[y + 1..].iter().sum::<usize>());
+        above < below
+            && match (level(0..y + 1), level(top..top + (top - y))) {
+                (Some(above), Some(below)) => (above - below).abs() > foreign::MIN_STEP,
+                _ => false,
+            }
+    };
     for &y in &rows[1..] {
-        if top - y - 1 > longest {
+        let void = top - y - 1;
+        if void > longest || (void > 2 * usual && apart(y, top)) {
             let middle = (top + y) / 2;
             let with_data = |y: &usize| counts[*y] > 0;
             let lowest = (0..middle).rev().find(with_data).unwrap_or(y);

@@ -51,7 +51,7 @@ pub struct ForeignObject {
 /// The smallest step that sets an object apart: deeper than a groove and a bead's bulge
 /// together (grooves 2-7 mm deep and bulges up to 5 mm in the widest ranges we know of), so
 /// that no printed relief, however steep its flanks, is cut.
-const MIN_STEP: f32 = 0.015;
+pub(super) const MIN_STEP: f32 = 0.015;
 /// Where the blocks themselves scatter more (sparse, noisy scans), a step must also stand this
 /// many of their neighbour differences' robust sigmas out, so that noise never cuts the wall.
 const NOISE_STEPS: f32 = 6.0;

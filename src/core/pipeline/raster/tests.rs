@@ -131,7 +131,7 @@ fn what_stands_above_a_void_is_not_material() {
     // An unfinished wall up to v = 60 mm on a 200 mm face, and a bar across a third of the
     // width from 150 to 170 mm (a print head, a hose above the wall), in the C2M crop.
     let px = 0.001;
-    let wall_and_bar = || {
+    let wall_and_bar = |bar: f32| {
         let mut pts = FacePoints::default();
         for i in 0..200 {
             for j in 0..120 {
@@ -140,13 +140,13 @@ fn what_stands_above_a_void_is_not_material() {
         }
         for i in 0..70 {
             for j in 300..340 {
-                push(&mut pts, (i as f32 + 0.5) * 0.0005, (j as f32 + 0.5) * 0.0005, 0.02);
+                push(&mut pts, (i as f32 + 0.5) * 0.0005, (j as f32 + 0.5) * 0.0005, bar);
             }
         }
         pts
     };
     // Two 30 mm layers planned: a void over 60 mm ends the wall.
-    let map = rasterize(&wall_and_bar(), &face(0.1, 0.2), &config(px, 0.01), 0.06).expect("raster");
+    let map = rasterize(&wall_and_bar(0.02), &face(0.1, 0.2), &config(px, 0.01), 0.06).expect("raster");
     let top = map.material_top.expect("material");
     assert!((top - 0.06).abs() < 1e-12, "top {top}");
     let d = map.foreign.detached.as_ref().expect("the bar reported");
@@ -159,10 +159,30 @@ fn what_stands_above_a_void_is_not_material() {
         &map.column_top[..3]
     );
     assert!(map.column_highest[..35].iter().all(|c| c.iter().all(|&v| v < 0.061)));
-    // Where the plan allows layers as tall as the void, the bar is the top, as before.
-    let map = rasterize(&wall_and_bar(), &face(0.1, 0.2), &config(px, 0.01), 0.1).expect("raster");
+    // Where the plan allows layers as tall as the void, the bar, 19 mm proud of the wall's
+    // top rows, still stands apart from them by more than a printed surface steps.
+    let map = rasterize(&wall_and_bar(0.02), &face(0.1, 0.2), &config(px, 0.01), 0.1).expect("raster");
+    assert!((map.material_top.expect("material") - 0.06).abs() < 1e-12, "{:?}", map.material_top);
+    let d = map.foreign.detached.as_ref().expect("the bar reported");
+    assert!((d.gap - 0.09).abs() < 1e-9, "{d:?}");
+    // What goes on above such a void at the wall's own level (3 mm prouder: the wall above a
+    // shadow) is the wall, up to its top.
+    let map = rasterize(&wall_and_bar(0.004), &face(0.1, 0.2), &config(px, 0.01), 0.1).expect("raster");
     assert!((map.material_top.expect("material") - 0.17).abs() < 1e-12);
     assert!(map.foreign.detached.is_none());
+    // Nor is the wall above a gap over the floor in front of its foot (the floor 40 mm off
+    // the face up to 5 mm, nothing up to 20 mm, the wall up to 60 mm): what lies below a void
+    // may be other than the wall too, but the wall is where most of the scan is.
+    let mut floor_and_wall = FacePoints::default();
+    for i in 0..200 {
+        for j in (0..10).chain(40..120) {
+            let d = if j < 10 { 0.04 } else { 0.001 };
+            push(&mut floor_and_wall, (i as f32 + 0.5) * 0.0005, (j as f32 + 0.5) * 0.0005, d);
+        }
+    }
+    let map = rasterize(&floor_and_wall, &face(0.1, 0.2), &config(px, 0.01), 0.1).expect("raster");
+    assert!((map.material_top.expect("material") - 0.06).abs() < 1e-12, "{:?}", map.material_top);
+    assert!(map.foreign.detached.is_none(), "{:?}", map.foreign.detached);
     // Nor is the gap between a sparse scan's lines a void: lines 40 mm apart up to 170 mm.
     let mut lines = FacePoints::default();
     for i in 0..200 {
