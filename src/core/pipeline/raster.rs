@@ -319,11 +319,10 @@ struct Void {
 /// (in a sparse scan, the scan lines' spacing). Material rests on material, so what lies
 /// above a void (a print head or a hose above an unfinished wall) is something else. A
 /// shorter void (more than twice the usual gap) can be the shadow of something across the
-/// face, with the wall going on above it; what lies above it is something else when it stands
-/// apart from the wall's rows below by more than a printed surface can step, and holds less of
-/// the scan than what lies below
-/// ([`foreign::MIN_STEP`]: `level` gives the median deviation over a range of rows), as a
-/// print head or nozzle held a layer above the material does.
+/// face, with the wall going on above it; what lies above it is something else when it holds
+/// less of the scan than the wall below and stands apart from the wall's rows below by more
+/// than a printed surface can step ([`foreign::MIN_STEP`]; `level` gives the median deviation
+/// over a range of rows), as a print head or a bar held a layer above the material does.
 fn material_rows(
     measured: &[u8],
     width: usize,
