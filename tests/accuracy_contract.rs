@@ -202,7 +202,11 @@ fn a_bar_held_a_layer_above_the_wall_is_not_its_top() {
     let prepared = prepare(&case, &config).expect("prepare");
     let score = score_scan(&case, &case.scans[1], &prepared, &config).expect("score");
     assert_eq!((score.detected, score.spurious), (score.labelled, 0), "{:?}", score.warnings);
-    assert!(score.warnings.iter().any(|w| w.contains("void above the material's top")), "{:?}", score.warnings);
+    assert!(
+        score.warnings.iter().any(|w| w.contains("void above the material's top and standing +")),
+        "{:?}",
+        score.warnings
+    );
 }
 
 #[test]

@@ -143,8 +143,16 @@ pub fn process_scan(
         warnings.push(map.sampling.describe());
     }
     if let Some(d) = &map.foreign.detached {
+        // A void shorter than two planned layers sets them apart only with the step beside it.
+        let apart = d.step.map_or(String::new(), |s| {
+            let most = raster::foreign::MIN_STEP * 1e3;
+            format!(
+                " and standing {:+.0} mm from the wall below it, beyond the {most:.0} mm a printed face steps",
+                s * 1e3
+            )
+        });
         warnings.push(format!(
-            "returns from v {:.0} to {:.0} mm, beyond a {:.0} mm void above the material's top (a print head, a hose or a bar above the wall): not taken as material",
+            "returns from v {:.0} to {:.0} mm, beyond a {:.0} mm void above the material's top{apart} (a print head, a hose or a bar above the wall): not taken as material",
             d.v[0] * 1e3,
             d.v[1] * 1e3,
             d.gap * 1e3

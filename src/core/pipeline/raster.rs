@@ -143,11 +143,7 @@ pub fn rasterize(
     let level = |rows: std::ops::Range<usize>| {
         let (a, b) = (rows.start.saturating_sub(extra).min(height), rows.end.saturating_sub(extra).min(height));
         let mut v: Vec<f32> = values[a * width..b * width].iter().copied().filter(|x| x.is_finite()).collect();
-        if v.is_empty() {
-            return None;
-        }
-        let mid = v.len() / 2;
-        Some(*v.select_nth_unstable_by(mid, f32::total_cmp).1)
+        Some(foreign::median(&mut v)).filter(|m| m.is_finite())
     };
     let rows = material_rows(&material, width, config.min_row_coverage, max_void_rows, level);
     let top_in_mask = rows.map(|r| r.top);
@@ -164,7 +160,8 @@ pub fn rasterize(
         let v = |y: usize| (tall - y) as f64 * px;
         ceiling = v(void.middle);
         let lowest = v(void.lowest + 1);
-        foreign.detached = Some(foreign::Detached { v: [lowest, v(void.highest)], gap: lowest - v(top) });
+        let step = void.step.map(f64::from);
+        foreign.detached = Some(foreign::Detached { v: [lowest, v(void.highest)], gap: lowest - v(top), step });
     }
     let mut sampling = sampling(&row_points, &measured, width, top_row, px);
 
@@ -303,12 +300,14 @@ struct TopRows {
     detached: Option<Void>,
 }
 
-/// A void above the material top ([`TopRows`]), in mask rows.
+/// A void above the material top ([`TopRows`]), in mask rows, and where it is shorter than
+/// `max_void_rows`, the step between the levels above and below it that set them apart.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Void {
     middle: usize,
     lowest: usize,
     highest: usize,
+    step: Option<f32>,
 }
 
 /// The material top. A material row is one whose measured count reaches `min_coverage` times
@@ -358,20 +357,21 @@ fn material_rows(
     // either, but lies below it).
     let apart = |y: usize, top: usize| {
         let (above, below) = (counts[..=y].iter().sum::<usize>(), counts[y + 1..].iter().sum::<usize>());
-        above < below
-            && match (level(0..y + 1), level(top..top + (top - y))) {
-                (Some(above), Some(below)) => (above - below).abs() > foreign::MIN_STEP,
-                _ => false,
-            }
+        if above >= below {
+            return None;
+        }
+        let step = level(0..y + 1)? - level(top..top + (top - y))?;
+        (step.abs() > foreign::MIN_STEP).then_some(step)
     };
     for &y in &rows[1..] {
         let void = top - y - 1;
-        if void > longest || (void > 2 * usual && apart(y, top)) {
+        let step = if void > longest { None } else { (void > 2 * usual).then(|| apart(y, top)).flatten() };
+        if void > longest || step.is_some() {
             let middle = (top + y) / 2;
             let with_data = |y: &usize| counts[*y] > 0;
             let lowest = (0..middle).rev().find(with_data).unwrap_or(y);
             let highest = (0..middle).find(with_data).unwrap_or(y);
-            return Some(TopRows { top, detached: Some(Void { middle, lowest, highest }) });
+            return Some(TopRows { top, detached: Some(Void { middle, lowest, highest, step }) });
         }
         top = y;
     }

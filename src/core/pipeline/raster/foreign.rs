@@ -34,6 +34,9 @@ pub struct Detached {
     pub v: [f64; 2],
     /// The void between the wall's top and them, metres.
     pub gap: f64,
+    /// Where the void is shorter than a wall can lose below its top: how far they stand apart
+    /// from the wall's rows below it (medians, metres), which set them apart instead.
+    pub step: Option<f64>,
 }
 
 /// One object masked out of the map.
@@ -51,7 +54,7 @@ pub struct ForeignObject {
 /// The smallest step that sets an object apart: deeper than a groove and a bead's bulge
 /// together (grooves 2-7 mm deep and bulges up to 5 mm in the widest ranges we know of), so
 /// that no printed relief, however steep its flanks, is cut.
-pub(super) const MIN_STEP: f32 = 0.015;
+pub const MIN_STEP: f32 = 0.015;
 /// Where the blocks themselves scatter more (sparse, noisy scans), a step must also stand this
 /// many of their neighbour differences' robust sigmas out, so that noise never cuts the wall.
 const NOISE_STEPS: f32 = 6.0;
@@ -388,7 +391,8 @@ impl Blocks {
 /// Up to this many values, [`median`] sorts them.
 const SMALL: usize = 32;
 
-fn median(v: &mut [f32]) -> f32 {
+/// The middle value (the upper of the two middle ones for an even count; NaN when empty).
+pub(super) fn median(v: &mut [f32]) -> f32 {
     if v.is_empty() {
         return f32::NAN;
     }

@@ -151,6 +151,8 @@ fn what_stands_above_a_void_is_not_material() {
     assert!((top - 0.06).abs() < 1e-12, "top {top}");
     let d = map.foreign.detached.as_ref().expect("the bar reported");
     assert!((d.v[0] - 0.15).abs() < 1e-9 && (d.v[1] - 0.17).abs() < 1e-9 && (d.gap - 0.09).abs() < 1e-9, "{d:?}");
+    // The void alone set it apart.
+    assert!(d.step.is_none(), "{d:?}");
     let bar = (30..50u32).flat_map(|y| (0..35u32).map(move |x| (x, y)));
     assert!(bar.clone().all(|(x, y)| map.measured.get_pixel(x, y)[0] == 0), "the bar left the map");
     assert!(
@@ -165,6 +167,7 @@ fn what_stands_above_a_void_is_not_material() {
     assert!((map.material_top.expect("material") - 0.06).abs() < 1e-12, "{:?}", map.material_top);
     let d = map.foreign.detached.as_ref().expect("the bar reported");
     assert!((d.gap - 0.09).abs() < 1e-9, "{d:?}");
+    assert!(d.step.is_some_and(|s| (s - 0.019).abs() < 1e-6), "{d:?}");
     // What goes on above such a void at the wall's own level (3 mm prouder: the wall above a
     // shadow) is the wall, up to its top.
     let map = rasterize(&wall_and_bar(0.004), &face(0.1, 0.2), &config(px, 0.01), 0.1).expect("raster");
