@@ -163,7 +163,9 @@ const LEVEL_STEP: f64 = 0.004;
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Edge {
     distance: f64,
-    step: f64,
+    /// The floor's level beyond the edge against the surface's (None: no floor was seen
+    /// beyond it within the bed band).
+    step: Option<f64>,
     /// The edge lies inside the margin (`distance` is then the margin: where inside it is not
     /// measured), so what is fitted is the surface's top between the toe and the edge.
     within_margin: bool,
@@ -178,8 +180,15 @@ struct Edge {
 /// Where the surface ends inside the margin there is no such choice: its top between
 /// `INNER_ZONE` (beyond the toe's bulking) and the margin is what is fitted, so that a
 /// misregistered pose is still corrected on a plate narrower than the margin.
+///
+/// Only rings that hold a horizontal surface ([`flat_level`]) are looked at. A plate's edge
+/// facing the scanner, or a box beside the wall, puts its returns at one distance over the
+/// whole bed band: seen face-on, a plate's edge holds many times the points of its top seen
+/// at a grazing angle (combined tuning wall #38: 29 000 against 2 600), and its median is no
+/// level of anything.
 fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64) -> (Vec<[f64; 3]>, Option<Edge>) {
     let (inner, candidates): (Vec<_>, Vec<_>) = candidates.into_iter().partition(|c| c.1 < margin);
+    let inner = horizontal_rings(inner, INNER_ZONE.min(margin));
     let inner_level = flat_level(inner.iter().map(|c| c.0[2]).collect());
     // The inner points on the support's top (within a step of its level: the floor beyond an
     // edge inside the margin lies lower by more).
@@ -188,6 +197,7 @@ fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64) -> (Vec<[f64; 
         inner.iter().filter(|c| (c.0[2] - level).abs() <= LEVEL_STEP).map(|c| c.0).collect()
     };
     let ring_of = |d: f64| ((d - margin).max(0.0) / RING) as usize;
+    let candidates = horizontal_rings(candidates, margin);
     let rings = candidates.iter().map(|c| ring_of(c.1) + 1).max().unwrap_or(0);
     let mut heights: Vec<Vec<f64>> = vec![Vec::new(); rings];
     for (p, d) in &candidates {
@@ -207,17 +217,43 @@ fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64) -> (Vec<[f64; 
         // stands on a plate narrower than the margin, and everything fitted would be floor.
         if previous.is_none() && inner_level.is_some_and(|l| l - level > LEVEL_STEP) {
             let step = level - inner_level.unwrap_or(level);
-            return (on_top(), Some(Edge { distance: margin, step, within_margin: true }));
+            return (on_top(), Some(Edge { distance: margin, step: Some(step), within_margin: true }));
         }
         if let Some(p) = previous.filter(|p| (level - p).abs() > LEVEL_STEP) {
-            edge = Some(Edge { distance: margin + i as f64 * RING, step: level - p, within_margin: false });
+            edge = Some(Edge { distance: margin + i as f64 * RING, step: Some(level - p), within_margin: false });
             last_ring = i;
             break;
         }
         previous = Some(level);
     }
+    // No floor beyond the margin at all (a plate thicker than the bed band reaches below it,
+    // or the floor is out of sight): the top inside the margin is all the support shows.
+    if previous.is_none() && inner_level.is_some() {
+        return (on_top(), Some(Edge { distance: margin, step: None, within_margin: true }));
+    }
     let kept = candidates.into_iter().filter(|c| ring_of(c.1) < last_ring).map(|c| c.0).collect();
     (kept, edge)
+}
+
+/// The candidates of the rings (`RING` wide from `from` outwards) that may hold a horizontal
+/// surface: a slice half a step thick holds a sixth of their points, as in [`flat_level`], or
+/// they hold too few points to tell (fewer than `RING_MIN_POINTS`, which no level is taken
+/// from). The others are vertical faces or clutter.
+fn horizontal_rings(candidates: Vec<([f64; 3], f64)>, from: f64) -> Vec<([f64; 3], f64)> {
+    let ring_of = |d: f64| ((d - from).max(0.0) / RING) as usize;
+    let rings = candidates.iter().map(|c| ring_of(c.1) + 1).max().unwrap_or(0);
+    let mut heights: Vec<Vec<f64>> = vec![Vec::new(); rings];
+    for (p, d) in &candidates {
+        heights[ring_of(*d)].push(p[2]);
+    }
+    let flat: Vec<bool> = heights
+        .into_iter()
+        .map(|mut h| {
+            let needed = h.len().div_ceil(6);
+            h.len() < RING_MIN_POINTS || highest_slice(&mut h, needed).is_some()
+        })
+        .collect();
+    candidates.into_iter().filter(|c| flat[ring_of(c.1)]).collect()
 }
 
 /// The level of the highest horizontal surface among `z`: the highest slice half a step thick
@@ -228,9 +264,15 @@ fn flat_level(mut z: Vec<f64>) -> Option<f64> {
     if z.len() < RING_MIN_POINTS {
         return None;
     }
+    let needed = (z.len() / 6).max(RING_MIN_POINTS);
+    highest_slice(&mut z, needed)
+}
+
+/// The middle height of the highest slice half a step thick holding `needed` of `z` (sorted
+/// here), if any.
+fn highest_slice(z: &mut [f64], needed: usize) -> Option<f64> {
     z.sort_by(f64::total_cmp);
     let slice = 0.5 * LEVEL_STEP;
-    let needed = (z.len() / 6).max(RING_MIN_POINTS);
     let mut highest = None;
     let mut j = 0usize;
     for i in 0..z.len() {
@@ -302,16 +344,20 @@ fn fit_bed(
     }
     fit.points = inliers.len();
     let Some([a, b, c]) = plane.filter(|_| inliers.len() >= config.bed_min_points) else {
+        let beyond = |e: &Edge| match e.step {
+            Some(step) => format!("the floor steps {:+.1} mm there", step * 1e3),
+            None => format!("no floor beyond it within registration.bed_band ({:.0} mm)", config.bed_band * 1e3),
+        };
         fit.note = Some(match edge {
             Some(e) if fit.points == 0 => format!(
-                "the wall stands on a raised surface that ends within registration.bed_margin ({:.0} mm) of it, with the floor {:.1} mm lower beyond, and none of its top could be fitted: the pose is left as given",
+                "the wall stands on a raised surface that ends within registration.bed_margin ({:.0} mm) of it ({}), and none of its top could be fitted: the pose is left as given",
                 e.distance * 1e3,
-                -e.step * 1e3
+                beyond(&e)
             ),
             Some(e) => format!(
-                "the wall stands on a raised surface ending {:.0} mm from it (the floor steps {:+.1} mm there): only {} points on it (need registration.bed_min_points = {})",
+                "the wall stands on a raised surface ending {:.0} mm from it ({}): only {} points on it (need registration.bed_min_points = {})",
                 e.distance * 1e3,
-                e.step * 1e3,
+                beyond(&e),
                 fit.points,
                 config.bed_min_points
             ),
@@ -558,6 +604,51 @@ mod tests {
         let (before, after) = ((reported * face_point).z - 1.0, (refined * face_point).z - 1.0);
         assert!(before.abs() > 0.003, "{before}");
         assert!(after.abs() < 0.0005, "before {before}, after {after}");
+    }
+
+    #[test]
+    fn a_plate_s_edge_seen_face_on_is_no_floor() {
+        // A plate reaching 33 mm beyond the footprint, its top seen at a grazing angle (3 000
+        // returns), its edge facing the scanner (30 000 returns over its whole height, at one
+        // distance), as on combined tuning wall #38; the floor 45 mm below the top (beyond the
+        // bed band) or 20 mm (inside it). The reported pose is 4 mm high and tilted: the top
+        // must correct it, the edge must not stop it (it did: no level inside the margin, and
+        // the edge's median taken for the floor's).
+        let fp = footprint();
+        let truth = Pose::from_parts(Translation3::new(0.2, -3.0, 1.0), UnitQuaternion::identity());
+        let inv = truth.inverse();
+        for thickness in [0.045, 0.02] {
+            let mut rng = ChaCha8Rng::seed_from_u64(10);
+            let mut design_points: Vec<[f64; 3]> = Vec::new();
+            while design_points.len() < 3_000 {
+                let (x, y) = (rng.random_range(-0.04..0.47), rng.random_range(-0.04..0.0));
+                if (1e-4..0.033).contains(&fp.distance(x, y)) {
+                    design_points.push([x, y, rng.random_range(-0.0005..0.0005)]);
+                }
+            }
+            for _ in 0..30_000 {
+                let x = rng.random_range(0.0..0.43);
+                design_points.push([x, -0.033 - rng.random_range(0.0..0.001), -rng.random_range(0.0..thickness)]);
+            }
+            for _ in 0..20_000 {
+                let (x, y) = (rng.random_range(-0.5..0.9), rng.random_range(-0.6..-0.034));
+                design_points.push([x, y, -thickness + rng.random_range(-0.0005..0.0005)]);
+            }
+            let points: Vec<[f32; 3]> = design_points
+                .iter()
+                .map(|q| {
+                    let p = inv * Point3::new(q[0], q[1], q[2]);
+                    [p.x as f32, p.y as f32, p.z as f32]
+                })
+                .collect();
+            let reported = misregistered(&truth);
+            let (refined, fit) = refine_with_bed(&points, &reported, &fp, &RegistrationConfig::default());
+            assert!(fit.applied, "plate {thickness} m thick: {fit:?}");
+            let face_point = inv * Point3::new(0.2, 0.0, 1.0);
+            let (before, after) = ((reported * face_point).z - 1.0, (refined * face_point).z - 1.0);
+            assert!(before.abs() > 0.003, "{before}");
+            assert!(after.abs() < 0.0005, "plate {thickness} m thick: before {before}, after {after}");
+        }
     }
 
     #[test]

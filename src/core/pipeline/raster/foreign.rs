@@ -128,7 +128,11 @@ pub fn mask(values: &mut [f32], measured: &mut [u8], width: usize, px: f64) -> F
         }
         let height = values.len() / width;
         // The floor or a bed plate in front of the wall's foot: masked as well, but no object.
-        if extent[2] + 2 * grid.size >= height {
+        // Judged by the piece's own blocks: its edge's pixels masked in the blocks around it
+        // reach up to BORDER_REACH blocks higher (a plate's top seen over the toe's mixed
+        // returns reported as objects every few decimetres along a wall, 15 mm high).
+        let top_block_row = blocks.iter().map(|&i| i / grid.bw).min().unwrap_or(0);
+        if (top_block_row + 2) * grid.size >= height {
             found.stray_pixels += pixels;
             continue;
         }
@@ -459,6 +463,32 @@ mod tests {
         // The wall keeps all but a block's margin around the bar.
         let lost = values.iter().filter(|v| v.is_nan()).count() - 120 * 20;
         assert!(lost < 2 * (120 + 20) * 3, "{lost} wall pixels masked");
+    }
+
+    #[test]
+    fn a_plate_before_the_foot_is_no_object_though_its_edge_reaches_higher() {
+        // The plate's top in the bottom 4 rows, 25 mm proud, over 40 columns in five places
+        // along the wall, with mixed returns 20 mm proud scattered over the 10 rows above it
+        // (the toe's): all masked, none of it an object.
+        let (mut values, mut measured, w) = wall();
+        let h = values.len() / w;
+        for x0 in [20, 80, 140, 200, 250] {
+            for x in x0..x0 + 40 {
+                for y in h - 4..h {
+                    values[y * w + x] = 0.025;
+                }
+                for y in h - 14..h - 4 {
+                    if (x * 31 + y * 17) % 7 == 0 {
+                        values[y * w + x] = 0.020;
+                    }
+                }
+            }
+        }
+        let found = mask(&mut values, &mut measured, w, 0.001);
+        assert!(found.objects.is_empty() && found.stray_pixels >= 5 * 40 * 4, "{found:?}");
+        for x0 in [20, 80, 140, 200, 250] {
+            assert!((h - 4..h).all(|y| values[y * w + x0 + 20].is_nan()), "plate at {x0} kept");
+        }
     }
 
     #[test]
