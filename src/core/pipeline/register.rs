@@ -185,8 +185,9 @@ struct Edge {
 /// facing the scanner, or a box beside the wall, puts its returns at one distance over the
 /// whole bed band: seen face-on, a plate's edge holds many times the points of its top seen
 /// at a grazing angle (combined tuning wall #38: 29 000 against 2 600), and its median is no
-/// level of anything.
-fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64) -> (Vec<[f64; 3]>, Option<Edge>) {
+/// level of anything. Where beyond the margin no ring holds a level and too few points lie
+/// to fit (`min_points`), the top inside the margin is fitted as a plate ending there.
+fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64, min_points: usize) -> (Vec<[f64; 3]>, Option<Edge>) {
     let (inner, candidates): (Vec<_>, Vec<_>) = candidates.into_iter().partition(|c| c.1 < margin);
     let inner = horizontal_rings(inner, INNER_ZONE.min(margin));
     let inner_level = flat_level(inner.iter().map(|c| c.0[2]).collect());
@@ -226,9 +227,9 @@ fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64) -> (Vec<[f64; 
         }
         previous = Some(level);
     }
-    // No floor beyond the margin at all (a plate thicker than the bed band reaches below it,
+    // No floor beyond the margin to fit (a plate thicker than the bed band reaches below it,
     // or the floor is out of sight): the top inside the margin is all the support shows.
-    if previous.is_none() && inner_level.is_some() {
+    if previous.is_none() && inner_level.is_some() && candidates.len() < min_points {
         return (on_top(), Some(Edge { distance: margin, step: None, within_margin: true }));
     }
     let kept = candidates.into_iter().filter(|c| ring_of(c.1) < last_ring).map(|c| c.0).collect();
@@ -319,7 +320,7 @@ fn fit_bed(
 ) -> (Pose, BedFit) {
     let mut fit = BedFit::default();
     let candidates = bed_candidates_every(points, stride, pose, footprint, config);
-    let (mut inliers, edge) = support_surface(candidates, config.bed_margin);
+    let (mut inliers, edge) = support_surface(candidates, config.bed_margin, config.bed_min_points);
     // A surface ending inside the margin leaves a strip a few centimetres wide beyond the toe
     // (often one side of the wall only, the others hidden behind it): its height is known to
     // the noise over many points, and its tilt along the strip, but the tilt across it only to
