@@ -457,6 +457,17 @@ mod tests {
         error * truth
     }
 
+    /// The bed fit from `reported` is applied and brings a point of the face 1 m up (x 0.2 m)
+    /// within 0.5 mm of its true height, from more than 3 mm off.
+    fn assert_corrected(points: &[[f32; 3]], reported: &Pose, truth: &Pose, what: &str) {
+        let (refined, fit) = refine_with_bed(points, reported, &footprint(), &RegistrationConfig::default());
+        assert!(fit.applied, "{what}: {fit:?}");
+        let face_point = truth.inverse() * Point3::new(0.2, 0.0, 1.0);
+        let (before, after) = ((reported * face_point).z - 1.0, (refined * face_point).z - 1.0);
+        assert!(before.abs() > 0.003, "{what}: {before}");
+        assert!(after.abs() < 0.0005, "{what}: before {before}, after {after}");
+    }
+
     #[test]
     fn a_large_scan_is_registered_from_a_sample_as_well_as_from_every_point() {
         let truth = Pose::from_parts(Translation3::new(0.2, -3.0, 1.0), UnitQuaternion::identity());
@@ -598,13 +609,7 @@ mod tests {
             Translation3::new(0.0, 0.0, 0.004),
             UnitQuaternion::from_euler_angles(0.2f64.to_radians(), 0.0, 0.0),
         );
-        let reported = error * truth;
-        let (refined, fit) = refine_with_bed(&points, &reported, &fp, &RegistrationConfig::default());
-        assert!(fit.applied, "{fit:?}");
-        let face_point = inv * Point3::new(0.2, 0.0, 1.0);
-        let (before, after) = ((reported * face_point).z - 1.0, (refined * face_point).z - 1.0);
-        assert!(before.abs() > 0.003, "{before}");
-        assert!(after.abs() < 0.0005, "before {before}, after {after}");
+        assert_corrected(&points, &(error * truth), &truth, "");
     }
 
     #[test]
@@ -642,13 +647,7 @@ mod tests {
                     [p.x as f32, p.y as f32, p.z as f32]
                 })
                 .collect();
-            let reported = misregistered(&truth);
-            let (refined, fit) = refine_with_bed(&points, &reported, &fp, &RegistrationConfig::default());
-            assert!(fit.applied, "plate {thickness} m thick: {fit:?}");
-            let face_point = inv * Point3::new(0.2, 0.0, 1.0);
-            let (before, after) = ((reported * face_point).z - 1.0, (refined * face_point).z - 1.0);
-            assert!(before.abs() > 0.003, "{before}");
-            assert!(after.abs() < 0.0005, "plate {thickness} m thick: before {before}, after {after}");
+            assert_corrected(&points, &misregistered(&truth), &truth, &format!("plate {thickness} m thick"));
         }
     }
 
