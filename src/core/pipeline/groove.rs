@@ -183,7 +183,25 @@ impl Template {
             lo = lo.min(x);
             hi = hi.max(x);
         }
+        // On a step between the beads, where no band saw the bottom the rise may lie anywhere
+        // in the shadow, and the beads meet there (stepped_layers tuning wall #11: one
+        // interlayer 7.5 mm from the flanks' midpoint, inside a shadow reaching 4-13 mm above
+        // it). Between beads standing alike the flanks' midpoint stands (occluded tuning wall
+        // #27: shadows 4-9 mm above it, every interlayer within 0.5 mm of it).
+        if let Some((a, b)) = self.unseen_extent().filter(|_| self.step_centre().is_some()) {
+            lo = lo.min(a);
+            hi = hi.max(b);
+        }
         ((lo * lo + lo * hi + hi * hi) / 3.0).sqrt()
+    }
+
+    /// Offsets from the centre of the first and the last sample no band measured (bridged by
+    /// [`template`]), if any.
+    fn unseen_extent(&self) -> Option<(f64, f64)> {
+        let centre = self.centre()?;
+        let first = self.coverage.iter().position(|&c| c == 0.0)?;
+        let last = self.coverage.iter().rposition(|&c| c == 0.0)?;
+        Some((self.tau(first) - centre, self.tau(last) - centre))
     }
 
     /// Where the interlayer moves from the flank midpoint and the 1-sigma its shape leaves,
@@ -343,17 +361,48 @@ pub fn template(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, a
             }
         }
     }
-    let coverage = columns.iter().map(|c| c.len() as f64 / used.max(1) as f64).collect();
-    let mut values = Vec::with_capacity(len);
-    for mut c in columns {
-        if c.is_empty() {
-            return None;
-        }
-        let mid = c.len() / 2;
-        c.select_nth_unstable_by(mid, f64::total_cmp);
-        values.push(c[mid]);
+    if used == 0 {
+        return None;
     }
-    Some(Template { below, values, pixel_size: px, coverage })
+    let coverage = columns.iter().map(|c| c.len() as f64 / used as f64).collect();
+    let values: Vec<f64> = columns
+        .into_iter()
+        .map(|mut c| {
+            if c.is_empty() {
+                return f64::NAN;
+            }
+            let mid = c.len() / 2;
+            c.select_nth_unstable_by(mid, f64::total_cmp);
+            c[mid]
+        })
+        .collect();
+    Some(Template { below, values: bridge_unseen_bottom(values)?, pixel_size: px, coverage })
+}
+
+/// Offsets no band measured, inside the window, bridged linearly between the nearest measured
+/// ones; None where such a run reaches the window's end. A steep view can shadow a deep
+/// groove's bottom in every band (occluded tuning wall #27: four rows 6 mm deep, not one
+/// return in 149 bands); its flanks still place it, and the matched filter takes no evidence
+/// from the bridged rows, where the bands hold no data either. Their coverage stays 0, so the
+/// bottom is not read as measured ([`Template::deepest_offset`]).
+fn bridge_unseen_bottom(mut values: Vec<f64>) -> Option<Vec<f64>> {
+    let n = values.len();
+    let mut j = 0;
+    while j < n {
+        if values[j].is_finite() {
+            j += 1;
+            continue;
+        }
+        let end = (j..n).find(|&k| values[k].is_finite())?;
+        let start = j.checked_sub(1)?;
+        let (a, b) = (values[start], values[end]);
+        for (k, v) in values.iter_mut().enumerate().take(end).skip(j) {
+            let t = (k - start) as f64 / (end - start) as f64;
+            *v = a + (b - a) * t;
+        }
+        j = end;
+    }
+    Some(values)
 }
 
 /// The scatter (1-sigma) of each of a template's [`Template::definitions`], pooled over a
@@ -977,6 +1026,61 @@ mod tests {
         let r = residuals(&bands, 1, &t, 0.06, [0.0, 0.0]);
         assert!(r.iter().filter(|x| x.is_finite()).all(|x| x.abs() < 1e-4), "{r:?}");
         assert!(r.iter().filter(|x| x.is_nan()).count() >= t.len() / 3 - 1, "{r:?}");
+    }
+
+    #[test]
+    fn a_groove_whose_bottom_no_band_saw_is_placed_by_its_flanks() {
+        // A V groove 6 mm deep, 8 mm half-width, centred 1.2 mm above the window's centre, in
+        // 10 bands; its bottom 4 rows shadowed in every band (occluded tuning wall #27). The
+        // template bridges them and says so (coverage 0); the flanks give the centre.
+        let rows = 120;
+        let centre = 0.0612;
+        let groove = |r: usize| {
+            let v = (r as f64 + 0.5) * 0.001;
+            let d = -0.006 * (1.0 - ((v - centre).abs() / 0.008).min(1.0));
+            if (59..63).contains(&r) {
+                f32::NAN
+            } else {
+                d as f32
+            }
+        };
+        let values: Vec<f32> = (0..10).flat_map(|_| (0..rows).map(groove)).collect();
+        let bands =
+            Bands { count: 10, rows, band_width_px: 5, pixel_size: 0.001, values, bridged: vec![false; 10 * rows] };
+        let t = template(&bands, &[0.06; 10], &[true; 10], 25, 25).expect("a template across the shadow");
+        assert!(t.values.iter().all(|v| v.is_finite()), "{:?}", t.values);
+        let shadowed = t.coverage.iter().filter(|&&c| c == 0.0).count();
+        assert!((3..=5).contains(&shadowed), "{:?}", t.coverage);
+        let c = t.centre().expect("the flanks place the groove");
+        assert!((c - 0.0012).abs() < 0.0005, "centre {c}");
+        assert!(t.deepest_offset(0.0001, 0.0001).is_none(), "an unseen bottom is not read as measured");
+        // Between beads standing alike the flanks' midpoint stands; on a step the beads may
+        // meet anywhere in the shadow (rows 59-62, 1.8 mm below to 1.8 mm above the flanks'
+        // midpoint), so its extent is in the sigma.
+        let seen_whole =
+            |t: &Template| Template { coverage: vec![1.0; t.len()], ..t.clone() }.shape_sigma([0.0; DEFINITIONS]);
+        assert_eq!(t.shape_sigma([0.0; DEFINITIONS]), seen_whole(&t));
+        let on_step = |r: usize, v: f32| if r > 61 { v + 0.004 } else { v };
+        let stepped = Bands {
+            values: bands.values.iter().enumerate().map(|(k, &v)| on_step(k % rows, v)).collect(),
+            ..bands.clone()
+        };
+        let t = template(&stepped, &[0.06; 10], &[true; 10], 25, 25).expect("a template across the shadow");
+        assert!(t.step_centre().is_some(), "a step");
+        let sigma = t.shape_sigma([0.0; DEFINITIONS]);
+        let without = seen_whole(&t);
+        assert!(sigma > without + 0.0005, "sigma {sigma}, without the shadow {without}");
+        let whole: Vec<f32> = (0..10)
+            .flat_map(|_| {
+                (0..rows)
+                    .map(|r| (-0.006 * (1.0 - (((r as f64 + 0.5) * 0.001 - centre).abs() / 0.008).min(1.0))) as f32)
+            })
+            .collect();
+        let seen = Bands { values: whole, ..bands.clone() };
+        let seen = template(&seen, &[0.06; 10], &[true; 10], 25, 25).expect("a template");
+        assert!(seen.shape_sigma([0.0; DEFINITIONS]) < 1e-4, "{}", seen.shape_sigma([0.0; DEFINITIONS]));
+        // A shadow reaching the window's end leaves no template.
+        assert!(template(&bands, &[0.06; 10], &[true; 10], 25, 2).is_none());
     }
 
     #[test]

@@ -477,6 +477,14 @@ pub fn profile_interlayers(
         warnings.extend(relief::cap_confidences(&mut out, &z.z, placed));
     }
     warnings.extend(shared_groove::warning(&on_neighbours));
+    let unmatched: Vec<String> =
+        refined.iter().enumerate().filter(|(_, r)| !r.matched).map(|(i, _)| (i + 1).to_string()).collect();
+    if !unmatched.is_empty() {
+        warnings.push(format!(
+            "interlayer(s) {}: no groove template could be made (at some offset of the groove's window no band measured the face, and the gap reaches the window's end); left at the profile's coarse track, confidence 0, sigma half the search",
+            unmatched.join(", ")
+        ));
+    }
     if !not_visible.is_empty() {
         let list: Vec<String> = not_visible.iter().map(|k| k.to_string()).collect();
         warnings.push(format!(

@@ -33,6 +33,9 @@ pub struct RefinedGroove {
     /// Groove contrast of the template (metres) and its half-width at half depth.
     pub depth: f64,
     pub half_width: f64,
+    /// False where no template could be made (too little of the window measured in any band):
+    /// `v` is then the coarse track, unseen everywhere, with half the search as its sigma.
+    pub matched: bool,
 }
 
 /// What the refinement learnt about the scan (for logs and tests).
@@ -170,6 +173,7 @@ pub fn refine(
                         seen,
                         depth: p.template.depth(),
                         half_width: p.template.half_width().unwrap_or(0.0),
+                        matched: true,
                     }
                 }
                 _ => RefinedGroove {
@@ -178,6 +182,7 @@ pub fn refine(
                     seen: vec![false; n],
                     depth: 0.0,
                     half_width: 0.0,
+                    matched: false,
                 },
             })
             .collect();

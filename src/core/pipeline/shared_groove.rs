@@ -78,7 +78,14 @@ mod tests {
     use super::*;
 
     fn groove(v: f64, half_width: f64) -> RefinedGroove {
-        RefinedGroove { v: vec![v; 5], sigma: vec![0.0005; 5], seen: vec![true; 5], depth: 0.003, half_width }
+        RefinedGroove {
+            v: vec![v; 5],
+            sigma: vec![0.0005; 5],
+            seen: vec![true; 5],
+            depth: 0.003,
+            half_width,
+            matched: true,
+        }
     }
 
     #[test]
