@@ -365,17 +365,7 @@ pub fn template(bands: &Bands, track: &[f64], use_band: &[bool], below: usize, a
         return None;
     }
     let coverage = columns.iter().map(|c| c.len() as f64 / used as f64).collect();
-    let values: Vec<f64> = columns
-        .into_iter()
-        .map(|mut c| {
-            if c.is_empty() {
-                return f64::NAN;
-            }
-            let mid = c.len() / 2;
-            c.select_nth_unstable_by(mid, f64::total_cmp);
-            c[mid]
-        })
-        .collect();
+    let values: Vec<f64> = columns.into_iter().map(|mut c| noise::upper_median(&mut c).unwrap_or(f64::NAN)).collect();
     Some(Template { below, values: bridge_unseen_bottom(values)?, pixel_size: px, coverage })
 }
 
