@@ -1025,15 +1025,9 @@ mod tests {
         // template bridges them and says so (coverage 0); the flanks give the centre.
         let rows = 120;
         let centre = 0.0612;
-        let groove = |r: usize| {
-            let v = (r as f64 + 0.5) * 0.001;
-            let d = -0.006 * (1.0 - ((v - centre).abs() / 0.008).min(1.0));
-            if (59..63).contains(&r) {
-                f32::NAN
-            } else {
-                d as f32
-            }
-        };
+        let v_groove =
+            |r: usize| (-0.006 * (1.0 - (((r as f64 + 0.5) * 0.001 - centre).abs() / 0.008).min(1.0))) as f32;
+        let groove = |r: usize| if (59..63).contains(&r) { f32::NAN } else { v_groove(r) };
         let values: Vec<f32> = (0..10).flat_map(|_| (0..rows).map(groove)).collect();
         let bands =
             Bands { count: 10, rows, band_width_px: 5, pixel_size: 0.001, values, bridged: vec![false; 10 * rows] };
@@ -1060,12 +1054,7 @@ mod tests {
         let sigma = t.shape_sigma([0.0; DEFINITIONS]);
         let without = seen_whole(&t);
         assert!(sigma > without + 0.0005, "sigma {sigma}, without the shadow {without}");
-        let whole: Vec<f32> = (0..10)
-            .flat_map(|_| {
-                (0..rows)
-                    .map(|r| (-0.006 * (1.0 - (((r as f64 + 0.5) * 0.001 - centre).abs() / 0.008).min(1.0))) as f32)
-            })
-            .collect();
+        let whole: Vec<f32> = (0..10).flat_map(|_| (0..rows).map(v_groove)).collect();
         let seen = Bands { values: whole, ..bands.clone() };
         let seen = template(&seen, &[0.06; 10], &[true; 10], 25, 25).expect("a template");
         assert!(seen.shape_sigma([0.0; DEFINITIONS]) < 1e-4, "{}", seen.shape_sigma([0.0; DEFINITIONS]));

@@ -481,7 +481,7 @@ pub fn profile_interlayers(
         refined.iter().enumerate().filter(|(_, r)| !r.matched).map(|(i, _)| (i + 1).to_string()).collect();
     if !unmatched.is_empty() {
         warnings.push(format!(
-            "interlayer(s) {}: no groove template could be made (at some offset of the groove's window no band measured the face, and the gap reaches the window's end); left at the profile's coarse track, confidence 0, sigma half the search",
+            "interlayer(s) {}: no groove template could be matched (no band measured half of the groove's window, or an unmeasured stretch reaches the window's end, or no two flanks cross half its depth, or too few measured rows give its noise); left at the profile's coarse track, confidence 0, sigma half the search",
             unmatched.join(", ")
         ));
     }

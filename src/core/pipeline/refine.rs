@@ -33,8 +33,9 @@ pub struct RefinedGroove {
     /// Groove contrast of the template (metres) and its half-width at half depth.
     pub depth: f64,
     pub half_width: f64,
-    /// False where no template could be made (too little of the window measured in any band):
-    /// `v` is then the coarse track, unseen everywhere, with half the search as its sigma.
+    /// False where no template could be matched (too little of the window measured, no two
+    /// flanks, no residual variance): `v` is then the coarse track, unseen everywhere, with
+    /// half the search as its sigma.
     pub matched: bool,
 }
 

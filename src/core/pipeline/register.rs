@@ -197,13 +197,9 @@ fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64, min_points: us
         let Some(level) = inner_level else { return Vec::new() };
         inner.iter().filter(|c| (c.0[2] - level).abs() <= LEVEL_STEP).map(|c| c.0).collect()
     };
-    let ring_of = |d: f64| ((d - margin).max(0.0) / RING) as usize;
     let candidates = horizontal_rings(candidates, margin);
-    let rings = candidates.iter().map(|c| ring_of(c.1) + 1).max().unwrap_or(0);
-    let mut heights: Vec<Vec<f64>> = vec![Vec::new(); rings];
-    for (p, d) in &candidates {
-        heights[ring_of(*d)].push(p[2]);
-    }
+    let mut heights = ring_heights(&candidates, margin);
+    let rings = heights.len();
     let mut previous: Option<f64> = None;
     let mut edge = None;
     let mut last_ring = rings;
@@ -232,7 +228,7 @@ fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64, min_points: us
     if previous.is_none() && inner_level.is_some() && candidates.len() < min_points {
         return (on_top(), Some(Edge { distance: margin, step: None, within_margin: true }));
     }
-    let kept = candidates.into_iter().filter(|c| ring_of(c.1) < last_ring).map(|c| c.0).collect();
+    let kept = candidates.into_iter().filter(|c| ring_of(c.1, margin) < last_ring).map(|c| c.0).collect();
     (kept, edge)
 }
 
@@ -241,20 +237,30 @@ fn support_surface(candidates: Vec<([f64; 3], f64)>, margin: f64, min_points: us
 /// they hold too few points to tell (fewer than `RING_MIN_POINTS`, which no level is taken
 /// from). The others are vertical faces or clutter.
 fn horizontal_rings(candidates: Vec<([f64; 3], f64)>, from: f64) -> Vec<([f64; 3], f64)> {
-    let ring_of = |d: f64| ((d - from).max(0.0) / RING) as usize;
-    let rings = candidates.iter().map(|c| ring_of(c.1) + 1).max().unwrap_or(0);
-    let mut heights: Vec<Vec<f64>> = vec![Vec::new(); rings];
-    for (p, d) in &candidates {
-        heights[ring_of(*d)].push(p[2]);
-    }
-    let flat: Vec<bool> = heights
+    let flat: Vec<bool> = ring_heights(&candidates, from)
         .into_iter()
         .map(|mut h| {
             let needed = h.len().div_ceil(6);
             h.len() < RING_MIN_POINTS || highest_slice(&mut h, needed).is_some()
         })
         .collect();
-    candidates.into_iter().filter(|c| flat[ring_of(c.1)]).collect()
+    candidates.into_iter().filter(|c| flat[ring_of(c.1, from)]).collect()
+}
+
+/// The ring, `RING` wide from `from` outwards, of a candidate at distance `d` (the first one
+/// also holds any nearer).
+fn ring_of(d: f64, from: f64) -> usize {
+    ((d - from).max(0.0) / RING) as usize
+}
+
+/// The candidates' heights, ring by ring ([`ring_of`]), out to the farthest one.
+fn ring_heights(candidates: &[([f64; 3], f64)], from: f64) -> Vec<Vec<f64>> {
+    let rings = candidates.iter().map(|c| ring_of(c.1, from) + 1).max().unwrap_or(0);
+    let mut heights: Vec<Vec<f64>> = vec![Vec::new(); rings];
+    for (p, d) in candidates {
+        heights[ring_of(*d, from)].push(p[2]);
+    }
+    heights
 }
 
 /// The level of the highest horizontal surface among `z`: the highest slice half a step thick
@@ -347,7 +353,7 @@ fn fit_bed(
     let Some([a, b, c]) = plane.filter(|_| inliers.len() >= config.bed_min_points) else {
         let beyond = |e: &Edge| match e.step {
             Some(step) => format!("the floor steps {:+.1} mm there", step * 1e3),
-            None => format!("no floor beyond it within registration.bed_band ({:.0} mm)", config.bed_band * 1e3),
+            None => format!("no floor level beyond it within registration.bed_band ({:.0} mm)", config.bed_band * 1e3),
         };
         fit.note = Some(match edge {
             Some(e) if fit.points == 0 => format!(
