@@ -21,6 +21,7 @@ pub mod document;
 pub mod eval;
 pub mod files;
 pub mod fuzz;
+pub mod malloc;
 pub mod msgs;
 pub mod recording;
 pub mod render;

@@ -43,7 +43,7 @@ pub fn setup(options: &LaunchOptions) -> Result<(NodeSetup, Arc<dyn Processor + 
 
 /// Runs the node until SIGINT or SIGTERM.
 pub fn run(options: &LaunchOptions) -> Result<()> {
-    super::malloc::return_large_buffers_to_the_os();
+    crate::malloc::return_large_buffers_to_the_os();
     let (setup, processor) = setup(options)?;
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
     let summary = runtime.block_on(node::run(&setup, processor, shutdown_signal()))?;

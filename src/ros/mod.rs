@@ -10,7 +10,6 @@ pub mod error;
 pub mod feeder;
 pub mod launch;
 pub mod logger;
-pub mod malloc;
 pub mod names;
 pub mod node;
 #[cfg(test)]

@@ -40,6 +40,8 @@ pub struct SpeedArgs {
 }
 
 pub fn run(args: &SpeedArgs) -> Result<()> {
+    // The memory policy of the replay it measures (`filament-qc replay` sets the same).
+    filament_qc::malloc::return_large_buffers_to_the_os();
     let config: Config = args.params.load()?;
     let sizes: Vec<usize> = if args.series.is_empty() {
         vec![args.points]

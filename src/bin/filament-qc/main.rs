@@ -13,6 +13,11 @@ mod progress;
 mod replay;
 mod simulate;
 
+/// Scan-sized buffers mapped with transparent huge pages and unmapped when freed
+/// (`filament_qc::malloc`): fewer page faults for buffers that are made afresh every scan.
+#[global_allocator]
+static ALLOCATOR: filament_qc::malloc::ScanBuffers = filament_qc::malloc::ScanBuffers;
+
 #[derive(Parser)]
 #[command(name = "filament-qc", version, about = "Filament extraction from TLS scans of shotcrete 3D-printed walls")]
 struct Cli {

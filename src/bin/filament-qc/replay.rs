@@ -80,7 +80,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     }
     // As the node does: per-scan buffers are unmapped when freed, so that a long replay's RSS
     // stays that of one scan instead of glibc's arenas keeping what earlier scans freed.
-    filament_qc::ros::malloc::return_large_buffers_to_the_os();
+    filament_qc::malloc::return_large_buffers_to_the_os();
     let config = args.params.load()?;
     let design = files::design_path(args.design.as_deref(), &config, Some(&args.recording));
     let options = ReplayOptions { recording: args.recording.clone(), design, out: args.out.clone(), config };
