@@ -28,15 +28,9 @@ const MMAP_THRESHOLD: i32 = 256 * 1024;
 pub fn return_large_buffers_to_the_os() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     {
-        use std::ffi::c_int;
-        extern "C" {
-            fn mallopt(param: c_int, value: c_int) -> c_int;
-        }
-        // glibc's malloc.h: M_MMAP_THRESHOLD.
-        const M_MMAP_THRESHOLD: c_int = -3;
         // SAFETY: mallopt only sets an allocator parameter; it is thread-safe and any value
         // up to HEAP_MAX/2 is valid. It returns 0 on failure, which leaves glibc's default.
-        let ok = unsafe { mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD) };
+        let ok = unsafe { libc::mallopt(libc::M_MMAP_THRESHOLD, MMAP_THRESHOLD) };
         if ok == 0 {
             tracing::warn!("mallopt(M_MMAP_THRESHOLD) failed; freed scan buffers may stay in the heap");
         }
