@@ -144,9 +144,18 @@ impl Filter<'_> {
         &self.padded[(y + self.radius) * self.stride + x..][..self.width]
     }
 
-    /// Filters image rows `y0..` into `out` (whole rows), 8 lanes wide with fused multiply-adds
-    /// where the CPU has AVX2 and FMA (the portable build targets SSE2 only).
+    /// Filters image rows `y0..` into `out` (whole rows) with fused multiply-adds, 16 lanes
+    /// wide where the CPU has AVX-512, 8 where it has AVX2 and FMA (the portable build targets
+    /// SSE2 only). Every lane does the same operations in the same order, so the widths give
+    /// the same bits.
     fn block(&self, y0: usize, out: &mut [f32]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports AVX-512F and FMA, checked just above; the function has
+            // no other requirement.
+            unsafe { self.block_avx512(y0, out) };
+            return;
+        }
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
             // SAFETY: the CPU supports AVX2 and FMA, checked just above; the function has no
@@ -160,6 +169,14 @@ impl Filter<'_> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn block_avx2(&self, y0: usize, out: &mut [f32]) {
+        self.block_portable::<true>(y0, out);
+    }
+
+    /// The row loops in 512-bit vectors: a third less time than AVX2 on the 2000 x 1200 map of
+    /// `bench speed` (BENCHMARKS.md).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn block_avx512(&self, y0: usize, out: &mut [f32]) {
         self.block_portable::<true>(y0, out);
     }
 
@@ -452,6 +469,42 @@ mod tests {
             if !portable.is_nan() {
                 assert!((fast - portable).abs() <= 1e-5 * portable.abs().max(1e-6), "{fast} vs {portable}");
             }
+        }
+    }
+
+    #[test]
+    fn vector_widths_give_the_same_bits() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let fma = std::is_x86_feature_detected!("fma");
+            if !(fma && std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx2")) {
+                eprintln!("this CPU lacks AVX-512F or AVX2: nothing to compare");
+                return;
+            }
+            let mut rng = ChaCha8Rng::seed_from_u64(9);
+            // Wider than a 16-lane vector and not a multiple of one, so both widths also run
+            // their remainder loops.
+            let (w, h, r) = (101usize, 23usize, 4usize);
+            let padded: Vec<f32> = (0..(w + 2 * r) * (h + 2 * r))
+                .map(|_| if rng.random_bool(0.1) { f32::NAN } else { rng.random_range(-0.01..0.01) })
+                .collect();
+            let taps = half_disc_taps(r, 1.9);
+            let filter = Filter {
+                padded: &padded,
+                stride: w + 2 * r,
+                width: w,
+                radius: r,
+                taps: &taps,
+                log2_range: range_log2_factor(0.003),
+            };
+            let (mut wide, mut narrow) = (vec![0.0f32; w * (h - 5)], vec![0.0f32; w * (h - 5)]);
+            // SAFETY: both features were detected above.
+            unsafe {
+                filter.block_avx512(5, &mut wide);
+                filter.block_avx2(5, &mut narrow);
+            }
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&wide), bits(&narrow));
         }
     }
 
