@@ -443,22 +443,25 @@ mod tests {
         }
     }
 
-    #[test]
-    fn dispatched_rows_match_portable_rows() {
-        let mut rng = ChaCha8Rng::seed_from_u64(8);
-        let (w, h, r) = (37usize, 11usize, 3usize);
-        let padded: Vec<f32> = (0..(w + 2 * r) * (h + 2 * r))
+    /// A padded `w` x `h` image of noise (a tenth NaN) for a window of radius `r`, and the taps
+    /// of a spatial sigma `sigma_s`.
+    fn noise_input(seed: u64, w: usize, h: usize, r: usize, sigma_s: f32) -> (Vec<f32>, Vec<Tap>) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let padded = (0..(w + 2 * r) * (h + 2 * r))
             .map(|_| if rng.random_bool(0.1) { f32::NAN } else { rng.random_range(-0.01..0.01) })
             .collect();
-        let taps = half_disc_taps(r, 1.4);
-        let filter = Filter {
-            padded: &padded,
-            stride: w + 2 * r,
-            width: w,
-            radius: r,
-            taps: &taps,
-            log2_range: range_log2_factor(0.002),
-        };
+        (padded, half_disc_taps(r, sigma_s))
+    }
+
+    fn filter<'a>(padded: &'a [f32], taps: &'a [Tap], w: usize, r: usize, sigma_r: f32) -> Filter<'a> {
+        Filter { padded, stride: w + 2 * r, width: w, radius: r, taps, log2_range: range_log2_factor(sigma_r) }
+    }
+
+    #[test]
+    fn dispatched_rows_match_portable_rows() {
+        let (w, h, r) = (37usize, 11usize, 3usize);
+        let (padded, taps) = noise_input(8, w, h, r, 1.4);
+        let filter = filter(&padded, &taps, w, r, 0.002);
         // From row 4, so the block also recomputes the pairs reaching in from above.
         let (mut fast, mut portable) = (vec![0.0; w * (h - 4)], vec![0.0; w * (h - 4)]);
         filter.block(4, &mut fast);
@@ -481,22 +484,11 @@ mod tests {
                 eprintln!("this CPU lacks AVX-512F or AVX2: nothing to compare");
                 return;
             }
-            let mut rng = ChaCha8Rng::seed_from_u64(9);
             // Wider than a 16-lane vector and not a multiple of one, so both widths also run
             // their remainder loops.
             let (w, h, r) = (101usize, 23usize, 4usize);
-            let padded: Vec<f32> = (0..(w + 2 * r) * (h + 2 * r))
-                .map(|_| if rng.random_bool(0.1) { f32::NAN } else { rng.random_range(-0.01..0.01) })
-                .collect();
-            let taps = half_disc_taps(r, 1.9);
-            let filter = Filter {
-                padded: &padded,
-                stride: w + 2 * r,
-                width: w,
-                radius: r,
-                taps: &taps,
-                log2_range: range_log2_factor(0.003),
-            };
+            let (padded, taps) = noise_input(9, w, h, r, 1.9);
+            let filter = filter(&padded, &taps, w, r, 0.003);
             let (mut wide, mut narrow) = (vec![0.0f32; w * (h - 5)], vec![0.0f32; w * (h - 5)]);
             // SAFETY: both features were detected above.
             unsafe {
