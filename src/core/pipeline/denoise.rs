@@ -150,9 +150,12 @@ impl Filter<'_> {
     /// the same bits.
     fn block(&self, y0: usize, out: &mut [f32]) {
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU supports AVX-512F and FMA, checked just above; the function has
-            // no other requirement.
+        if std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("avx2")
+            && std::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports AVX-512F, AVX2 and FMA, checked just above; the function
+            // has no other requirement.
             unsafe { self.block_avx512(y0, out) };
             return;
         }
