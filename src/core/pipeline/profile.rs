@@ -552,6 +552,32 @@ mod tests {
     }
 
     #[test]
+    fn a_groove_whose_window_nothing_measured_is_named_unmatched() {
+        // Four 58 mm layers; nothing measured from 35 mm below interlayer 2 to 35 mm above it,
+        // more than its whole window (half a layer each way), across the whole width.
+        let actual = [0.058, 0.116, 0.174, 0.232];
+        let mut image = grooved(300, &actual, 0.003, 0.001, None);
+        let h = image.height();
+        for y in 0..h {
+            let v = (h as f64 - y as f64 - 0.5) * 0.001;
+            if (v - 0.116).abs() < 0.035 {
+                for x in 0..300 {
+                    image.put_pixel(x, y, Luma([f32::NAN]));
+                }
+            }
+        }
+        let map = DeviationMap::fully_measured(image, 0.001);
+        let found = profile_interlayers(&map, &map.image, &[0.058; 4], 0.232, 0.3, &ProfileConfig::default());
+        let unmatched: Vec<&String> =
+            found.warnings.iter().filter(|w| w.contains("no groove template could be matched")).collect();
+        assert_eq!(unmatched.len(), 1, "{:?}", found.warnings);
+        let named = unmatched[0].split(':').next().unwrap_or("");
+        assert!(named.contains('2'), "{named}");
+        let second = &found.lines[1];
+        assert_eq!(second.confidence, 0.0, "an unmatched interlayer is not shown as seen");
+    }
+
+    #[test]
     fn faded_groove_is_bridged_and_flagged() {
         let actual = [0.058, 0.116, 0.174];
         let heights = [0.058; 3];
